@@ -1,0 +1,10 @@
+# Every apps/cmd_*.cpp registers one subcommand of `taskgeo`.
+file(GLOB TASKGEO_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+add_executable(taskgeo main.cpp env_options.cpp ${TASKGEO_COMMANDS})
+target_link_libraries(taskgeo PRIVATE taskgeo::geometry CLI11::CLI11 nlohmann_json::nlohmann_json taskgeo_warnings)
+foreach(layer solvers curricula rl)
+  if(TARGET taskgeo_${layer})
+    target_link_libraries(taskgeo PRIVATE taskgeo::${layer})
+  endif()
+endforeach()
+install(TARGETS taskgeo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

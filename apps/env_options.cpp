@@ -1,0 +1,45 @@
+#include "env_options.h"
+
+#include "taskgeo/core/error.h"
+#include "taskgeo/core/parse.h"
+#include "taskgeo/mdp/builders.h"
+#include "taskgeo/mdp/io.h"
+
+namespace taskgeo::apps {
+
+void EnvOptions::Add(CLI::App& app) {
+  app.add_option("--env", env, "MDP: gridworld (the paper's), two-state, or json (with --mdp)")->capture_default_str();
+  app.add_option("--size", size, "grid world side N")->capture_default_str();
+  app.add_option("--slip", slip, "grid world slip probability")->capture_default_str();
+  app.add_option("--mdp", mdp_file, "MDP file (schema taskgeo.mdp/1) for --env json");
+  app.add_option("--alpha", alpha, "temperature alpha > 0")->capture_default_str();
+  app.add_option("--solver", solver, "MaxEnt solver: policy-iteration, rvi or perron")->capture_default_str();
+  app.add_option("--tolerance", tolerance, "Bellman residual tolerance")->capture_default_str();
+}
+
+mdp::Mdp EnvOptions::Build() const {
+  if (env == "gridworld") return mdp::GridWorld({size, slip});
+  if (env == "two-state") return mdp::TwoStateChain(1.0);
+  if (env == "json") {
+    Require(!mdp_file.empty(), "--env json needs --mdp FILE");
+    return mdp::LoadMdp(mdp_file);
+  }
+  throw Error("unknown --env '" + env + "' (expected gridworld, two-state or json)");
+}
+
+mdp::MaxEntOptions EnvOptions::MaxEnt() const {
+  mdp::MaxEntOptions o;
+  o.alpha = alpha;
+  o.tolerance = tolerance;
+  o.method = mdp::MaxEntMethodFromString(solver);
+  std::string why;
+  Require(o.IsValid(&why), "--alpha/--tolerance: " + why);
+  return o;
+}
+
+Eigen::VectorXd ParseLambda(const std::string& text, const mdp::Mdp& mdp, const std::string& what) {
+  const std::vector<double> v = ParseVector(text, what, static_cast<size_t>(mdp.num_features()));
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+}  // namespace taskgeo::apps

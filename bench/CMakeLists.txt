@@ -1,0 +1,2 @@
+add_executable(bench_metric_field metric_field.cpp)
+target_link_libraries(bench_metric_field PRIVATE taskgeo::geometry taskgeo_warnings)

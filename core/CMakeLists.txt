@@ -1,0 +1,3 @@
+taskgeo_add_layer(core
+  SOURCES src/error.cpp src/files.cpp src/npy.cpp src/progress.cpp src/parse.cpp
+  PUBLIC_DEPS Eigen3::Eigen)

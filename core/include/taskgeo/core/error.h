@@ -1,0 +1,19 @@
+#pragma once
+// The one exception type of taskgeo. Every layer throws it with a message that
+// names the offending value; apps/ prints what() as a single line and exits
+// non-zero. A numerical method that fails to meet its tolerance throws too:
+// an unconverged result is never returned as if it were a value.
+#include <stdexcept>
+#include <string>
+
+namespace taskgeo {
+
+class Error : public std::runtime_error {
+ public:
+  explicit Error(const std::string& message) : std::runtime_error(message) {}
+};
+
+// Throws Error(message) when condition is false.
+void Require(bool condition, const std::string& message);
+
+}  // namespace taskgeo

@@ -1,0 +1,17 @@
+#pragma once
+// Strict parsing of the small textual values users type: numbers, comma
+// lists, ranges. Every failure throws Error naming the value and what was
+// expected, so the CLI can print it as one line.
+#include <string>
+#include <vector>
+
+namespace taskgeo {
+
+// A finite double; rejects trailing garbage, NaN and infinities.
+double ParseFinite(const std::string& text, const std::string& what);
+// "x,y,..." of finite doubles; expected_size 0 accepts any non-empty list.
+std::vector<double> ParseVector(const std::string& text, const std::string& what, size_t expected_size = 0);
+// "lo:hi" with lo < hi.
+std::pair<double, double> ParseRange(const std::string& text, const std::string& what);
+
+}  // namespace taskgeo

@@ -1,0 +1,100 @@
+#pragma once
+// The metric field: the friction tensor sampled over a rectilinear grid of
+// reward parameters lambda (any dimension L).
+//
+// The grid's points, in C order (last axis fastest), are cut into chunks of
+// consecutive points. A chunk is the unit of work: computed independently
+// (warm starts run along it, from each point to the next), written to its
+// own file when a checkpoint directory is given, and skipped when that file
+// exists already, so an interrupted run resumes where it stopped. The same
+// chunks are what a distributed run hands out.
+#include <Eigen/Dense>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "taskgeo/geometry/friction.h"
+#include "taskgeo/mdp/maxent.h"
+#include "taskgeo/mdp/mdp.h"
+
+namespace taskgeo::geometry {
+
+struct GridAxes {
+  std::vector<std::vector<double>> axes;  // one strictly increasing axis per feature
+
+  int dimension() const { return static_cast<int>(axes.size()); }
+  int64_t num_points() const;
+  std::vector<int64_t> shape() const;
+  Eigen::VectorXd Point(int64_t flat_index) const;
+  // n equally spaced points from lo to hi inclusive on each of L axes.
+  static GridAxes Uniform(int L, double lo, double hi, int n);
+};
+
+struct MetricFieldOptions {
+  mdp::MaxEntOptions maxent;  // alpha, tolerance, method
+  FrictionOptions friction;   // exact, truncated or sampled
+  int threads = 0;            // 0: all hardware threads
+  int64_t chunk_size = 0;     // points per chunk; 0: the length of the last axis
+  std::string checkpoint_dir; // empty: no chunk files, nothing to resume
+  bool progress = true;       // a progress bar when stderr is a terminal
+
+  bool IsValid(std::string* why) const;
+};
+
+// Everything the field holds per point, in flat C order.
+struct MetricField {
+  GridAxes grid;
+  double alpha = 0;
+  FrictionMethod method = FrictionMethod::kExact;
+  Eigen::VectorXd gain;          // theta*(lambda)
+  Eigen::MatrixXd feature_mean;  // N x L: E[phi] = grad theta*
+  Eigen::MatrixXd zeta;          // N x L*L, row-major per point: zeta_ij at i*L + j
+  Eigen::VectorXd accuracy;      // FrictionTensor::accuracy per point
+  Eigen::VectorXd condition;     // FrictionTensor::condition per point
+  Eigen::VectorXd residual;      // Bellman residual per point
+
+  int64_t num_points() const { return gain.size(); }
+  // The L x L friction and metric at a flat index.
+  Eigen::MatrixXd Zeta(int64_t flat_index) const;
+  Eigen::MatrixXd Metric(int64_t flat_index) const;
+};
+
+struct MetricFieldSummary {
+  int64_t points = 0;
+  int64_t chunks = 0;
+  int64_t chunks_resumed = 0;  // read back from the checkpoint directory
+  int threads = 0;
+  double wall_seconds = 0;
+  double solve_seconds = 0;     // summed over threads
+  double friction_seconds = 0;  // summed over threads
+  double max_residual = 0;
+  double max_accuracy = 0;
+  double mean_iterations = 0;   // MaxEnt iterations per computed point
+  std::string BriefReport() const;
+};
+
+int64_t NumChunks(const GridAxes& grid, const MetricFieldOptions& options);
+
+// Computes one chunk's points into `field` (which must be sized for the
+// grid); the building block of SampleMetricField and of distributed runs.
+void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& options, int64_t chunk, MetricField& field,
+                  MetricFieldSummary* summary = nullptr);
+
+// Samples the whole grid on options.threads threads, resuming chunks found
+// in options.checkpoint_dir. Throws taskgeo::Error naming the lambda of any
+// point whose solve does not converge.
+MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const MetricFieldOptions& options = {},
+                              MetricFieldSummary* summary = nullptr);
+
+// Files (docs/formats.md), all written atomically, for path "F.npy":
+//   F.npy            zeta, shape (n_1, ..., n_L, L, L)
+//   F.axis<k>.npy    the k-th axis, shape (n_k,)
+//   F.gain.npy       theta*, shape (n_1, ..., n_L)
+//   F.grad.npy       E[phi], shape (n_1, ..., n_L, L)
+//   F.accuracy.npy   per-point accuracy, shape (n_1, ..., n_L)
+//   F.csv            one row per point: lambda_k, gain, grad_k, zeta_ij, accuracy, condition, residual
+//   F.json           alpha, method, shape
+void SaveMetricField(const std::string& npy_path, const MetricField& field);
+MetricField LoadMetricField(const std::string& npy_path);
+
+}  // namespace taskgeo::geometry

@@ -1,0 +1,60 @@
+#pragma once
+// Cancellation-free linear algebra on a unichain stochastic matrix P, by
+// state reduction (Grassmann, Taksar and Heyman 1985; O'Cinneide 1993 proved
+// it entrywise relatively accurate).
+//
+// Why: in the grid world's metastable region the chain mixes in ~1e10 steps
+// and (I - P + 1 mu^T) is so ill-conditioned that a plain double-precision
+// inverse is wrong in the 7th digit, and plain garbage at lambda = (0.9, 0.9)
+// (SPEC 2). Eliminating states one by one while computing every pivot as a
+// sum of non-negative off-diagonal rates (never as 1 - P_kk) avoids the
+// subtraction that destroys those digits.
+//
+// One elimination serves both the stationary distribution and any number of
+// Poisson equations (I - P) g = f, mu^T f = 0, normalised to mu^T g = 0
+// (g = Z f with Z the fundamental matrix (I - P + 1 mu^T)^{-1}).
+#include <Eigen/Dense>
+
+namespace taskgeo::mdp {
+
+class ChainReduction {
+ public:
+  // Eliminates every state but a reference state. reference < 0 picks one:
+  // the state of largest stationary mass (found by a first reduction), which
+  // keeps the Poisson residual of the reference row at eps / mu_ref.
+  // Throws taskgeo::Error if P is not square, not stochastic, or not unichain
+  // (a zero pivot: a set of states that cannot reach the reference).
+  explicit ChainReduction(const Eigen::MatrixXd& P, int reference = -1, bool extended_precision = false);
+
+  int reference() const { return reference_; }
+  const Eigen::VectorXd& stationary() const { return stationary_; }
+
+  // Solves (I - P) g = f column by column; each column of f must have
+  // mu^T f = 0 (up to rounding). Returns g with mu^T g = 0.
+  Eigen::MatrixXd SolvePoisson(const Eigen::MatrixXd& f) const;
+
+  // The smallest elimination pivot relative to its row's original outflow:
+  // tiny when the chain is nearly decomposable (metastable).
+  double min_relative_pivot() const { return min_relative_pivot_; }
+
+ private:
+  template <class T>
+  struct Reduced {
+    Eigen::Matrix<T, -1, -1> a;  // reduced off-diagonal rates, in elimination order
+    Eigen::Matrix<T, -1, 1> pivot;
+  };
+  template <class T>
+  void Eliminate(const Eigen::MatrixXd& P, Reduced<T>& r);
+  template <class T>
+  Eigen::MatrixXd Solve(const Reduced<T>& r, const Eigen::MatrixXd& f) const;
+
+  int reference_ = -1;
+  bool extended_ = false;
+  Eigen::VectorXi order_;  // order_[k] = original index of the k-th eliminated state
+  Reduced<double> double_;
+  Reduced<long double> long_double_;
+  Eigen::VectorXd stationary_;
+  double min_relative_pivot_ = 1.0;
+};
+
+}  // namespace taskgeo::mdp

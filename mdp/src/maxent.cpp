@@ -1,0 +1,274 @@
+#include "taskgeo/mdp/maxent.h"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "taskgeo/core/error.h"
+
+namespace taskgeo::mdp {
+
+std::string ToString(MaxEntMethod method) {
+  switch (method) {
+    case MaxEntMethod::kPolicyIteration: return "policy-iteration";
+    case MaxEntMethod::kRelativeValueIteration: return "rvi";
+    case MaxEntMethod::kPerron: return "perron";
+  }
+  return "unknown";
+}
+
+MaxEntMethod MaxEntMethodFromString(const std::string& name) {
+  if (name == "policy-iteration" || name == "pi" || name == "newton") return MaxEntMethod::kPolicyIteration;
+  if (name == "rvi" || name == "value-iteration") return MaxEntMethod::kRelativeValueIteration;
+  if (name == "perron") return MaxEntMethod::kPerron;
+  throw Error("unknown MaxEnt method '" + name + "' (expected policy-iteration, rvi or perron)");
+}
+
+bool MaxEntOptions::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!(std::isfinite(alpha) && alpha > 0)) return fail("alpha must be a positive finite number, got " + std::to_string(alpha));
+  if (!(std::isfinite(tolerance) && tolerance > 0)) return fail("tolerance must be positive, got " + std::to_string(tolerance));
+  if (max_iterations < 0) return fail("max_iterations must be >= 0");
+  if (initial_bias.size() > 0 && !initial_bias.allFinite()) return fail("initial_bias contains a non-finite number");
+  return true;
+}
+
+std::string MaxEntSolution::BriefReport() const {
+  std::ostringstream s;
+  s.precision(15);
+  s << "MaxEnt " << ToString(method) << ": gain " << gain << ", residual " << residual << " after " << iterations
+    << " iterations (alpha " << alpha << ")";
+  return s.str();
+}
+
+Eigen::MatrixXd SoftmaxPolicy(const Mdp& mdp, const Eigen::VectorXd& q, double alpha) {
+  const int S = mdp.num_states(), A = mdp.num_actions();
+  Eigen::MatrixXd pi(S, A);
+  for (int s = 0; s < S; ++s) {
+    const double m = q.segment(s * A, A).maxCoeff();
+    double z = 0;
+    for (int a = 0; a < A; ++a) z += pi(s, a) = std::exp((q[s * A + a] - m) / alpha);
+    pi.row(s) /= z;
+  }
+  return pi;
+}
+
+Eigen::VectorXd SoftMaxValue(const Mdp& mdp, const Eigen::VectorXd& q, double alpha) {
+  const int S = mdp.num_states(), A = mdp.num_actions();
+  Eigen::VectorXd v(S);
+  for (int s = 0; s < S; ++s) {
+    const double m = q.segment(s * A, A).maxCoeff();
+    double z = 0;
+    for (int a = 0; a < A; ++a) z += std::exp((q[s * A + a] - m) / alpha);
+    v[s] = m + alpha * std::log(z);
+  }
+  return v;
+}
+
+PolicyEvaluation EvaluatePolicy(const Mdp& mdp, const Eigen::VectorXd& reward, const Eigen::MatrixXd& policy,
+                                double alpha, bool extended_precision) {
+  const int S = mdp.num_states(), A = mdp.num_actions();
+  Require(reward.size() == mdp.num_pairs(), "policy evaluation: reward must have S*A entries");
+  Require(policy.rows() == S && policy.cols() == A, "policy evaluation: policy must be S x A");
+  Require(policy.allFinite() && policy.minCoeff() >= 0 &&
+              (policy.rowwise().sum().array() - 1.0).abs().maxCoeff() <= 1e-10,
+          "policy evaluation: every row of the policy must be a probability distribution");
+  PolicyEvaluation ev;
+  ev.chain = std::make_shared<ChainReduction>(StateChain(mdp, policy), -1, extended_precision);
+  ev.stationary = ev.chain->stationary();
+  Eigen::VectorXd r_pi(S), ent(S);
+  for (int s = 0; s < S; ++s) {
+    double rs = 0, hs = 0;
+    for (int a = 0; a < A; ++a) {
+      const double p = policy(s, a);
+      if (p <= 0) continue;
+      rs += p * reward[s * A + a];
+      hs -= p * std::log(p);
+    }
+    r_pi[s] = rs;
+    ent[s] = hs;
+  }
+  ev.reward_rate = ev.stationary.dot(r_pi);
+  ev.entropy_rate = ev.stationary.dot(ent);
+  const Eigen::VectorXd total = r_pi + alpha * ent;
+  ev.gain = ev.stationary.dot(total);
+  ev.bias = ev.chain->SolvePoisson((total.array() - ev.gain).matrix());
+  return ev;
+}
+
+namespace {
+
+struct Finished {
+  PolicyEvaluation ev;
+  double residual;
+};
+
+// Evaluates a policy exactly and measures the Bellman residual of its
+// (gain, bias): the same yardstick for every method.
+Finished Finish(const Mdp& mdp, const Eigen::VectorXd& reward, const Eigen::MatrixXd& pi, double alpha, bool ext) {
+  Finished f{EvaluatePolicy(mdp, reward, pi, alpha, ext), 0};
+  const Eigen::VectorXd v = SoftMaxValue(mdp, reward + ExpectNext(mdp, f.ev.bias), alpha);
+  f.residual = ((f.ev.gain + f.ev.bias.array()) - v.array()).abs().maxCoeff();
+  return f;
+}
+
+MaxEntSolution Package(const Mdp& mdp, Finished&& f, const Eigen::MatrixXd& pi, int iterations,
+                       const MaxEntOptions& options) {
+  MaxEntSolution sol;
+  sol.gain = f.ev.gain;
+  sol.bias = f.ev.bias;
+  sol.policy = pi;
+  sol.stationary = f.ev.stationary;
+  const int S = mdp.num_states(), A = mdp.num_actions();
+  sol.pair_distribution.resize(mdp.num_pairs());
+  for (int s = 0; s < S; ++s)
+    for (int a = 0; a < A; ++a) sol.pair_distribution[s * A + a] = sol.stationary[s] * pi(s, a);
+  sol.feature_mean = mdp.features().transpose() * sol.pair_distribution;
+  sol.residual = f.residual;
+  sol.iterations = iterations;
+  sol.method = options.method;
+  sol.alpha = options.alpha;
+  sol.chain = std::move(f.ev.chain);
+  return sol;
+}
+
+[[noreturn]] void NotConverged(const MaxEntOptions& options, int iterations, double residual) {
+  std::ostringstream s;
+  s << "MaxEnt " << ToString(options.method) << " did not converge: Bellman residual " << residual << " > tolerance "
+    << options.tolerance << " after " << iterations << " iterations";
+  throw Error(s.str());
+}
+
+// Below this a policy probability risks denormal arithmetic in the chain
+// reduction (ratios of such numbers overflow).
+constexpr double kSafeProbability = 1e-150;
+
+MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const MaxEntOptions& o, int max_it) {
+  Eigen::MatrixXd pi = o.initial_bias.size() ? SoftmaxPolicy(mdp, r + ExpectNext(mdp, o.initial_bias), o.alpha)
+                                             : Eigen::MatrixXd::Constant(mdp.num_states(), mdp.num_actions(),
+                                                                         1.0 / mdp.num_actions());
+  double residual = INFINITY;
+  bool polished = false;
+  for (int it = 1; it <= max_it; ++it) {
+    Finished f = Finish(mdp, r, pi, o.alpha, o.extended_precision);
+    residual = f.residual;
+    // The residual of an evaluated policy is quadratic in its error, so a
+    // residual at the tolerance still allows a policy error near
+    // sqrt(tolerance). One more Newton step after meeting it makes the
+    // returned policy, gain and mu agree to rounding.
+    if (polished && residual <= o.tolerance) return Package(mdp, std::move(f), pi, it, o);
+    polished = residual <= o.tolerance;
+    const Eigen::MatrixXd improved = SoftmaxPolicy(mdp, r + ExpectNext(mdp, f.ev.bias), o.alpha);
+    // Safeguard: from a metastable policy (a warm start off the ridge, say)
+    // the Newton step can overshoot to probabilities that underflow, and the
+    // next chain is numerically reducible. Any mixture (1-t) pi + t pi'
+    // still improves the gain (the soft advantage is concave in the
+    // policy), so halve the step then; near the solution t = 1 always.
+    pi = improved.minCoeff() >= kSafeProbability ? improved : Eigen::MatrixXd(0.5 * (pi + improved));
+  }
+  NotConverged(o, max_it, residual);
+}
+
+MaxEntSolution RelativeValueIteration(const Mdp& mdp, const Eigen::VectorXd& r, const MaxEntOptions& o, int max_it,
+                                      int period) {
+  const int S = mdp.num_states();
+  Eigen::VectorXd h = o.initial_bias.size() ? o.initial_bias : Eigen::VectorXd::Zero(S);
+  h.array() -= h[0];
+  // A periodic chain makes plain RVI oscillate; a damped step has the same
+  // fixed points and converges.
+  const double step = period > 1 ? 0.5 : 1.0;
+  double residual = INFINITY;
+  for (int it = 1; it <= max_it; ++it) {
+    const Eigen::VectorXd v = SoftMaxValue(mdp, r + ExpectNext(mdp, h), o.alpha);
+    const double gain = v[0] - h[0];
+    const Eigen::VectorXd delta = v.array() - gain - h.array();
+    residual = delta.cwiseAbs().maxCoeff();
+    if (residual <= o.tolerance) {
+      const Eigen::MatrixXd pi = SoftmaxPolicy(mdp, r + ExpectNext(mdp, h), o.alpha);
+      Finished f = Finish(mdp, r, pi, o.alpha, o.extended_precision);
+      f.residual = std::max(f.residual, residual);
+      return Package(mdp, std::move(f), pi, it, o);
+    }
+    h += step * delta;
+    h.array() -= h[0];
+  }
+  NotConverged(o, max_it, residual);
+}
+
+MaxEntSolution Perron(const Mdp& mdp, const Eigen::VectorXd& r, const MaxEntOptions& o, int max_it) {
+  Require(mdp.IsDeterministic(), "MaxEnt perron: the Perron form needs deterministic dynamics; MDP '" + mdp.name() +
+                                     "' is stochastic (use policy-iteration)");
+  const int S = mdp.num_states(), A = mdp.num_actions();
+  const double rmax = r.maxCoeff();
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(S, S);
+  for (int s = 0; s < S; ++s)
+    for (int a = 0; a < A; ++a) M(s, mdp.begin(s * A + a)->next_state) += std::exp((r[s * A + a] - rmax) / o.alpha);
+  // Noda iteration: shifted inverse iteration whose shift is the
+  // Collatz-Wielandt upper bound, converging quadratically to the Perron root.
+  Eigen::VectorXd x = o.initial_bias.size() ? Eigen::VectorXd(((o.initial_bias.array() - o.initial_bias.maxCoeff()) / o.alpha).exp())
+                                            : Eigen::VectorXd::Ones(S);
+  double lambda = (M * x).cwiseQuotient(x).maxCoeff();
+  double residual = INFINITY;
+  for (int it = 1; it <= max_it; ++it) {
+    // Converged when the Perron pair (theta, h) itself satisfies the Bellman
+    // equation: a residual linear in the error of h, unlike that of an
+    // evaluated policy.
+    const Eigen::VectorXd h = o.alpha * x.array().log();
+    const Eigen::VectorXd q = r + ExpectNext(mdp, h);
+    const double theta = rmax + o.alpha * std::log(lambda);
+    residual = ((theta + h.array()) - SoftMaxValue(mdp, q, o.alpha).array()).abs().maxCoeff();
+    if (residual <= o.tolerance) {
+      const Eigen::MatrixXd pi = SoftmaxPolicy(mdp, q, o.alpha);
+      Finished f = Finish(mdp, r, pi, o.alpha, o.extended_precision);
+      f.residual = std::max(f.residual, residual);
+      return Package(mdp, std::move(f), pi, it, o);
+    }
+    // Solve (lambda I - M) y = x as (lambda I - D^-1 M D) u = 1, y = D u,
+    // D = diag(x): the scaled matrix has O(1) entries even where x spans
+    // many orders of magnitude (x = e^{h/alpha}). Once the shift meets the
+    // root in rounding, y loses positivity: lift the shift by a few ulps.
+    Eigen::VectorXd y;
+    for (int lift = 0;; ++lift) {
+      const Eigen::MatrixXd scaled = lambda * Eigen::MatrixXd::Identity(S, S) -
+                                     x.cwiseInverse().asDiagonal() * M * x.asDiagonal();
+      y = x.cwiseProduct(scaled.partialPivLu().solve(Eigen::VectorXd::Ones(S)));
+      if (y.allFinite() && y.minCoeff() > 0) break;
+      if (lift == 20) NotConverged(o, it, residual);
+      lambda *= 1.0 + std::ldexp(std::numeric_limits<double>::epsilon(), lift);
+    }
+    lambda -= x.cwiseQuotient(y).minCoeff();
+    x = y / y.maxCoeff();
+  }
+  NotConverged(o, max_it, residual);
+}
+
+}  // namespace
+
+MaxEntSolution SolveMaxEntForReward(const Mdp& mdp, const Eigen::VectorXd& reward, const MaxEntOptions& options) {
+  std::string why;
+  Require(options.IsValid(&why), "MaxEnt options: " + why);
+  Require(reward.size() == mdp.num_pairs() && reward.allFinite(),
+          "MaxEnt: reward must have S*A finite entries");
+  Require(options.initial_bias.size() == 0 || options.initial_bias.size() == mdp.num_states(),
+          "MaxEnt: initial_bias must have one entry per state");
+  const int period = CheckUnichain(mdp);
+  switch (options.method) {
+    case MaxEntMethod::kPolicyIteration:
+      return PolicyIteration(mdp, reward, options, options.max_iterations ? options.max_iterations : 100);
+    case MaxEntMethod::kRelativeValueIteration:
+      return RelativeValueIteration(mdp, reward, options, options.max_iterations ? options.max_iterations : 1000000,
+                                    period);
+    case MaxEntMethod::kPerron:
+      return Perron(mdp, reward, options, options.max_iterations ? options.max_iterations : 200);
+  }
+  throw Error("MaxEnt: unknown method");
+}
+
+MaxEntSolution SolveMaxEnt(const Mdp& mdp, const Eigen::VectorXd& lambda, const MaxEntOptions& options) {
+  return SolveMaxEntForReward(mdp, mdp.Reward(lambda), options);
+}
+
+}  // namespace taskgeo::mdp
