@@ -2,7 +2,7 @@
 file(GLOB TASKGEO_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 add_executable(taskgeo main.cpp env_options.cpp ${TASKGEO_COMMANDS})
 target_link_libraries(taskgeo PRIVATE taskgeo::geometry CLI11::CLI11 nlohmann_json::nlohmann_json taskgeo_warnings)
-foreach(layer solvers curricula rl)
+foreach(layer solvers curricula rl asac)
   if(TARGET taskgeo_${layer})
     target_link_libraries(taskgeo PRIVATE taskgeo::${layer})
   endif()
