@@ -7,6 +7,9 @@
 #include <memory>
 #include <string>
 
+#include "taskgeo/geometry/autocovariance.h"
+#include "taskgeo/rl/reward_friction.h"
+
 namespace taskgeo::rl {
 
 // What a scheduler sees at one update (one gradient step).
@@ -15,6 +18,10 @@ struct SchedulerInput {
   int64_t num_rewards = 0;
   double mean_log_pi = 0;           // batch mean of log pi(a|s) (entropy-target controller)
   int64_t step = 0;                 // updates so far
+  // How many of `rewards` (at the end) arrived since the previous update;
+  // -1 = unknown. Only the rolling estimator uses it (-1 or a gap larger
+  // than its window makes it reload the whole window).
+  int64_t num_new_rewards = -1;
 };
 
 // What happened at one update.
@@ -24,6 +31,11 @@ struct SchedulerReport {
   double friction = 0;         // the friction estimate used (0 when none)
   double friction_stderr = 0;  // its standard error
   bool updated = false;        // false during warm-up or for constant schedules
+  double delta_beta = 0;       // the step taken in beta
+  double friction_two_sided = 0;  // S2 (bregman), 0 when none
+  int lag_window = 0;             // lags summed by the estimator
+  int64_t num_rewards = 0;        // rewards the estimate used
+  bool floored = false;           // alpha was held at alpha_min
 };
 
 class TemperatureScheduler {
@@ -37,25 +49,92 @@ class TemperatureScheduler {
   virtual void LoadState(const std::string& state) = 0;
 };
 
+enum class TemperatureMode {
+  kMew,            // "mew": constant thermodynamic speed from the reward friction
+  kConstant,       // "const": alpha = alpha0
+  kEntropyTarget,  // "auto" (alias "entropy-target"): SAC's controller, Adam on log alpha
+  kLinearBeta,     // "linear-beta": beta linear in the update count
+  kExponential,    // "exp": alpha geometric in the update count
+};
+std::string ToString(TemperatureMode mode);
+TemperatureMode TemperatureModeFromString(const std::string& name);
+
+// The four update rules of SPEC 5. zeta = the one-sided reward
+// autocovariance sum (no beta prefactor), S2 the two-sided sum.
+enum class MewConvention {
+  kText,           // "text" (the paper's text, default): d beta = eta / sqrt(zeta + eps)
+  kAlgorithm1,     // "algorithm1": d beta = eta / (beta sqrt(zeta + eps))
+  kReferenceCode,  // "reference-code": d beta = eta / sqrt(max(beta zeta, 1e-3))
+  kBregman,        // "bregman": d beta = eta sqrt(beta / (S2 + eps)), constant speed in
+                   // theta_s''(beta) / beta, the exact lag regret's metric
+};
+std::string ToString(MewConvention convention);
+MewConvention MewConventionFromString(const std::string& name);
+
+// Which estimator turns the reward window into a friction.
+enum class FrictionEstimatorKind {
+  kFft,      // "fft": recompute the whole window by FFT at every update (reference)
+  kRolling,  // "rolling": lags 0..max_lag kept up to date as rewards arrive
+};
+std::string ToString(FrictionEstimatorKind kind);
+FrictionEstimatorKind FrictionEstimatorKindFromString(const std::string& name);
+
+// The step in beta of one MEW update, given the friction. A negative
+// estimate (the full window can give one) is clipped to 0 before eps is
+// added; reference-code floors beta * zeta at 1e-3 as the authors' code does.
+// Throws taskgeo::Error when the step is not finite (eps = 0 with zero friction).
+double MewStep(MewConvention convention, double beta, double eta, double eps, double one_sided, double two_sided);
+
 // Options for MakeTemperatureScheduler; see rl/src for the defaults' sources.
 struct TemperatureOptions {
-  std::string mode = "mew";            // mew | const | auto | linear-beta | exp
+  std::string mode = "mew";            // mew | const | auto (entropy-target) | linear-beta | exp
   std::string convention = "text";     // mew: text | algorithm1 | reference-code | bregman
-  double alpha0 = 0.2;
-  double eta = 1e-5;                   // mew: thermodynamic speed
-  int64_t recency = 5000;              // mew: N most recent rewards
+  double alpha0 = 0.2;                 // the paper's initial temperature
+  double eta = 1e-5;                   // mew: thermodynamic speed (paper sweeps 1e-7..1e-4)
+  int64_t recency = 5000;              // mew: N most recent rewards (paper: 5000)
   double eps = 1e-8;                   // mew: zeta + eps under the root
   int64_t warmup = 0;                  // updates before the first change
   double alpha_min = 0;                // optional floor (0: none)
   std::string window = "full";         // mew: lag window, full (reference) | sokal
   double target_entropy = 0;           // auto: usually -dim(A)
-  double learning_rate = 3e-4;         // auto: Adam step on log alpha
+  double learning_rate = 3e-4;         // auto: Adam step on log alpha (SAC's default)
   int64_t total_steps = 0;             // linear-beta / exp: steps from alpha0 to alpha_final
   double alpha_final = 0.02;           // linear-beta / exp
+  std::string estimator = "fft";       // mew: fft (reference) | rolling
+  int max_lag = 1000;                  // mew, rolling: last lag held
+  double sokal_c = 5.0;                // mew, sokal window: M >= c tau_int(M)
+  // auto: Adam's constants (PyTorch defaults, as SAC uses them).
+  double adam_beta1 = 0.9, adam_beta2 = 0.999, adam_epsilon = 1e-8;
 
   bool IsValid(std::string* why) const;
 };
 
 std::unique_ptr<TemperatureScheduler> MakeTemperatureScheduler(const TemperatureOptions& options);
+
+// The MEW scheduler, exposed so that a caller who knows the friction (the
+// exact tabular experiments) can drive the same rule without a reward window.
+class MewScheduler : public TemperatureScheduler {
+ public:
+  explicit MewScheduler(const TemperatureOptions& options);
+  std::string name() const override;
+  double alpha() const override;
+  SchedulerReport Update(const SchedulerInput& input) override;
+  // One update with a given friction (warm-up and alpha_min apply as in Update).
+  SchedulerReport Step(const RewardFriction& friction);
+  std::string SaveState() const override;
+  void LoadState(const std::string& state) override;
+  double beta() const { return beta_; }
+
+ private:
+  RewardFriction EstimateFriction(const SchedulerInput& input);
+  TemperatureOptions options_;
+  MewConvention convention_;
+  FrictionEstimatorKind estimator_kind_;
+  geometry::LagSumOptions lags_;
+  double beta_;
+  int64_t updates_ = 0;
+  RewardFrictionEstimator fft_;
+  std::unique_ptr<RollingAutocovariance> rolling_;
+};
 
 }  // namespace taskgeo::rl

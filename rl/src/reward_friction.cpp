@@ -1,0 +1,170 @@
+#include "taskgeo/rl/reward_friction.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "taskgeo/core/error.h"
+
+namespace taskgeo::rl {
+
+namespace {
+
+RewardFriction FromLagSum(const geometry::LagSum& s, int64_t n) {
+  RewardFriction f;
+  f.one_sided = s.one_sided;
+  f.two_sided = s.two_sided;
+  f.variance = s.variance;
+  f.standard_error = s.standard_error;
+  f.window = s.window;
+  f.samples = n;
+  return f;
+}
+
+}  // namespace
+
+RewardFrictionEstimator::RewardFrictionEstimator(geometry::LagSumOptions lags) : lags_(lags) {}
+
+RewardFriction RewardFrictionEstimator::Estimate(const double* rewards, int64_t n) {
+  Require(n >= 2, "reward friction: needs at least 2 rewards, got " + std::to_string(n));
+  Require(n <= INT32_MAX, "reward friction: window of " + std::to_string(n) + " rewards is too long");
+  for (int64_t i = 0; i < n; ++i)
+    Require(std::isfinite(rewards[i]), "reward friction: reward " + std::to_string(i) + " is not finite");
+  if (!fft_ || fft_->length() != n) fft_ = std::make_unique<geometry::AutocovarianceFft>(static_cast<int>(n));
+  return FromLagSum(geometry::SumLags(fft_->Autocovariance(rewards), lags_), n);
+}
+
+RollingAutocovariance::RollingAutocovariance(int64_t capacity, int max_lag)
+    : capacity_(capacity), max_lag_(max_lag) {
+  Require(capacity >= 2, "rolling autocovariance: capacity must be >= 2, got " + std::to_string(capacity));
+  Require(max_lag >= 0 && max_lag < capacity, "rolling autocovariance: max_lag must lie in [0, capacity - 1], got " +
+                                                  std::to_string(max_lag));
+  ring_.assign(static_cast<size_t>(capacity), 0.0);
+  products_.assign(static_cast<size_t>(max_lag) + 1, 0.0);
+}
+
+void RollingAutocovariance::Push(double reward) {
+  Require(std::isfinite(reward), "rolling autocovariance: reward is not finite");
+  if (!has_shift_) {
+    shift_ = reward;
+    has_shift_ = true;
+  }
+  const double y = reward - shift_;
+  if (size_ == capacity_) {
+    const double oldest = At(0);
+    const int64_t lags = std::min<int64_t>(max_lag_, size_ - 1);
+    for (int64_t k = 0; k <= lags; ++k) products_[static_cast<size_t>(k)] -= oldest * At(k);
+    total_ -= oldest;
+    head_ = (head_ + 1) % capacity_;
+    --size_;
+  }
+  ring_[static_cast<size_t>((head_ + size_) % capacity_)] = y;
+  ++size_;
+  const int64_t lags = std::min<int64_t>(max_lag_, size_ - 1);
+  for (int64_t k = 0; k <= lags; ++k) products_[static_cast<size_t>(k)] += y * At(size_ - 1 - k);
+  total_ += y;
+  if (++pushes_since_refresh_ >= capacity_) Refresh();
+}
+
+void RollingAutocovariance::Refresh() {
+  std::fill(products_.begin(), products_.end(), 0.0);
+  total_ = 0;
+  for (int64_t i = 0; i < size_; ++i) {
+    const double y = At(i);
+    total_ += y;
+    const int64_t lags = std::min<int64_t>(max_lag_, i);
+    for (int64_t k = 0; k <= lags; ++k) products_[static_cast<size_t>(k)] += y * At(i - k);
+  }
+  pushes_since_refresh_ = 0;
+}
+
+std::vector<double> RollingAutocovariance::Autocovariance() const {
+  Require(size_ >= 2, "rolling autocovariance: needs at least 2 rewards, has " + std::to_string(size_));
+  const int64_t n = size_, lags = std::min<int64_t>(max_lag_, n - 1);
+  const double mean = total_ / double(n);
+  std::vector<double> c(static_cast<size_t>(lags) + 1);
+  double head = 0, tail = 0;  // sums of the first / last k values
+  for (int64_t k = 0; k <= lags; ++k) {
+    if (k > 0) {
+      head += At(k - 1);
+      tail += At(n - k);
+    }
+    const double m = double(n - k);
+    c[static_cast<size_t>(k)] =
+        (products_[static_cast<size_t>(k)] - mean * (total_ - head) - mean * (total_ - tail) + m * mean * mean) / m;
+  }
+  return c;
+}
+
+RewardFriction RollingAutocovariance::Estimate(const geometry::LagSumOptions& lags) const {
+  std::vector<double> c = Autocovariance();
+  geometry::LagSum s = geometry::SumLags(c, lags);
+  // SumLags scales its error by the number of lags it was given; the series
+  // behind them is the whole window.
+  s.standard_error = std::sqrt(2.0 * (2.0 * s.window + 1.0) / double(size_)) * std::abs(s.two_sided);
+  return FromLagSum(s, size_);
+}
+
+std::vector<double> RollingAutocovariance::Window() const {
+  std::vector<double> w(static_cast<size_t>(size_));
+  for (int64_t i = 0; i < size_; ++i) w[static_cast<size_t>(i)] = At(i) + shift_;
+  return w;
+}
+
+RollingAutocovariance::State RollingAutocovariance::GetState() const {
+  State s;
+  s.capacity = capacity_;
+  s.max_lag = max_lag_;
+  s.shift = shift_;
+  s.has_shift = has_shift_;
+  s.pushes_since_refresh = pushes_since_refresh_;
+  s.window.resize(static_cast<size_t>(size_));
+  for (int64_t i = 0; i < size_; ++i) s.window[static_cast<size_t>(i)] = At(i);
+  s.products = products_;
+  s.total = total_;
+  return s;
+}
+
+RollingAutocovariance RollingAutocovariance::FromState(const State& s) {
+  RollingAutocovariance r(s.capacity, s.max_lag);
+  Require(static_cast<int64_t>(s.window.size()) <= s.capacity && s.products.size() == size_t(s.max_lag) + 1,
+          "rolling autocovariance: inconsistent saved state");
+  r.shift_ = s.shift;
+  r.has_shift_ = s.has_shift;
+  r.pushes_since_refresh_ = s.pushes_since_refresh;
+  r.size_ = static_cast<int64_t>(s.window.size());
+  for (int64_t i = 0; i < r.size_; ++i) r.ring_[static_cast<size_t>(i)] = s.window[static_cast<size_t>(i)];
+  r.products_ = s.products;
+  r.total_ = s.total;
+  return r;
+}
+
+std::vector<double> SampleRewardSeries(const mdp::Mdp& mdp, const Eigen::MatrixXd& policy,
+                                       const Eigen::VectorXd& pair_distribution, const Eigen::VectorXd& reward,
+                                       int64_t n, uint64_t seed) {
+  const int S = mdp.num_states(), A = mdp.num_actions();
+  Require(policy.rows() == S && policy.cols() == A, "reward series: policy must be S x A");
+  Require(pair_distribution.size() == mdp.num_pairs() && reward.size() == mdp.num_pairs(),
+          "reward series: pair distribution and reward need S*A entries");
+  Require(n >= 1, "reward series: length must be >= 1, got " + std::to_string(n));
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  auto draw = [&](auto weight, int count) {
+    double u = uniform(rng), acc = 0;
+    for (int i = 0; i < count - 1; ++i)
+      if (u < (acc += weight(i))) return i;
+    return count - 1;
+  };
+  int x = draw([&](int i) { return pair_distribution[i]; }, mdp.num_pairs());
+  std::vector<double> out(static_cast<size_t>(n));
+  for (int64_t t = 0; t < n; ++t) {
+    out[static_cast<size_t>(t)] = reward[x];
+    const mdp::Transition* first = mdp.begin(x);
+    const int count = static_cast<int>(mdp.end(x) - first);
+    const int s = first[draw([&](int i) { return first[i].probability; }, count)].next_state;
+    x = mdp.Pair(s, draw([&](int a) { return policy(s, a); }, A));
+  }
+  return out;
+}
+
+}  // namespace taskgeo::rl
