@@ -1,9 +1,13 @@
 #include "taskgeo/mdp/maxent.h"
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
+#include <vector>
 #include <limits>
 #include <sstream>
 
+#include "maxent_quad.h"
 #include "taskgeo/core/error.h"
 
 namespace taskgeo::mdp {
@@ -146,15 +150,41 @@ MaxEntSolution Package(const Mdp& mdp, Finished&& f, const Eigen::MatrixXd& pi, 
 // reduction (ratios of such numbers overflow).
 constexpr double kSafeProbability = 1e-150;
 
+// Double precision has stalled (a metastable chain): continue Newton in
+// float128 from the best double iterate. The returned policy is rounded to
+// double; its gain and bias come from float128, its stationary law and
+// chain from the cancellation-free reduction of the rounded policy (the
+// friction is insensitive to that rounding: it enters the well weights
+// only at second order).
+MaxEntSolution PolishMetastable(const Mdp& mdp, const Eigen::VectorXd& r, const Eigen::MatrixXd& start, int done,
+                                const MaxEntOptions& o) {
+  const QuadPolish q = PolishInQuad(mdp, r, start, o.alpha, o.tolerance, 100);
+  if (!q.converged) NotConverged(o, done + q.iterations, q.residual);
+  Finished f{EvaluatePolicy(mdp, r, q.policy, o.alpha, o.extended_precision), q.residual};
+  f.ev.gain = q.gain;
+  f.ev.bias = q.bias;
+  MaxEntSolution sol = Package(mdp, std::move(f), q.policy, done + q.iterations, o);
+  sol.extended_iterations = q.iterations;
+  return sol;
+}
+
 MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const MaxEntOptions& o, int max_it) {
   Eigen::MatrixXd pi = o.initial_bias.size() ? SoftmaxPolicy(mdp, r + ExpectNext(mdp, o.initial_bias), o.alpha)
                                              : Eigen::MatrixXd::Constant(mdp.num_states(), mdp.num_actions(),
                                                                          1.0 / mdp.num_actions());
   double residual = INFINITY;
   bool polished = false;
+  std::vector<double> history;
+  std::optional<std::pair<Finished, Eigen::MatrixXd>> best;
   for (int it = 1; it <= max_it; ++it) {
     Finished f = Finish(mdp, r, pi, o.alpha, o.extended_precision);
     residual = f.residual;
+    history.push_back(residual);
+    if (!best || residual < best->first.residual) best.emplace(f, pi);
+    const size_t n = history.size();
+    const bool stalled =
+        n >= 6 && *std::min_element(history.end() - 3, history.end()) > 0.5 * *std::min_element(history.begin(), history.end() - 3);
+    if (stalled) return PolishMetastable(mdp, r, best->second, it, o);
     // The residual of an evaluated policy is quadratic in its error, so a
     // residual at the tolerance still allows a policy error near
     // sqrt(tolerance). One more Newton step after meeting it makes the

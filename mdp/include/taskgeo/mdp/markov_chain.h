@@ -14,6 +14,7 @@
 // Poisson equations (I - P) g = f, mu^T f = 0, normalised to mu^T g = 0
 // (g = Z f with Z the fundamental matrix (I - P + 1 mu^T)^{-1}).
 #include <Eigen/Dense>
+#include <memory>
 
 namespace taskgeo::mdp {
 
@@ -31,30 +32,22 @@ class ChainReduction {
 
   // Solves (I - P) g = f column by column; each column of f must have
   // mu^T f = 0 (up to rounding). Returns g with mu^T g = 0.
-  Eigen::MatrixXd SolvePoisson(const Eigen::MatrixXd& f) const;
+  // Each refinement step recomputes the residual f - (I - P) g in long
+  // double in the cancellation-free form sum_{s'} P(s,s') (g(s) - g(s'))
+  // and solves for a correction: in metastable chains, where g reaches
+  // ~1e10, this is what brings the residual down to rounding of f.
+  Eigen::MatrixXd SolvePoisson(const Eigen::MatrixXd& f, int refinement_steps = 1) const;
 
   // The smallest elimination pivot relative to its row's original outflow:
   // tiny when the chain is nearly decomposable (metastable).
-  double min_relative_pivot() const { return min_relative_pivot_; }
+  double min_relative_pivot() const;
 
  private:
-  template <class T>
-  struct Reduced {
-    Eigen::Matrix<T, -1, -1> a;  // reduced off-diagonal rates, in elimination order
-    Eigen::Matrix<T, -1, 1> pivot;
-  };
-  template <class T>
-  void Eliminate(const Eigen::MatrixXd& P, Reduced<T>& r);
-  template <class T>
-  Eigen::MatrixXd Solve(const Reduced<T>& r, const Eigen::MatrixXd& f) const;
-
+  struct Impl;
+  std::shared_ptr<const Impl> impl_;
   int reference_ = -1;
-  bool extended_ = false;
-  Eigen::VectorXi order_;  // order_[k] = original index of the k-th eliminated state
-  Reduced<double> double_;
-  Reduced<long double> long_double_;
+  Eigen::MatrixXd P_;
   Eigen::VectorXd stationary_;
-  double min_relative_pivot_ = 1.0;
 };
 
 }  // namespace taskgeo::mdp

@@ -51,6 +51,10 @@ struct MaxEntSolution {
   Eigen::VectorXd pair_distribution;  // rho(s,a) = mu(s) pi(a|s), pair index s*A + a
   Eigen::VectorXd feature_mean;     // E_rho[phi] = grad_lambda theta* (envelope identity)
   double residual = 0;              // Bellman residual reached
+  // Newton iterations carried out in float128: policy iteration switches to
+  // it when double precision stalls, as it does in metastable chains (the
+  // optimal policy is conditioned like the mixing time there; SPEC 2).
+  int extended_iterations = 0;
   int iterations = 0;
   MaxEntMethod method = MaxEntMethod::kPolicyIteration;
   double alpha = 0;

@@ -1,0 +1,268 @@
+#include "taskgeo/geometry/metric.h"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "taskgeo/core/error.h"
+
+namespace taskgeo::geometry {
+
+namespace {
+
+std::string Format(const Eigen::VectorXd& v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << "(";
+  for (Eigen::Index i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v[i];
+  s << ")";
+  return s.str();
+}
+
+}  // namespace
+
+bool Domain::Contains(const Eigen::VectorXd& x) const {
+  if (x.size() != lower.size() || !x.allFinite()) return false;
+  for (Eigen::Index k = 0; k < x.size(); ++k) {
+    if (open ? !(x[k] > lower[k] && x[k] < upper[k]) : !(x[k] >= lower[k] && x[k] <= upper[k])) return false;
+  }
+  return true;
+}
+
+std::string Domain::ToString() const {
+  std::ostringstream s;
+  s.precision(10);
+  for (Eigen::Index k = 0; k < lower.size(); ++k)
+    s << (k ? " x " : "") << (open ? "(" : "[") << lower[k] << ", " << upper[k] << (open ? ")" : "]");
+  return s.str();
+}
+
+Domain Domain::Unbounded(int dimension) {
+  const double inf = std::numeric_limits<double>::infinity();
+  return Domain{Eigen::VectorXd::Constant(dimension, -inf), Eigen::VectorXd::Constant(dimension, inf), false};
+}
+
+Metric::Metric(Domain domain) : domain_(std::move(domain)) {
+  Require(domain_.dimension() >= 1 && domain_.upper.size() == domain_.lower.size(),
+          "metric: the domain needs matching lower and upper bounds");
+  for (int k = 0; k < domain_.dimension(); ++k)
+    Require(domain_.lower[k] < domain_.upper[k], "metric: empty domain " + domain_.ToString());
+}
+
+void Metric::Evaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const {
+  Require(g != nullptr, "metric: Evaluate needs an output matrix");
+  Require(lambda.size() == dimension(), "metric " + name() + ": lambda has " + std::to_string(lambda.size()) +
+                                            " entries, the metric has dimension " + std::to_string(dimension()));
+  if (!domain_.Contains(lambda))
+    throw Error("metric " + name() + ": lambda = " + Format(lambda) + " lies outside the domain " + domain_.ToString());
+  evaluations_.fetch_add(1, std::memory_order_relaxed);
+  const int L = dimension();
+  g->resize(L, L);
+  if (dg) dg->assign(static_cast<size_t>(L), Eigen::MatrixXd::Zero(L, L));
+  DoEvaluate(lambda, g, dg);
+  bool finite = g->allFinite();
+  if (dg)
+    for (const auto& d : *dg) finite = finite && d.allFinite();
+  if (!finite) throw Error("metric " + name() + ": non-finite metric or derivative at lambda = " + Format(lambda));
+}
+
+Eigen::MatrixXd Metric::G(const Eigen::VectorXd& lambda) const {
+  Eigen::MatrixXd g;
+  Evaluate(lambda, &g);
+  return g;
+}
+
+Eigen::MatrixXd Regularized(const Eigen::MatrixXd& g, double eps) {
+  Eigen::MatrixXd out = g;
+  out.diagonal().array() += eps;
+  return out;
+}
+
+std::vector<Eigen::MatrixXd> Christoffel(const Eigen::MatrixXd& g, const std::vector<Eigen::MatrixXd>& dg) {
+  const int L = static_cast<int>(g.rows());
+  // LDLT keeps working for an ill-conditioned (but regularised) g.
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(g);
+  Require(ldlt.info() == Eigen::Success, "Christoffel symbols: g is not factorizable (regularise it)");
+  std::vector<Eigen::MatrixXd> gamma(static_cast<size_t>(L), Eigen::MatrixXd::Zero(L, L));
+  Eigen::VectorXd lowered(L);
+  for (int i = 0; i < L; ++i)
+    for (int j = i; j < L; ++j) {
+      // Gamma_lij, first kind.
+      for (int l = 0; l < L; ++l)
+        lowered[l] = 0.5 * (dg[static_cast<size_t>(i)](l, j) + dg[static_cast<size_t>(j)](l, i) -
+                            dg[static_cast<size_t>(l)](i, j));
+      const Eigen::VectorXd raised = ldlt.solve(lowered);
+      for (int k = 0; k < L; ++k) gamma[static_cast<size_t>(k)](i, j) = gamma[static_cast<size_t>(k)](j, i) = raised[k];
+    }
+  return gamma;
+}
+
+std::vector<Eigen::MatrixXd> ChristoffelSymbols(const Metric& metric, const Eigen::VectorXd& lambda,
+                                                double regularization) {
+  Eigen::MatrixXd g;
+  std::vector<Eigen::MatrixXd> dg;
+  metric.Evaluate(lambda, &g, &dg);
+  return Christoffel(Regularized(g, regularization), dg);
+}
+
+Eigen::VectorXd GeodesicAcceleration(const Eigen::MatrixXd& g, const std::vector<Eigen::MatrixXd>& dg,
+                                     const Eigen::VectorXd& v) {
+  const std::vector<Eigen::MatrixXd> gamma = Christoffel(g, dg);
+  Eigen::VectorXd a(v.size());
+  for (Eigen::Index k = 0; k < v.size(); ++k) a[k] = -v.dot(gamma[static_cast<size_t>(k)] * v);
+  return a;
+}
+
+double GaussianCurvature(const Metric& metric, const Eigen::VectorXd& lambda, double regularization, double step) {
+  Require(metric.dimension() == 2, "Gaussian curvature is defined for 2-D metrics; " + metric.name() + " has dimension " +
+                                       std::to_string(metric.dimension()));
+  Require(step > 0, "Gaussian curvature: step must be positive");
+  const auto gamma = ChristoffelSymbols(metric, lambda, regularization);
+  // dgamma[c][a](b, d) = d_c Gamma^a_bd
+  std::vector<std::vector<Eigen::MatrixXd>> dgamma(2);
+  for (int c = 0; c < 2; ++c) {
+    const double h = step * std::max(1.0, std::abs(lambda[c]));
+    Eigen::VectorXd plus = lambda, minus = lambda;
+    plus[c] += h;
+    minus[c] -= h;
+    const auto gp = ChristoffelSymbols(metric, plus, regularization);
+    const auto gm = ChristoffelSymbols(metric, minus, regularization);
+    for (int a = 0; a < 2; ++a) dgamma[static_cast<size_t>(c)].push_back((gp[static_cast<size_t>(a)] - gm[static_cast<size_t>(a)]) / (2 * h));
+  }
+  auto G = [&](int a, int b, int d) { return gamma[static_cast<size_t>(a)](b, d); };
+  auto dG = [&](int c, int a, int b, int d) { return dgamma[static_cast<size_t>(c)][static_cast<size_t>(a)](b, d); };
+  // R^a_{1 0 1} with indices (b, c, d) = (1, 0, 1): R_0101 = g_0a R^a_101.
+  Eigen::Vector2d R;
+  for (int a = 0; a < 2; ++a) {
+    double r = dG(0, a, 1, 1) - dG(1, a, 0, 1);
+    for (int e = 0; e < 2; ++e) r += G(a, 0, e) * G(e, 1, 1) - G(a, 1, e) * G(e, 0, 1);
+    R[a] = r;
+  }
+  const Eigen::MatrixXd g = Regularized(metric.G(lambda), regularization);
+  return g.row(0).dot(R) / g.determinant();
+}
+
+// ---- Callback ----------------------------------------------------------------
+
+CallbackMetric::CallbackMetric(std::string name, Domain domain, MetricFn g_fn, DerivativeFn dg_fn, double fd_step)
+    : Metric(std::move(domain)), name_(std::move(name)), g_fn_(std::move(g_fn)), dg_fn_(std::move(dg_fn)), fd_step_(fd_step) {
+  Require(static_cast<bool>(g_fn_), "callback metric " + name_ + ": g callback is empty");
+  Require(fd_step_ > 0, "callback metric " + name_ + ": fd_step must be positive");
+}
+
+void CallbackMetric::DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g,
+                                std::vector<Eigen::MatrixXd>* dg) const {
+  const int L = dimension();
+  *g = g_fn_(lambda);
+  Require(g->rows() == L && g->cols() == L, "callback metric " + name_ + ": g must be " + std::to_string(L) + " x " +
+                                                std::to_string(L));
+  if (!dg) return;
+  if (dg_fn_) {
+    *dg = dg_fn_(lambda);
+    Require(dg->size() == static_cast<size_t>(L), "callback metric " + name_ + ": dg must hold one matrix per coordinate");
+    return;
+  }
+  for (int k = 0; k < L; ++k) {
+    const double h = fd_step_ * std::max(1.0, std::abs(lambda[k]));
+    Eigen::VectorXd plus = lambda, minus = lambda;
+    plus[k] += h;
+    minus[k] -= h;
+    const bool up = domain().Contains(plus), down = domain().Contains(minus);
+    Require(up || down, "callback metric " + name_ + ": no finite-difference step fits in the domain");
+    if (up && down) {
+      (*dg)[static_cast<size_t>(k)] = (g_fn_(plus) - g_fn_(minus)) / (2 * h);
+    } else {
+      // One-sided, second order: (-3 g0 + 4 g1 - g2) / 2h.
+      const double s = up ? 1.0 : -1.0;
+      Eigen::VectorXd far = lambda;
+      far[k] += 2 * s * h;
+      Require(domain().Contains(far), "callback metric " + name_ + ": no finite-difference step fits in the domain");
+      (*dg)[static_cast<size_t>(k)] = s * (-3 * *g + 4 * g_fn_(up ? plus : minus) - g_fn_(far)) / (2 * h);
+    }
+  }
+}
+
+// ---- Closed forms ------------------------------------------------------------------
+
+namespace {
+
+const double kInf = std::numeric_limits<double>::infinity();
+
+class Poincare : public Metric {
+ public:
+  Poincare() : Metric(Domain{Eigen::Vector2d(-kInf, 0.0), Eigen::Vector2d(kInf, kInf), true}) {}
+  std::string name() const override { return "poincare"; }
+
+ protected:
+  void DoEvaluate(const Eigen::VectorXd& x, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const override {
+    const double y = x[1];
+    *g = Eigen::Matrix2d::Identity() / (y * y);
+    if (dg) (*dg)[1] = Eigen::Matrix2d::Identity() * (-2.0 / (y * y * y));
+  }
+};
+
+class Sphere : public Metric {
+ public:
+  Sphere() : Metric(Domain{Eigen::Vector2d(0.0, -kInf), Eigen::Vector2d(M_PI, kInf), true}) {}
+  std::string name() const override { return "sphere"; }
+
+ protected:
+  void DoEvaluate(const Eigen::VectorXd& x, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const override {
+    const double s = std::sin(x[0]), c = std::cos(x[0]);
+    *g = Eigen::Matrix2d::Zero();
+    (*g)(0, 0) = 1;
+    (*g)(1, 1) = s * s;
+    if (dg) (*dg)[0](1, 1) = 2 * s * c;
+  }
+};
+
+class Warped : public Metric {
+ public:
+  explicit Warped(double shear) : Metric(Domain::Unbounded(2)), c_(shear) {}
+  std::string name() const override { return "warped-flat"; }
+
+ protected:
+  void DoEvaluate(const Eigen::VectorXd& x, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const override {
+    // J = [[1, 0], [2 c x, 1]], g = J^T J.
+    const double b = 2 * c_ * x[0];
+    (*g) << 1 + b * b, b, b, 1;
+    if (dg) (*dg)[0] << 2 * b * 2 * c_, 2 * c_, 2 * c_, 0;
+  }
+
+ private:
+  double c_;
+};
+
+Eigen::Vector2d Warp(const Eigen::VectorXd& p, double c) { return {p[0], p[1] + c * p[0] * p[0]}; }
+
+}  // namespace
+
+std::shared_ptr<const Metric> PoincareHalfPlane() { return std::make_shared<Poincare>(); }
+
+double PoincareDistance(const Eigen::VectorXd& p, const Eigen::VectorXd& q) {
+  Require(p.size() == 2 && q.size() == 2 && p[1] > 0 && q[1] > 0, "Poincare distance: points need y > 0");
+  // arccosh(1 + u) = log1p(u + sqrt(u (u + 2))): accurate for small u.
+  const double u = (p - q).squaredNorm() / (2 * p[1] * q[1]);
+  return std::log1p(u + std::sqrt(u * (u + 2)));
+}
+
+std::shared_ptr<const Metric> UnitSphere() { return std::make_shared<Sphere>(); }
+
+double SphereDistance(const Eigen::VectorXd& p, const Eigen::VectorXd& q) {
+  Require(p.size() == 2 && q.size() == 2, "sphere distance: points are (theta, phi)");
+  const double a = std::sin(0.5 * (q[0] - p[0])), b = std::sin(0.5 * (q[1] - p[1]));
+  const double h = a * a + std::sin(p[0]) * std::sin(q[0]) * b * b;
+  return 2 * std::asin(std::sqrt(std::min(1.0, h)));
+}
+
+std::shared_ptr<const Metric> WarpedFlat(double shear) {
+  Require(std::isfinite(shear), "warped flat metric: shear must be finite");
+  return std::make_shared<Warped>(shear);
+}
+
+double WarpedFlatDistance(const Eigen::VectorXd& p, const Eigen::VectorXd& q, double shear) {
+  Require(p.size() == 2 && q.size() == 2, "warped flat distance: points are 2-D");
+  return (Warp(p, shear) - Warp(q, shear)).norm();
+}
+
+}  // namespace taskgeo::geometry

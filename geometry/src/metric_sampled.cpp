@@ -1,0 +1,227 @@
+#include "taskgeo/geometry/metric_sampled.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "taskgeo/core/error.h"
+
+namespace taskgeo::geometry {
+
+bool SampledMetricOptions::IsValid(std::string* why) const {
+  if (!(relative_floor >= 0 && relative_floor < 1) || !(absolute_floor > 0) || !std::isfinite(absolute_floor)) {
+    if (why) *why = "relative_floor must lie in [0, 1) and absolute_floor be positive and finite";
+    return false;
+  }
+  return true;
+}
+
+namespace {
+
+Domain GridDomain(const GridAxes& grid) {
+  Require(grid.dimension() == 2, "sampled metric: only 2-D grids are supported, got dimension " +
+                                     std::to_string(grid.dimension()));
+  Domain d{Eigen::VectorXd(2), Eigen::VectorXd(2), false};
+  for (int k = 0; k < 2; ++k) {
+    const auto& a = grid.axes[static_cast<size_t>(k)];
+    Require(a.size() >= 2, "sampled metric: every axis needs at least 2 nodes");
+    for (size_t i = 1; i < a.size(); ++i)
+      Require(a[i] > a[i - 1] && std::isfinite(a[i]), "sampled metric: axes must be finite and strictly increasing");
+    d.lower[k] = a.front();
+    d.upper[k] = a.back();
+  }
+  return d;
+}
+
+// Steffen (1990) slopes of y(x) at the nodes: the interpolating cubic is
+// monotone wherever the data are, and has no extremum between nodes.
+std::vector<double> SteffenSlopes(const std::vector<double>& x, const std::vector<double>& y) {
+  const size_t n = x.size();
+  std::vector<double> d(n);
+  if (n == 2) {
+    d[0] = d[1] = (y[1] - y[0]) / (x[1] - x[0]);
+    return d;
+  }
+  auto sign = [](double v) { return v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0); };
+  std::vector<double> h(n - 1), s(n - 1);
+  for (size_t i = 0; i + 1 < n; ++i) {
+    h[i] = x[i + 1] - x[i];
+    s[i] = (y[i + 1] - y[i]) / h[i];
+  }
+  for (size_t i = 1; i + 1 < n; ++i) {
+    const double p = (s[i - 1] * h[i] + s[i] * h[i - 1]) / (h[i - 1] + h[i]);
+    d[i] = (sign(s[i - 1]) + sign(s[i])) * std::min({std::abs(s[i - 1]), std::abs(s[i]), 0.5 * std::abs(p)});
+  }
+  auto end = [&](double s0, double s1, double h0, double h1) {
+    const double p = s0 * (1 + h0 / (h0 + h1)) - s1 * h0 / (h0 + h1);
+    if (p * s0 <= 0) return 0.0;
+    if (std::abs(p) > 2 * std::abs(s0)) return 2 * s0;
+    return p;
+  };
+  d[0] = end(s[0], s[1], h[0], h[1]);
+  d[n - 1] = end(s[n - 2], s[n - 3], h[n - 2], h[n - 3]);
+  return d;
+}
+
+bool IsUniform(const std::vector<double>& a) {
+  const double h = (a.back() - a.front()) / double(a.size() - 1);
+  for (size_t i = 0; i < a.size(); ++i)
+    if (std::abs(a[i] - (a.front() + h * double(i))) > 1e-12 * std::max(1.0, std::abs(a[i]))) return false;
+  return true;
+}
+
+// The cell index i with a[i] <= x <= a[i+1].
+size_t Cell(const std::vector<double>& a, bool uniform, double x) {
+  const size_t last = a.size() - 2;
+  size_t i;
+  if (uniform) {
+    const double t = (x - a.front()) / (a.back() - a.front()) * double(a.size() - 1);
+    i = t <= 0 ? 0 : std::min(last, static_cast<size_t>(t));
+    // Rounding may put x just outside the computed cell.
+    if (x < a[i] && i > 0) --i;
+    if (x > a[i + 1] && i < last) ++i;
+  } else {
+    i = static_cast<size_t>(std::upper_bound(a.begin(), a.end(), x) - a.begin());
+    i = i == 0 ? 0 : std::min(last, i - 1);
+  }
+  return i;
+}
+
+}  // namespace
+
+SampledMetric::SampledMetric(GridAxes grid, const std::vector<Eigen::MatrixXd>& node_metrics,
+                             SampledMetricOptions options, std::string name)
+    : Metric(GridDomain(grid)), grid_(std::move(grid)), name_(std::move(name)) {
+  std::string why;
+  Require(options.IsValid(&why), "sampled metric options: " + why);
+  const auto& ax = grid_.axes[0];
+  const auto& ay = grid_.axes[1];
+  const size_t nx = ax.size(), ny = ay.size();
+  Require(node_metrics.size() == nx * ny, "sampled metric: " + std::to_string(node_metrics.size()) +
+                                              " node metrics for a grid of " + std::to_string(nx * ny) + " points");
+  uniform_[0] = IsUniform(ax);
+  uniform_[1] = IsUniform(ay);
+  nodes_.resize(nx * ny);
+  for (size_t i = 0; i < nodes_.size(); ++i) {
+    const Eigen::MatrixXd& m = node_metrics[i];
+    Require(m.rows() == 2 && m.cols() == 2 && m.allFinite(),
+            "sampled metric: the metric at node " + std::to_string(i) + " is not a finite 2 x 2 matrix");
+    const Eigen::Matrix2d g = 0.5 * (m + m.transpose());
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(g);
+    Eigen::Vector2d values = eig.eigenvalues();
+    const double floor = std::max(options.relative_floor * std::max(0.0, values.maxCoeff()), options.absolute_floor);
+    if (values.minCoeff() < floor) ++floored_nodes_;
+    values = values.cwiseMax(floor);
+    const Eigen::Matrix2d S = eig.eigenvectors() * values.array().log().matrix().asDiagonal() * eig.eigenvectors().transpose();
+    nodes_[i].s[0] = S(0, 0);
+    nodes_[i].s[1] = S(0, 1);
+    nodes_[i].s[2] = S(1, 1);
+  }
+  auto at = [&](size_t i, size_t j) -> Node& { return nodes_[i * ny + j]; };
+  std::vector<double> line;
+  for (int c = 0; c < 3; ++c) {
+    for (size_t j = 0; j < ny; ++j) {
+      line.resize(nx);
+      for (size_t i = 0; i < nx; ++i) line[i] = at(i, j).s[c];
+      const auto d = SteffenSlopes(ax, line);
+      for (size_t i = 0; i < nx; ++i) at(i, j).sx[c] = d[i];
+    }
+    for (size_t i = 0; i < nx; ++i) {
+      line.resize(ny);
+      for (size_t j = 0; j < ny; ++j) line[j] = at(i, j).s[c];
+      const auto dy = SteffenSlopes(ay, line);
+      for (size_t j = 0; j < ny; ++j) line[j] = at(i, j).sx[c];
+      const auto dxy = SteffenSlopes(ay, line);
+      for (size_t j = 0; j < ny; ++j) {
+        at(i, j).sy[c] = dy[j];
+        at(i, j).sxy[c] = dxy[j];
+      }
+    }
+  }
+}
+
+std::shared_ptr<SampledMetric> SampledMetric::FromField(const MetricField& field, SampledMetricOptions options,
+                                                        std::string name) {
+  std::vector<Eigen::MatrixXd> metrics(static_cast<size_t>(field.num_points()));
+  for (int64_t i = 0; i < field.num_points(); ++i) metrics[static_cast<size_t>(i)] = field.Metric(i);
+  return std::make_shared<SampledMetric>(field.grid, metrics, options, std::move(name));
+}
+
+std::shared_ptr<SampledMetric> SampledMetric::Load(const std::string& npy_path, SampledMetricOptions options) {
+  return FromField(LoadMetricField(npy_path), options, npy_path);
+}
+
+void SampledMetric::DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g,
+                               std::vector<Eigen::MatrixXd>* dg) const {
+  const auto& ax = grid_.axes[0];
+  const auto& ay = grid_.axes[1];
+  const size_t ny = ay.size();
+  const size_t i = Cell(ax, uniform_[0], lambda[0]), j = Cell(ay, uniform_[1], lambda[1]);
+  const double hx = ax[i + 1] - ax[i], hy = ay[j + 1] - ay[j];
+  const double u = (lambda[0] - ax[i]) / hx, v = (lambda[1] - ay[j]) / hy;
+  // Hermite basis: H (values), K (slopes), and their derivatives.
+  const double Hu[2] = {1 - u * u * (3 - 2 * u), u * u * (3 - 2 * u)};
+  const double Ku[2] = {u * (1 - u) * (1 - u), u * u * (u - 1)};
+  const double dHu[2] = {6 * u * (u - 1), 6 * u * (1 - u)};
+  const double dKu[2] = {(1 - u) * (1 - 3 * u), u * (3 * u - 2)};
+  const double Hv[2] = {1 - v * v * (3 - 2 * v), v * v * (3 - 2 * v)};
+  const double Kv[2] = {v * (1 - v) * (1 - v), v * v * (v - 1)};
+  const double dHv[2] = {6 * v * (v - 1), 6 * v * (1 - v)};
+  const double dKv[2] = {(1 - v) * (1 - 3 * v), v * (3 * v - 2)};
+  double S[3] = {0, 0, 0}, Sx[3] = {0, 0, 0}, Sy[3] = {0, 0, 0};
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b) {
+      const Node& n = nodes_[(i + static_cast<size_t>(a)) * ny + j + static_cast<size_t>(b)];
+      for (int c = 0; c < 3; ++c) {
+        const double f = n.s[c], fx = hx * n.sx[c], fy = hy * n.sy[c], fxy = hx * hy * n.sxy[c];
+        S[c] += f * Hu[a] * Hv[b] + fx * Ku[a] * Hv[b] + fy * Hu[a] * Kv[b] + fxy * Ku[a] * Kv[b];
+        Sx[c] += (f * dHu[a] * Hv[b] + fx * dKu[a] * Hv[b] + fy * dHu[a] * Kv[b] + fxy * dKu[a] * Kv[b]) / hx;
+        Sy[c] += (f * Hu[a] * dHv[b] + fx * Ku[a] * dHv[b] + fy * Hu[a] * dKv[b] + fxy * Ku[a] * dKv[b]) / hy;
+      }
+    }
+  // S = a I + B, B = [[p, q], [q, -p]], r = |B|: exp S = e^a (cosh r I + sinhc(r) B).
+  const double a = 0.5 * (S[0] + S[2]), p = 0.5 * (S[0] - S[2]), q = S[1];
+  const double r = std::hypot(p, q);
+  const double ea = std::exp(a);
+  // Eigen form e^{a+r} v v^T + e^{a-r} w w^T: each entry a sum of terms of
+  // one sign, so the small eigenvalue survives even when r is large.
+  double cc, ss, cs;  // cos^2, sin^2, cos sin of the half angle of (p, q)
+  if (r == 0) {
+    cc = ss = 0.5;
+    cs = 0;
+  } else if (p >= 0) {
+    cc = 0.5 * (1 + p / r);
+    ss = q * q / (2 * r * (r + p));
+    cs = q / (2 * r);
+  } else {
+    ss = 0.5 * (1 - p / r);
+    cc = q * q / (2 * r * (r - p));
+    cs = q / (2 * r);
+  }
+  const double big = ea * std::exp(r), small = ea * std::exp(-r);
+  (*g)(0, 0) = big * cc + small * ss;
+  (*g)(1, 1) = big * ss + small * cc;
+  (*g)(0, 1) = (*g)(1, 0) = (big - small) * cs;
+  if (!dg) return;
+  const double sinhc = r < 1e-4 ? 1 + r * r / 6 : std::sinh(r) / r;
+  // (cosh r - sinhc r) / r^2, -> 1/3 at r = 0.
+  const double f2 = r < 1e-3 ? 1.0 / 3 + r * r / 30 : (std::cosh(r) - sinhc) / (r * r);
+  const Eigen::Matrix2d G = *g;
+  for (int k = 0; k < 2; ++k) {
+    const double* dS = k == 0 ? Sx : Sy;
+    const double da = 0.5 * (dS[0] + dS[2]), dp = 0.5 * (dS[0] - dS[2]), dq = dS[1];
+    const double rdr = p * dp + q * dq;  // r dr
+    Eigen::Matrix2d B, dB;
+    B << p, q, q, -p;
+    dB << dp, dq, dq, -dp;
+    (*dg)[static_cast<size_t>(k)] =
+        da * G + ea * (sinhc * rdr * Eigen::Matrix2d::Identity() + f2 * rdr * B + sinhc * dB);
+  }
+}
+
+std::vector<Eigen::MatrixXd> SampleNodes(const Metric& metric, const GridAxes& grid) {
+  std::vector<Eigen::MatrixXd> out(static_cast<size_t>(grid.num_points()));
+  for (int64_t i = 0; i < grid.num_points(); ++i) out[static_cast<size_t>(i)] = metric.G(grid.Point(i));
+  return out;
+}
+
+}  // namespace taskgeo::geometry
