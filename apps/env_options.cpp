@@ -32,8 +32,7 @@ mdp::MaxEntOptions EnvOptions::MaxEnt() const {
   o.alpha = alpha;
   o.tolerance = tolerance;
   o.method = mdp::MaxEntMethodFromString(solver);
-  std::string why;
-  Require(o.IsValid(&why), "--alpha/--tolerance: " + why);
+  RequireValid(o, "--alpha/--tolerance");
   return o;
 }
 

@@ -37,8 +37,7 @@ struct FrictionCliOptions {
     o.replicas = replicas;
     o.seed = seed;
     o.lags.window = geometry::LagWindowFromString(window);
-    std::string why;
-    Require(o.IsValid(&why), "friction options: " + why);
+    RequireValid(o, "friction options");
     return o;
   }
 };

@@ -221,8 +221,7 @@ FrictionTensor Sampled(const Mdp& mdp, const MaxEntSolution& sol, const Eigen::M
 
 FrictionTensor IntegratedCorrelation(const Mdp& mdp, const MaxEntSolution& solution,
                                      const Eigen::MatrixXd& pair_features, const FrictionOptions& options) {
-  std::string why;
-  Require(options.IsValid(&why), "friction options: " + why);
+  RequireValid(options, "friction options");
   Require(pair_features.rows() == mdp.num_pairs() && pair_features.cols() >= 1 && pair_features.allFinite(),
           "friction: features must be a finite (S*A) x m matrix");
   Require(solution.policy.rows() == mdp.num_states() && solution.chain,

@@ -207,8 +207,7 @@ void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& o, int64_t chun
 
 MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const MetricFieldOptions& o,
                               MetricFieldSummary* summary) {
-  std::string why;
-  Require(o.IsValid(&why), "metric field options: " + why);
+  RequireValid(o, "metric field options");
   Require(grid.dimension() == mdp.num_features(), "metric field: the grid has " + std::to_string(grid.dimension()) +
                                                       " axes but the MDP has " + std::to_string(mdp.num_features()) +
                                                       " features");

@@ -278,8 +278,7 @@ MaxEntSolution Perron(const Mdp& mdp, const Eigen::VectorXd& r, const MaxEntOpti
 }  // namespace
 
 MaxEntSolution SolveMaxEntForReward(const Mdp& mdp, const Eigen::VectorXd& reward, const MaxEntOptions& options) {
-  std::string why;
-  Require(options.IsValid(&why), "MaxEnt options: " + why);
+  RequireValid(options, "MaxEnt options");
   Require(reward.size() == mdp.num_pairs() && reward.allFinite(),
           "MaxEnt: reward must have S*A finite entries");
   Require(options.initial_bias.size() == 0 || options.initial_bias.size() == mdp.num_states(),

@@ -44,7 +44,9 @@ TEST_P(ReferenceTable, GainAndExactFriction) {
     ExpectRelative(z.zeta(0, 1), r.z12, 1e-8, "zeta_12");
     ExpectRelative(z.zeta(1, 1), r.z22, 1e-8, "zeta_22");
     const double scale = z.zeta.cwiseAbs().maxCoeff();
-    if (r.z12 == 0) EXPECT_LT(std::abs(z.zeta(0, 1)), 1e-15 * std::max(1.0, scale));
+    if (r.z12 == 0) {
+      EXPECT_LT(std::abs(z.zeta(0, 1)), 1e-15 * std::max(1.0, scale));
+    }
     EXPECT_LT(z.accuracy, 1e-9);
   }
 }

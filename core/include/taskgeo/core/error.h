@@ -16,4 +16,13 @@ class Error : public std::runtime_error {
 // Throws Error(message) when condition is false.
 void Require(bool condition, const std::string& message);
 
+// Throws Error("<what>: <why>") unless options.IsValid(&why). (A single
+// Require(options.IsValid(&why), what + why) would read `why` before
+// IsValid has filled it: argument evaluation order is unspecified.)
+template <class Options>
+void RequireValid(const Options& options, const std::string& what) {
+  std::string why;
+  if (!options.IsValid(&why)) throw Error(what + ": " + why);
+}
+
 }  // namespace taskgeo

@@ -1,0 +1,196 @@
+// The friction tensor against closed forms and independent identities.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "taskgeo/core/error.h"
+#include "taskgeo/geometry/friction.h"
+#include "taskgeo/geometry/metric_field.h"
+#include "taskgeo/mdp/builders.h"
+
+namespace {
+
+using namespace taskgeo;
+using geometry::FrictionMethod;
+
+TEST(Friction, BanditIsBetaTimesCovariance) {
+  Eigen::MatrixXd arms(3, 2);
+  arms << 1, 0, 0, 1, 0.5, 0.5;
+  const mdp::Mdp bandit = mdp::Bandit(arms);
+  mdp::MaxEntOptions o;
+  o.alpha = 0.25;
+  const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(bandit, Eigen::Vector2d(0.2, -0.1), o);
+  const Eigen::VectorXd p = sol.policy.row(0).transpose();
+  const Eigen::RowVectorXd mean = p.transpose() * arms;
+  const Eigen::MatrixXd centred = arms.rowwise() - mean;
+  const Eigen::MatrixXd cov = centred.transpose() * p.asDiagonal() * centred;
+  const geometry::FrictionTensor z = geometry::ComputeFriction(bandit, sol);
+  EXPECT_LT((z.zeta - 4.0 * cov).cwiseAbs().maxCoeff(), 1e-14);
+}
+
+TEST(Friction, TwoStateChainGeometricAutocorrelation) {
+  const mdp::Mdp chain = mdp::TwoStateChain(0.8);
+  mdp::MaxEntOptions o;
+  o.alpha = 0.5;
+  const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(chain, Eigen::VectorXd::Constant(1, 0.3), o);
+  // C(t) = Var (1 - q0 - q1)^t, summed from t = 0: Var / (q0 + q1).
+  const double q0 = sol.policy(0, 1), q1 = sol.policy(1, 1);
+  const double var = sol.stationary[0] * sol.stationary[1];
+  const geometry::FrictionTensor z = geometry::ComputeFriction(chain, sol);
+  EXPECT_NEAR(z.zeta(0, 0), 2.0 * var / (q0 + q1), 1e-13);
+  geometry::FrictionOptions fo;
+  fo.method = FrictionMethod::kTruncated;
+  fo.power_iteration_stationary = false;
+  fo.horizon = 3;
+  const double rho = 1 - q0 - q1;
+  EXPECT_NEAR(geometry::ComputeFriction(chain, sol, fo).zeta(0, 0),
+              2.0 * var * (1 + rho + rho * rho + rho * rho * rho), 1e-13);
+}
+
+TEST(Friction, TruncatedConvergesToExact) {
+  mdp::RandomMdpOptions ro;
+  ro.num_states = 8;
+  ro.seed = 11;
+  const mdp::Mdp m = mdp::RandomErgodicMdp(ro);
+  const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, Eigen::Vector2d(0.4, 0.1), {});
+  const Eigen::MatrixXd exact = geometry::ComputeFriction(m, sol).zeta;
+  geometry::FrictionOptions fo;
+  fo.method = FrictionMethod::kTruncated;
+  double previous = INFINITY;
+  for (int T : {1, 4, 16, 64}) {
+    fo.horizon = T;
+    const double err = (geometry::ComputeFriction(m, sol, fo).zeta - exact).cwiseAbs().maxCoeff();
+    EXPECT_LT(err, previous);
+    previous = err;
+  }
+  EXPECT_LT(previous, 1e-10 * exact.cwiseAbs().maxCoeff());
+}
+
+TEST(Friction, TruncationSaturatesOnTheRidge) {
+  // SPEC 2: at (0.3, 0.3) the T = 2000 sum saturates near T * Var (~2.2e3)
+  // while the exact friction is 2.6e9.
+  const mdp::Mdp m = mdp::GridWorld();
+  const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, Eigen::Vector2d(0.3, 0.3), {});
+  geometry::FrictionOptions fo;
+  fo.method = FrictionMethod::kTruncated;
+  const geometry::FrictionTensor z = geometry::ComputeFriction(m, sol, fo);
+  EXPECT_GT(z.zeta(0, 0), 1.5e3);
+  EXPECT_LT(z.zeta(0, 0), 3e3);
+}
+
+TEST(Friction, SampledEstimatorWithinErrorBarsOfExact) {
+  mdp::RandomMdpOptions ro;
+  ro.num_states = 6;
+  ro.num_actions = 3;
+  ro.seed = 5;
+  const mdp::Mdp m = mdp::RandomErgodicMdp(ro);
+  mdp::MaxEntOptions o;
+  o.alpha = 0.5;
+  const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, Eigen::Vector2d(0.5, -0.3), o);
+  const Eigen::MatrixXd exact = geometry::ComputeFriction(m, sol).zeta;
+  geometry::FrictionOptions fo;
+  fo.method = FrictionMethod::kSampled;
+  fo.trajectory_length = 40000;
+  fo.replicas = 10;
+  const geometry::FrictionTensor z = geometry::ComputeFriction(m, sol, fo);
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) {
+      EXPECT_GT(z.standard_error(i, j), 0);
+      EXPECT_LT(std::abs(z.zeta(i, j) - exact(i, j)), 4.5 * z.standard_error(i, j))
+          << i << j << ": " << z.zeta(i, j) << " vs " << exact(i, j) << " +/- " << z.standard_error(i, j);
+    }
+  // The full-lag sum is far noisier than the windowed one.
+  fo.lags.window = geometry::LagWindow::kFull;
+  EXPECT_GT(geometry::ComputeFriction(m, sol, fo).standard_error.maxCoeff(), 2 * z.standard_error.maxCoeff());
+}
+
+TEST(Friction, MetricSymmetricPositiveSemiDefinite) {
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    mdp::RandomMdpOptions ro;
+    ro.num_features = 3;
+    ro.seed = seed;
+    const mdp::Mdp m = mdp::RandomErgodicMdp(ro);
+    const geometry::FrictionTensor z = geometry::ComputeFriction(m, mdp::SolveMaxEnt(m, Eigen::Vector3d(0.2, 0.1, -0.4), {}));
+    EXPECT_EQ((z.metric - z.metric.transpose()).cwiseAbs().maxCoeff(), 0.0);
+    EXPECT_GE(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(z.metric).eigenvalues().minCoeff(), -1e-12);
+  }
+}
+
+TEST(Friction, FluctuationDissipationOnTheDeterministicGridWorld) {
+  // SPEC 2: Hess theta* = zeta + zeta^T - beta C(0) (deterministic dynamics).
+  const mdp::Mdp m = mdp::GridWorld();
+  const double h = 1e-4;
+  for (const Eigen::Vector2d& lambda : {Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(0.0, 0.8),
+                                       Eigen::Vector2d(0.5, -0.5), Eigen::Vector2d(-0.3, 0.2)}) {
+    const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, lambda, {});
+    const geometry::FrictionTensor z = geometry::ComputeFriction(m, sol);
+    const Eigen::MatrixXd predicted = z.zeta + z.zeta.transpose() - z.beta * z.covariance;
+    Eigen::Matrix2d hessian;
+    for (int j = 0; j < 2; ++j) {
+      Eigen::Vector2d up = lambda, down = lambda;
+      up[j] += h;
+      down[j] -= h;
+      hessian.col(j) = (mdp::SolveMaxEnt(m, up, {}).feature_mean - mdp::SolveMaxEnt(m, down, {}).feature_mean) / (2 * h);
+    }
+    EXPECT_LT((hessian - predicted).cwiseAbs().maxCoeff(), 1e-6 * std::max(1.0, predicted.cwiseAbs().maxCoeff()))
+        << "lambda " << lambda.transpose() << "\nFD\n" << hessian << "\nGreen-Kubo\n" << predicted;
+  }
+}
+
+TEST(Friction, FiniteAndPositiveSemiDefiniteDeepInTheMetastableRegion) {
+  const mdp::Mdp m = mdp::GridWorld();
+  const geometry::FrictionTensor z = geometry::ComputeFriction(m, mdp::SolveMaxEnt(m, Eigen::Vector2d(0.9, 0.9), {}));
+  ASSERT_TRUE(z.zeta.allFinite());
+  EXPECT_GT(z.zeta(0, 0), 1e20);  // the exact friction on the ridge is astronomically large
+  EXPECT_NEAR(z.zeta(0, 0) / z.zeta(1, 1), 1.0, 1e-6);  // mirror symmetry
+  const Eigen::Vector2d eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(z.metric).eigenvalues();
+  EXPECT_GE(eig.minCoeff(), -1e-9 * eig.maxCoeff());
+  EXPECT_LT(z.accuracy, 1e-9);
+}
+
+TEST(MetricField, ThreadsChunksAndResumeGiveTheSameField) {
+  const mdp::Mdp m = mdp::GridWorld({5, 0.0});
+  const geometry::GridAxes grid = geometry::GridAxes::Uniform(2, -1.0, 1.0, 9);
+  geometry::MetricFieldOptions o;
+  o.threads = 1;
+  o.progress = false;
+  const geometry::MetricField one = geometry::SampleMetricField(m, grid, o);
+  o.threads = 2;
+  o.chunk_size = 7;
+  const std::string dir = (std::filesystem::temp_directory_path() / "taskgeo_field_resume").string();
+  std::filesystem::remove_all(dir);
+  o.checkpoint_dir = dir;
+  geometry::MetricFieldSummary s;
+  const geometry::MetricField two = geometry::SampleMetricField(m, grid, o, &s);
+  EXPECT_EQ(s.chunks, 12);
+  EXPECT_EQ(s.chunks_resumed, 0);
+  // Warm starts differ between chunkings; the answers agree to the solver tolerance.
+  EXPECT_LT((one.zeta - two.zeta).cwiseAbs().maxCoeff(), 1e-9 * one.zeta.cwiseAbs().maxCoeff());
+  EXPECT_LT((one.gain - two.gain).cwiseAbs().maxCoeff(), 1e-12);
+  std::filesystem::remove(dir + "/chunk-00000003.npy");
+  const geometry::MetricField resumed = geometry::SampleMetricField(m, grid, o, &s);
+  EXPECT_EQ(s.chunks_resumed, 11);
+  EXPECT_EQ((resumed.zeta - two.zeta).cwiseAbs().maxCoeff(), 0.0);
+  // A checkpoint of another job is refused.
+  o.maxent.alpha = 0.3;
+  EXPECT_THROW(geometry::SampleMetricField(m, grid, o), Error);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(MetricField, SaveLoadRoundTrip) {
+  const mdp::Mdp m = mdp::GridWorld({4, 0.0});
+  geometry::MetricFieldOptions o;
+  o.progress = false;
+  const geometry::MetricField f = geometry::SampleMetricField(m, geometry::GridAxes::Uniform(2, -0.5, 0.5, 5), o);
+  const std::string path = (std::filesystem::temp_directory_path() / "taskgeo_field_io.npy").string();
+  geometry::SaveMetricField(path, f);
+  const geometry::MetricField g = geometry::LoadMetricField(path);
+  EXPECT_EQ(g.grid.axes, f.grid.axes);
+  EXPECT_EQ((g.zeta - f.zeta).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((g.feature_mean - f.feature_mean).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(g.alpha, f.alpha);
+  EXPECT_THROW(geometry::LoadMetricField(path + ".missing.npy"), Error);
+}
+
+}  // namespace
