@@ -1,0 +1,163 @@
+#include "taskgeo/curricula/agent.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "taskgeo/core/error.h"
+#include "taskgeo/core/parse.h"
+
+namespace taskgeo::curricula {
+
+using mdp::MaxEntSolution;
+using mdp::Mdp;
+
+std::vector<Stage> LambdaStages(const Mdp& mdp, const std::vector<Eigen::VectorXd>& lambdas, double alpha) {
+  std::vector<Stage> stages;
+  stages.reserve(lambdas.size());
+  for (const Eigen::VectorXd& l : lambdas) stages.push_back({mdp.Reward(l), alpha});
+  return stages;
+}
+
+std::vector<Stage> TemperatureStages(const Eigen::VectorXd& reward, const std::vector<double>& alphas) {
+  std::vector<Stage> stages;
+  stages.reserve(alphas.size());
+  for (double a : alphas) stages.push_back({reward, a});
+  return stages;
+}
+
+std::string ToString(AgentKind kind) {
+  switch (kind) {
+    case AgentKind::kLag: return "lag";
+    case AgentKind::kValueIteration: return "vi";
+    case AgentKind::kQAveraging: return "q";
+  }
+  return "unknown";
+}
+
+bool AgentModel::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (kind == AgentKind::kValueIteration && sweeps < 1)
+    return fail("vi: the number of sweeps M must be >= 1, got " + std::to_string(sweeps));
+  if (kind == AgentKind::kQAveraging && !(rate > 0 && rate <= 1))
+    return fail("q: the rate eta must lie in (0, 1], got " + std::to_string(rate));
+  return true;
+}
+
+std::string ToString(const AgentModel& model) {
+  std::ostringstream s;
+  s << ToString(model.kind);
+  if (model.kind == AgentKind::kValueIteration) s << ":" << model.sweeps;
+  if (model.kind == AgentKind::kQAveraging) s << ":" << model.rate;
+  return s.str();
+}
+
+AgentModel AgentModelFromString(const std::string& text) {
+  AgentModel m;
+  const size_t colon = text.find(':');
+  const std::string head = text.substr(0, colon), arg = colon == std::string::npos ? "" : text.substr(colon + 1);
+  if (head == "lag" && colon == std::string::npos) {
+    m.kind = AgentKind::kLag;
+  } else if (head == "vi" && !arg.empty()) {
+    m.kind = AgentKind::kValueIteration;
+    const double M = ParseFinite(arg, "--agent vi:M");
+    Require(M == std::floor(M) && M >= 1 && M <= 1e9, "--agent vi:M needs a whole M >= 1, got '" + arg + "'");
+    m.sweeps = static_cast<int>(M);
+  } else if (head == "q" && !arg.empty()) {
+    m.kind = AgentKind::kQAveraging;
+    m.rate = ParseFinite(arg, "--agent q:ETA");
+  } else {
+    throw Error("unknown agent model '" + text + "' (expected lag, vi:M or q:ETA)");
+  }
+  std::string why;
+  Require(m.IsValid(&why), "agent model '" + text + "': " + why);
+  return m;
+}
+
+bool AgentOptions::IsValid(std::string* why) const {
+  if (!model.IsValid(why)) return false;
+  mdp::MaxEntOptions s = solver;
+  s.alpha = 1.0;  // each stage supplies its own
+  return s.IsValid(why);
+}
+
+std::string AgentRun::BriefReport() const {
+  std::ostringstream s;
+  s.precision(10);
+  s << "agent " << ToString(model) << ": " << stages.size() << " stages, cumulative regret " << cumulative_regret
+    << ", worst stage residual " << max_residual << ", " << wall_seconds << " s";
+  return s.str();
+}
+
+AgentTracker::AgentTracker(const Mdp& mdp, const AgentOptions& options) : mdp_(mdp), options_(options) {
+  std::string why;
+  Require(options.IsValid(&why), "agent options: " + why);
+  run_.model = options.model;
+}
+
+const StageOutcome& AgentTracker::Advance(const Stage& st) {
+  const auto start = std::chrono::steady_clock::now();
+  const size_t k = run_.stages.size();
+  Require(st.reward.size() == mdp_.num_pairs() && st.reward.allFinite(),
+          "agent: stage " + std::to_string(k) + " needs a finite reward with S*A = " + std::to_string(mdp_.num_pairs()) +
+              " entries");
+  Require(std::isfinite(st.alpha) && st.alpha > 0,
+          "agent: stage " + std::to_string(k) + " has temperature " + std::to_string(st.alpha) + ", not > 0");
+  mdp::MaxEntOptions so = options_.solver;
+  so.alpha = st.alpha;
+  if (k > 0) so.initial_bias = previous_.bias;
+  MaxEntSolution opt = mdp::SolveMaxEntForReward(mdp_, st.reward, so);
+  run_.max_residual = std::max(run_.max_residual, opt.residual);
+  const Eigen::VectorXd q_opt = st.reward + mdp::ExpectNext(mdp_, opt.bias);
+  Eigen::MatrixXd pi;
+  if (k == 0) {
+    pi = opt.policy;
+    h_ = opt.bias;
+    q_ = q_opt;
+  } else {
+    switch (options_.model.kind) {
+      case AgentKind::kLag: pi = previous_.policy; break;
+      case AgentKind::kValueIteration:
+        // The sweep commutes with constant shifts; removing the mean keeps
+        // h bounded while it grows by about theta per sweep.
+        for (int m = 0; m < options_.model.sweeps; ++m) {
+          h_ = mdp::SoftMaxValue(mdp_, st.reward + mdp::ExpectNext(mdp_, h_), st.alpha);
+          h_.array() -= h_.mean();
+        }
+        pi = mdp::SoftmaxPolicy(mdp_, st.reward + mdp::ExpectNext(mdp_, h_), st.alpha);
+        break;
+      case AgentKind::kQAveraging:
+        q_ = (1.0 - options_.model.rate) * q_ + options_.model.rate * q_opt;
+        pi = mdp::SoftmaxPolicy(mdp_, q_, st.alpha);
+        break;
+    }
+  }
+  const mdp::PolicyEvaluation ev = mdp::EvaluatePolicy(mdp_, st.reward, pi, st.alpha, options_.solver.extended_precision);
+  StageOutcome out;
+  out.alpha = st.alpha;
+  out.optimal_gain = opt.gain;
+  out.agent_gain = ev.gain;
+  out.regret = opt.gain - ev.gain;
+  out.reward_rate = ev.reward_rate;
+  out.entropy_rate = ev.entropy_rate;
+  if (options_.keep_policies) out.policy = pi;
+  run_.cumulative_regret += out.regret;
+  run_.stages.push_back(std::move(out));
+  if (options_.keep_solutions) run_.optimal.push_back(opt);
+  previous_ = std::move(opt);
+  elapsed_ += std::chrono::steady_clock::now() - start;
+  run_.wall_seconds = std::chrono::duration<double>(elapsed_).count();
+  return run_.stages.back();
+}
+
+AgentRun RunAgent(const Mdp& mdp, const std::vector<Stage>& stages, const AgentOptions& options) {
+  Require(!stages.empty(), "agent: no stages");
+  AgentTracker tracker(mdp, options);
+  for (const Stage& st : stages) tracker.Advance(st);
+  return tracker.run();
+}
+
+}  // namespace taskgeo::curricula
