@@ -1,0 +1,245 @@
+#include "taskgeo/geometry/path.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "taskgeo/core/error.h"
+
+namespace taskgeo::geometry {
+
+std::string ToString(PathInterpolation interpolation) {
+  switch (interpolation) {
+    case PathInterpolation::kLinear: return "linear";
+    case PathInterpolation::kCubic: return "cubic";
+  }
+  return "unknown";
+}
+
+PathInterpolation PathInterpolationFromString(const std::string& name) {
+  if (name == "linear") return PathInterpolation::kLinear;
+  if (name == "cubic") return PathInterpolation::kCubic;
+  throw Error("unknown path interpolation '" + name + "' (expected linear or cubic)");
+}
+
+bool Path::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (points.rows() < 2 || points.cols() < 1) return fail("a path needs at least 2 points");
+  if (times.size() != points.rows()) return fail("a path needs one time per point");
+  if (!points.allFinite() || !times.allFinite()) return fail("a path has non-finite points or times");
+  if (times[0] != 0.0 || times[times.size() - 1] != 1.0) return fail("path times must run from 0 to 1");
+  for (Eigen::Index k = 1; k < times.size(); ++k)
+    if (!(times[k] > times[k - 1])) return fail("path times must be strictly increasing");
+  return true;
+}
+
+namespace {
+
+void Check(const Path& path) {
+  std::string why;
+  Require(path.IsValid(&why), "path: " + why);
+}
+
+// Node tangents of the cubic form: 3-point, second-order differences on
+// the non-uniform times (one-sided at the ends).
+Eigen::MatrixXd Tangents(const Path& p) {
+  const int n = p.size();
+  Eigen::MatrixXd d(n, p.dimension());
+  if (n == 2) {
+    d.row(0) = d.row(1) = (p.points.row(1) - p.points.row(0)) / (p.times[1] - p.times[0]);
+    return d;
+  }
+  auto three = [&](int a, int b, int c, int at) {
+    // Derivative at t_at of the parabola through samples a, b, c.
+    const double ta = p.times[a], tb = p.times[b], tc = p.times[c], t = p.times[at];
+    const double wa = (2 * t - tb - tc) / ((ta - tb) * (ta - tc));
+    const double wb = (2 * t - ta - tc) / ((tb - ta) * (tb - tc));
+    const double wc = (2 * t - ta - tb) / ((tc - ta) * (tc - tb));
+    return Eigen::RowVectorXd(wa * p.points.row(a) + wb * p.points.row(b) + wc * p.points.row(c));
+  };
+  d.row(0) = three(0, 1, 2, 0);
+  for (int k = 1; k + 1 < n; ++k) d.row(k) = three(k - 1, k, k + 1, k);
+  d.row(n - 1) = three(n - 3, n - 2, n - 1, n - 1);
+  return d;
+}
+
+// Position and velocity on segment k at local u in [0, 1].
+struct Segments {
+  const Path& path;
+  Eigen::MatrixXd tangents;
+  explicit Segments(const Path& p) : path(p) {
+    if (p.interpolation == PathInterpolation::kCubic) tangents = Tangents(p);
+  }
+  void At(int k, double u, Eigen::VectorXd* x, Eigen::VectorXd* v) const {
+    const double h = path.times[k + 1] - path.times[k];
+    const Eigen::VectorXd a = path.points.row(k).transpose(), b = path.points.row(k + 1).transpose();
+    if (path.interpolation == PathInterpolation::kLinear) {
+      if (x) *x = a + u * (b - a);
+      if (v) *v = (b - a) / h;
+      return;
+    }
+    const Eigen::VectorXd da = tangents.row(k).transpose() * h, db = tangents.row(k + 1).transpose() * h;
+    if (x)
+      *x = (1 - u * u * (3 - 2 * u)) * a + u * (1 - u) * (1 - u) * da + u * u * (3 - 2 * u) * b + u * u * (u - 1) * db;
+    if (v) *v = (6 * u * (u - 1) * a + (1 - u) * (1 - 3 * u) * da + 6 * u * (1 - u) * b + u * (3 * u - 2) * db) / h;
+  }
+};
+
+int SegmentOf(const Path& p, double t) {
+  const auto it = std::upper_bound(p.times.data(), p.times.data() + p.times.size(), t);
+  const int k = static_cast<int>(it - p.times.data()) - 1;
+  return std::clamp(k, 0, p.size() - 2);
+}
+
+// 4-point Gauss-Legendre on [0, 1].
+constexpr double kNodes[4] = {0.0694318442029737, 0.3300094782075719, 0.6699905217924281, 0.9305681557970263};
+constexpr double kWeights[4] = {0.1739274225687269, 0.3260725774312731, 0.3260725774312731, 0.1739274225687269};
+
+// int over segment k of speed (power 1: length) or speed^2 (energy), in t.
+double SegmentIntegral(const Metric& metric, const Segments& seg, int k, double regularization, bool squared) {
+  const double h = seg.path.times[k + 1] - seg.path.times[k];
+  double sum = 0;
+  Eigen::VectorXd x, v;
+  for (int q = 0; q < 4; ++q) {
+    seg.At(k, kNodes[q], &x, &v);
+    const double e = std::max(0.0, v.dot(Regularized(metric.G(x), regularization) * v));
+    sum += kWeights[q] * (squared ? e : std::sqrt(e));
+  }
+  return sum * h;
+}
+
+}  // namespace
+
+Path StraightPath(const Eigen::VectorXd& from, const Eigen::VectorXd& to, int n, PathInterpolation interpolation) {
+  Require(n >= 2, "straight path: needs at least 2 points");
+  Require(from.size() == to.size() && from.size() >= 1, "straight path: endpoints must have the same dimension");
+  Path p;
+  p.interpolation = interpolation;
+  p.points.resize(n, from.size());
+  p.times.resize(n);
+  for (int k = 0; k < n; ++k) {
+    const double t = double(k) / (n - 1);
+    p.times[k] = t;
+    p.points.row(k) = ((1 - t) * from + t * to).transpose();
+  }
+  return p;
+}
+
+Eigen::VectorXd PathPoint(const Path& path, double t) {
+  Check(path);
+  const Segments seg(path);
+  const int k = SegmentOf(path, t);
+  Eigen::VectorXd x;
+  seg.At(k, (t - path.times[k]) / (path.times[k + 1] - path.times[k]), &x, nullptr);
+  return x;
+}
+
+Eigen::VectorXd PathVelocity(const Path& path, double t) {
+  Check(path);
+  const Segments seg(path);
+  const int k = SegmentOf(path, t);
+  Eigen::VectorXd v;
+  seg.At(k, (t - path.times[k]) / (path.times[k + 1] - path.times[k]), nullptr, &v);
+  return v;
+}
+
+Eigen::VectorXd CumulativeLength(const Metric& metric, const Path& path, double regularization) {
+  Check(path);
+  Require(path.dimension() == metric.dimension(), "path: dimension " + std::to_string(path.dimension()) +
+                                                      " does not match the metric's " +
+                                                      std::to_string(metric.dimension()));
+  const Segments seg(path);
+  Eigen::VectorXd s(path.size());
+  s[0] = 0;
+  for (int k = 0; k + 1 < path.size(); ++k) s[k + 1] = s[k] + SegmentIntegral(metric, seg, k, regularization, false);
+  return s;
+}
+
+double Length(const Metric& metric, const Path& path, double regularization) {
+  const Eigen::VectorXd s = CumulativeLength(metric, path, regularization);
+  return s[s.size() - 1];
+}
+
+double Energy(const Metric& metric, const Path& path, double regularization) {
+  Check(path);
+  Require(path.dimension() == metric.dimension(), "path: dimension does not match the metric");
+  const Segments seg(path);
+  double e = 0;
+  for (int k = 0; k + 1 < path.size(); ++k) e += SegmentIntegral(metric, seg, k, regularization, true);
+  return e;
+}
+
+double ExcessWork(const Metric& metric, const Path& path, double duration, double regularization) {
+  Require(duration > 0 && std::isfinite(duration), "excess work: the duration tau must be positive");
+  return Energy(metric, path, regularization) / duration;
+}
+
+Path ReparameterizeConstantSpeed(const Metric& metric, const Path& path, int points, double regularization) {
+  const Eigen::VectorXd s = CumulativeLength(metric, path, regularization);
+  const double L = s[s.size() - 1];
+  Require(L > 0, "constant-speed reparameterisation: the path has zero metric length");
+  if (points == 0) {
+    Path out = path;
+    out.times = s / L;
+    out.times[0] = 0;
+    out.times[out.times.size() - 1] = 1;
+    for (Eigen::Index k = 1; k < out.times.size(); ++k)
+      Require(out.times[k] > out.times[k - 1], "constant-speed reparameterisation: a segment has zero metric length");
+    return out;
+  }
+  Require(points >= 2, "constant-speed reparameterisation: needs at least 2 points");
+  const Segments seg(path);
+  Path out;
+  out.interpolation = path.interpolation;
+  out.points.resize(points, path.dimension());
+  out.times.resize(points);
+  Eigen::VectorXd x;
+  for (int j = 0; j < points; ++j) {
+    const double target = L * j / (points - 1);
+    out.times[j] = double(j) / (points - 1);
+    int k = static_cast<int>(std::upper_bound(s.data(), s.data() + s.size(), target) - s.data()) - 1;
+    k = std::clamp(k, 0, path.size() - 2);
+    // Length within segment k up to u, by the same quadrature rescaled to [0, u].
+    auto partial = [&](double u) {
+      const double h = path.times[k + 1] - path.times[k];
+      double sum = 0;
+      Eigen::VectorXd y, v;
+      for (int q = 0; q < 4; ++q) {
+        seg.At(k, u * kNodes[q], &y, &v);
+        sum += kWeights[q] * std::sqrt(std::max(0.0, v.dot(Regularized(metric.G(y), regularization) * v)));
+      }
+      return sum * h * u;
+    };
+    double lo = 0, hi = 1;
+    const double need = target - s[k];
+    while (hi - lo > 1e-12) {
+      const double mid = 0.5 * (lo + hi);
+      (partial(mid) < need ? lo : hi) = mid;
+    }
+    seg.At(k, 0.5 * (lo + hi), &x, nullptr);
+    out.points.row(j) = x.transpose();
+  }
+  out.points.row(0) = path.points.row(0);
+  out.points.row(points - 1) = path.points.row(path.size() - 1);
+  return out;
+}
+
+std::string PathToCsv(const Metric& metric, const Path& path, double regularization) {
+  const Eigen::VectorXd s = CumulativeLength(metric, path, regularization);
+  std::ostringstream out;
+  out.precision(17);
+  out << "t";
+  for (int k = 0; k < path.dimension(); ++k) out << ",lambda_" << k + 1;
+  out << ",s\n";
+  for (int i = 0; i < path.size(); ++i) {
+    out << path.times[i];
+    for (int k = 0; k < path.dimension(); ++k) out << "," << path.points(i, k);
+    out << "," << s[i] << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace taskgeo::geometry

@@ -1,0 +1,111 @@
+// The Metric interface on the closed-form manifolds: Christoffel symbols,
+// curvature and derivatives against their closed forms.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "taskgeo/core/error.h"
+#include "taskgeo/geometry/metric.h"
+
+namespace {
+
+using namespace taskgeo;
+using geometry::Metric;
+
+// Central differences of g against the metric's own dg.
+void ExpectDerivativesMatchDifferences(const Metric& m, const Eigen::VectorXd& x, double tol) {
+  Eigen::MatrixXd g;
+  std::vector<Eigen::MatrixXd> dg;
+  m.Evaluate(x, &g, &dg);
+  for (int k = 0; k < m.dimension(); ++k) {
+    const double h = 1e-5 * std::max(1.0, std::abs(x[k]));
+    Eigen::VectorXd p = x, q = x;
+    p[k] += h;
+    q[k] -= h;
+    const Eigen::MatrixXd fd = (m.G(p) - m.G(q)) / (2 * h);
+    EXPECT_LE((fd - dg[static_cast<size_t>(k)]).cwiseAbs().maxCoeff(), tol * std::max(1.0, fd.cwiseAbs().maxCoeff()))
+        << m.name() << " d/dlambda_" << k;
+  }
+}
+
+TEST(PoincareMetric, ChristoffelSymbolsAndCurvatureMatchClosedForms) {
+  const auto m = geometry::PoincareHalfPlane();
+  for (const Eigen::Vector2d& x : {Eigen::Vector2d(0.3, 0.5), Eigen::Vector2d(-2.0, 3.0)}) {
+    const double y = x[1];
+    const auto G = geometry::ChristoffelSymbols(*m, x);
+    // Gamma^x_xy = -1/y, Gamma^y_xx = 1/y, Gamma^y_yy = -1/y, the rest 0.
+    EXPECT_NEAR(G[0](0, 1), -1 / y, 1e-14);
+    EXPECT_NEAR(G[0](0, 0), 0, 1e-14);
+    EXPECT_NEAR(G[0](1, 1), 0, 1e-14);
+    EXPECT_NEAR(G[1](0, 0), 1 / y, 1e-14);
+    EXPECT_NEAR(G[1](1, 1), -1 / y, 1e-14);
+    EXPECT_NEAR(G[1](0, 1), 0, 1e-14);
+    EXPECT_NEAR(geometry::GaussianCurvature(*m, x), -1.0, 1e-7);
+    ExpectDerivativesMatchDifferences(*m, x, 1e-8);
+  }
+}
+
+TEST(SphereMetric, ChristoffelSymbolsAndCurvatureMatchClosedForms) {
+  const auto m = geometry::UnitSphere();
+  const Eigen::Vector2d x(1.1, 0.4);
+  const auto G = geometry::ChristoffelSymbols(*m, x);
+  // Gamma^theta_phiphi = -sin cos, Gamma^phi_thetaphi = cot.
+  EXPECT_NEAR(G[0](1, 1), -std::sin(1.1) * std::cos(1.1), 1e-14);
+  EXPECT_NEAR(G[1](0, 1), std::cos(1.1) / std::sin(1.1), 1e-14);
+  EXPECT_NEAR(G[0](0, 0), 0, 1e-14);
+  EXPECT_NEAR(G[1](1, 1), 0, 1e-14);
+  EXPECT_NEAR(geometry::GaussianCurvature(*m, x), 1.0, 1e-7);
+  ExpectDerivativesMatchDifferences(*m, x, 1e-8);
+}
+
+TEST(WarpedFlatMetric, IsFlatAndItsDistanceIsEuclideanInTheWarpedCoordinates) {
+  const auto m = geometry::WarpedFlat(0.5);
+  for (const Eigen::Vector2d& x : {Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(1.3, -0.7)}) {
+    EXPECT_NEAR(geometry::GaussianCurvature(*m, x), 0.0, 1e-7);
+    ExpectDerivativesMatchDifferences(*m, x, 1e-8);
+  }
+  EXPECT_NEAR(geometry::WarpedFlatDistance(Eigen::Vector2d(-1, 0), Eigen::Vector2d(1, 0), 0.5), 2.0, 1e-15);
+  EXPECT_NEAR(geometry::WarpedFlatDistance(Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 0), 0.5), std::sqrt(1.25), 1e-15);
+}
+
+TEST(ClosedFormDistances, MatchKnownValues) {
+  // Vertical geodesic: log(y2 / y1).
+  EXPECT_NEAR(geometry::PoincareDistance(Eigen::Vector2d(0, 1), Eigen::Vector2d(0, std::exp(2.0))), 2.0, 1e-14);
+  // Equator quarter turn and pole-to-equator arc.
+  EXPECT_NEAR(geometry::SphereDistance(Eigen::Vector2d(M_PI / 2, 0), Eigen::Vector2d(M_PI / 2, M_PI / 2)), M_PI / 2, 1e-15);
+  EXPECT_NEAR(geometry::SphereDistance(Eigen::Vector2d(0.2, 0.3), Eigen::Vector2d(1.2, 0.3)), 1.0, 1e-15);
+}
+
+TEST(CallbackMetric, FiniteDifferenceDerivativesMatchAnExactCallback) {
+  auto g = [](const Eigen::VectorXd& x) {
+    Eigen::MatrixXd m(2, 2);
+    m << 1 + x[0] * x[0], std::sin(x[1]), std::sin(x[1]), 2 + std::exp(x[0]);
+    return m;
+  };
+  auto dg = [](const Eigen::VectorXd& x) {
+    std::vector<Eigen::MatrixXd> d(2, Eigen::MatrixXd::Zero(2, 2));
+    d[0] << 2 * x[0], 0, 0, std::exp(x[0]);
+    d[1] << 0, std::cos(x[1]), std::cos(x[1]), 0;
+    return d;
+  };
+  const geometry::CallbackMetric exact("exact", geometry::Domain::Unbounded(2), g, dg);
+  const geometry::CallbackMetric approx("fd", geometry::Domain::Unbounded(2), g);
+  const Eigen::Vector2d x(0.3, -0.8);
+  Eigen::MatrixXd a, b;
+  std::vector<Eigen::MatrixXd> da, db;
+  exact.Evaluate(x, &a, &da);
+  approx.Evaluate(x, &b, &db);
+  for (size_t k = 0; k < 2; ++k) EXPECT_LE((da[k] - db[k]).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_EQ(exact.evaluations(), 1);
+}
+
+TEST(MetricInterface, RejectsPointsOutsideTheDomainAndNonFiniteMetrics) {
+  const auto m = geometry::PoincareHalfPlane();
+  EXPECT_THROW(m->G(Eigen::Vector2d(0.0, -1.0)), Error);
+  EXPECT_THROW(m->G(Eigen::Vector3d(0.0, 1.0, 2.0)), Error);
+  const geometry::CallbackMetric bad("bad", geometry::Domain::Unbounded(2),
+                                     [](const Eigen::VectorXd&) { return Eigen::MatrixXd::Constant(2, 2, NAN); });
+  EXPECT_THROW(bad.G(Eigen::Vector2d(0, 0)), Error);
+}
+
+}  // namespace

@@ -1,0 +1,101 @@
+// SampledMetric: log-Euclidean bicubic interpolation of node metrics.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "taskgeo/core/error.h"
+#include "taskgeo/geometry/metric_sampled.h"
+
+namespace {
+
+using namespace taskgeo;
+
+geometry::SampledMetric SampledPoincare(int n) {
+  const geometry::GridAxes grid{{[&] {
+                                   std::vector<double> a(static_cast<size_t>(n));
+                                   for (int i = 0; i < n; ++i) a[static_cast<size_t>(i)] = -1.5 + 3.0 * i / (n - 1);
+                                   return a;
+                                 }(),
+                                 [&] {
+                                   std::vector<double> a(static_cast<size_t>(n));
+                                   for (int i = 0; i < n; ++i) a[static_cast<size_t>(i)] = 0.2 + 2.0 * i / (n - 1);
+                                   return a;
+                                 }()}};
+  return geometry::SampledMetric(grid, geometry::SampleNodes(*geometry::PoincareHalfPlane(), grid));
+}
+
+double MaxRelativeError(const geometry::SampledMetric& s) {
+  const auto exact = geometry::PoincareHalfPlane();
+  double worst = 0;
+  for (double x : {-1.23, 0.017, 0.91})
+    for (double y : {0.261, 0.55, 1.3, 2.07}) {
+      const Eigen::Vector2d p(x, y);
+      const Eigen::MatrixXd g = exact->G(p);
+      worst = std::max(worst, (s.G(p) - g).cwiseAbs().maxCoeff() / g.cwiseAbs().maxCoeff());
+    }
+  return worst;
+}
+
+TEST(SampledMetric, InterpolatesASmoothMetricAtThirdOrder) {
+  const double coarse = MaxRelativeError(SampledPoincare(21));
+  const double fine = MaxRelativeError(SampledPoincare(41));
+  std::printf("log-Euclidean interpolation of the half-plane: max relative error %.3g (21 nodes), %.3g (41 nodes)\n", coarse, fine);
+  EXPECT_LT(fine, 1e-3);
+  EXPECT_GT(coarse / fine, 6.0);  // h^3: 8
+}
+
+TEST(SampledMetric, ReproducesNodesAndItsDerivativesMatchDifferences) {
+  const geometry::SampledMetric s = SampledPoincare(21);
+  const auto exact = geometry::PoincareHalfPlane();
+  const Eigen::Vector2d node(-1.5 + 3.0 * 7 / 20, 0.2 + 2.0 * 5 / 20);
+  EXPECT_LE((s.G(node) - exact->G(node)).cwiseAbs().maxCoeff(), 1e-12 * exact->G(node).cwiseAbs().maxCoeff());
+  for (const Eigen::Vector2d& x : {Eigen::Vector2d(0.123, 0.77), Eigen::Vector2d(-1.0, 1.9)}) {
+    Eigen::MatrixXd g;
+    std::vector<Eigen::MatrixXd> dg;
+    s.Evaluate(x, &g, &dg);
+    for (int k = 0; k < 2; ++k) {
+      const double h = 1e-6;
+      Eigen::Vector2d p = x, q = x;
+      p[k] += h;
+      q[k] -= h;
+      const Eigen::MatrixXd fd = (s.G(p) - s.G(q)) / (2 * h);
+      EXPECT_LE((fd - dg[static_cast<size_t>(k)]).cwiseAbs().maxCoeff(), 1e-7 * g.cwiseAbs().maxCoeff());
+    }
+  }
+  EXPECT_THROW(s.G(Eigen::Vector2d(0.0, 0.1)), Error);
+}
+
+TEST(SampledMetric, StaysPositiveDefiniteAcrossTwentyOrdersOfMagnitude) {
+  // Random rotations with eigenvalues from 1e-40 to 1e9 (a rank-one node
+  // included): what the grid world's field looks like near its ridge.
+  const int n = 9;
+  std::vector<double> axis(n);
+  for (int i = 0; i < n; ++i) axis[static_cast<size_t>(i)] = double(i);
+  const geometry::GridAxes grid{{axis, axis}};
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> angle(0, M_PI), exponent(-40, 9);
+  std::vector<Eigen::MatrixXd> nodes;
+  for (int i = 0; i < n * n; ++i) {
+    const double a = angle(rng);
+    Eigen::Matrix2d R;
+    R << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
+    const Eigen::Vector2d values(std::pow(10.0, exponent(rng)), i == 40 ? 0.0 : std::pow(10.0, exponent(rng)));
+    nodes.push_back(R * values.asDiagonal() * R.transpose());
+  }
+  const geometry::SampledMetric s(grid, nodes);
+  EXPECT_GE(s.floored_nodes(), 1);
+  std::uniform_real_distribution<double> u(0, n - 1);
+  for (int k = 0; k < 2000; ++k) {
+    const Eigen::Vector2d x(u(rng), u(rng));
+    const Eigen::Matrix2d g = s.G(x);
+    const Eigen::Vector2d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(g).eigenvalues();
+    // Positive definite up to the rounding of its largest eigenvalue.
+    EXPECT_GT(ev[0], -1e-15 * ev[1]) << x.transpose();
+    EXPECT_GT(g(0, 0), 0);
+    EXPECT_GT(g(1, 1), 0);
+  }
+}
+
+}  // namespace
