@@ -1,0 +1,135 @@
+// ASAC training throughput on Humanoid (issue 3's speed target): env steps
+// per second with one gradient step (batch 256, 256-256 MLPs) per env step,
+// and where the time goes: simulation (env.Step), acting (the policy's
+// sample), replay (store + sample a batch), the update, the scheduler (MEW,
+// FFT over the last 5000 rewards). Run on 1 and 2 threads; prints the BLAS
+// that sgemm_ resolved to. Each figure is the median over blocks.
+//
+//   bench_asac_throughput [--blocks 5] [--steps 100] [--threads 1,2] [--mode mew]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "taskgeo/asac/agent.h"
+#include "taskgeo/asac/env.h"
+#include "taskgeo/asac/replay.h"
+#include "taskgeo/core/parse.h"
+#include "taskgeo/rl/temperature.h"
+
+namespace {
+
+using namespace taskgeo;
+using namespace taskgeo::asac;
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int blocks = 5, steps = 100;
+  std::string threads_text = "1,2", mode = "mew";
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string key = argv[i];
+    if (key == "--blocks") blocks = static_cast<int>(ParseFinite(argv[i + 1], "--blocks"));
+    else if (key == "--steps") steps = static_cast<int>(ParseFinite(argv[i + 1], "--steps"));
+    else if (key == "--threads") threads_text = argv[i + 1];
+    else if (key == "--mode") mode = argv[i + 1];
+    else {
+      std::fprintf(stderr, "bench_asac_throughput: unknown option '%s'\n", key.c_str());
+      return 2;
+    }
+  }
+  Env env(EnvOptions{});
+  std::printf("%s\nBLAS: %s\n", env.Describe().c_str(), DescribeBlas().c_str());
+  std::printf("update: batch 256, 256-256 MLPs, one gradient step per env step; scheduler %s\n", mode.c_str());
+  const int obs_dim = env.obs_dim(), act_dim = env.act_dim();
+  std::vector<float> obs(static_cast<size_t>(obs_dim)), next(obs.size()), action(static_cast<size_t>(act_dim));
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+
+  // A buffer of 10k random transitions, as after ASAC's warm-up.
+  ReplayBuffer replay(1000000, obs_dim, act_dim);
+  std::vector<double> rewards;
+  env.Seed(1);
+  env.Reset(obs.data());
+  for (int i = 0; i < 10000; ++i) {
+    for (float& a : action) a = uniform(rng);
+    const StepResult r = env.Step(action.data(), next.data());
+    rewards.push_back(r.reward);
+    replay.Add(obs.data(), action.data(), static_cast<float>(r.reward), next.data(), false);
+    if (r.terminated || r.truncated) env.Reset(next.data());
+    obs.swap(next);
+  }
+
+  for (double t : ParseVector(threads_text, "--threads")) {
+    AgentOptions ao;
+    ao.threads = static_cast<int>(t);
+    Agent agent(obs_dim, act_dim, ao, 1);
+    rl::TemperatureOptions to;
+    to.mode = mode;
+    to.target_entropy = -act_dim;
+    auto scheduler = rl::MakeTemperatureScheduler(to);
+    ReplayBatch batch;
+    std::vector<double> rate, sim, act, rep, upd, sch;
+    for (int b = -1; b < blocks; ++b) {  // block -1 warms caches and allocators
+      double t_sim = 0, t_act = 0, t_rep = 0, t_upd = 0, t_sch = 0;
+      const auto start = Clock::now();
+      for (int s = 0; s < steps; ++s) {
+        auto t0 = Clock::now();
+        agent.Act(obs.data(), false, action.data());
+        auto t1 = Clock::now();
+        const StepResult r = env.Step(action.data(), next.data());
+        if (r.terminated || r.truncated) env.Reset(next.data());
+        auto t2 = Clock::now();
+        rewards.push_back(r.reward);
+        replay.Add(obs.data(), action.data(), static_cast<float>(r.reward), next.data(), false);
+        obs.swap(next);
+        replay.Sample(256, rng, &batch);
+        auto t3 = Clock::now();
+        const UpdateReport u = agent.Update(batch, scheduler->alpha());
+        auto t4 = Clock::now();
+        rl::SchedulerInput in;
+        const int64_t n = std::min<int64_t>(static_cast<int64_t>(rewards.size()), 5000);
+        in.rewards = rewards.data() + rewards.size() - static_cast<size_t>(n);
+        in.num_rewards = n;
+        in.mean_log_pi = u.mean_log_pi;
+        in.step = agent.updates();
+        scheduler->Update(in);
+        auto t5 = Clock::now();
+        t_act += Seconds(t0, t1);
+        t_sim += Seconds(t1, t2);
+        t_rep += Seconds(t2, t3);
+        t_upd += Seconds(t3, t4);
+        t_sch += Seconds(t4, t5);
+      }
+      const double total = Seconds(start, Clock::now());
+      if (b < 0) continue;
+      rate.push_back(steps / total);
+      sim.push_back(1e3 * t_sim / steps);
+      act.push_back(1e3 * t_act / steps);
+      rep.push_back(1e3 * t_rep / steps);
+      upd.push_back(1e3 * t_upd / steps);
+      sch.push_back(1e3 * t_sch / steps);
+    }
+    const double per_step = 1e3 / Median(rate);
+    const double outside = Median(sim) + Median(act) + Median(rep) + Median(sch);
+    std::printf(
+        "threads %d: %.1f env steps/s (median of %d blocks of %d); per step %.2f ms = simulation %.3f + acting %.3f "
+        "+ replay %.3f + update %.2f + scheduler %.3f ms; outside the update %.1f%%\n",
+        static_cast<int>(t), Median(rate), blocks, steps, per_step, Median(sim), Median(act), Median(rep),
+        Median(upd), Median(sch), 100.0 * outside / per_step);
+  }
+  std::printf("targets (issue 3): >= 60 env steps/s end to end; outside the update < 10%% of the step\n");
+  return 0;
+}

@@ -1,0 +1,96 @@
+#pragma once
+// A small MuJoCo environment layer: any MJCF file, a task (observation and
+// reward builders, termination, episode limit, reset noise), frame skip and
+// a seeded RNG of its own. MuJoCo stays behind the implementation so that
+// callers (the trainer, tests, the CLI) compile without its headers.
+//
+// Tasks:
+//   humanoid  Humanoid-v5 of Gymnasium (SPEC 5) on MuJoCo's own humanoid.xml
+//             or any humanoid MJCF given as the model file.
+//   pendulum  the project's swing-up (models/pendulum.xml), Gym's costs.
+//   cartpole  the project's balance task (models/cartpole.xml).
+//   file      any MJCF: a generic locomotion task (see env.cpp).
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace taskgeo::asac {
+
+enum class TaskKind { kHumanoid, kPendulum, kCartPole, kFile };
+std::string ToString(TaskKind kind);
+TaskKind TaskKindFromString(const std::string& text);  // throws Error naming the text
+
+struct EnvOptions {
+  TaskKind task = TaskKind::kHumanoid;
+  // MJCF file. Empty: the task's own model (humanoid: the libmujoco-samples
+  // file below; pendulum/cartpole: the models built into the library).
+  // Required for kFile.
+  std::string model_path;
+  // Physics steps per control step. 0: the task's default; the humanoid's
+  // is the one that makes the control step 0.015 s (Gymnasium's 5 x 0.003 s),
+  // i.e. 3 on MuJoCo's humanoid.xml with its 0.005 s timestep.
+  int frame_skip = 0;
+  // Half-width of the uniform noise added to qpos0 and qvel = 0 at reset.
+  // Negative: the task's default (humanoid 0.01 as Gymnasium; cartpole 0.05;
+  // file 0.01; pendulum 1, where the angle's half-width is pi times it, so
+  // by default every start angle is equally likely, as in Gym).
+  double reset_noise = -1;
+  // Control steps before an episode is truncated. 0: the task's default
+  // (humanoid and file 1000, pendulum 200, cartpole 1000).
+  int64_t max_episode_steps = 0;
+
+  bool IsValid(std::string* why) const;
+};
+
+inline constexpr const char* kHumanoidModelPath = "/usr/share/mujoco/model/humanoid/humanoid.xml";
+
+struct StepResult {
+  double reward = 0;
+  bool terminated = false;  // left the healthy region (a "fall")
+  bool truncated = false;   // reached max_episode_steps without falling
+};
+
+class Env {
+ public:
+  explicit Env(const EnvOptions& options);  // throws Error on a bad option or model
+  ~Env();
+  Env(const Env&) = delete;
+  Env& operator=(const Env&) = delete;
+
+  const EnvOptions& options() const;
+  std::string Describe() const;  // model, task, sizes, frame skip, control step
+  int obs_dim() const;
+  int act_dim() const;
+  int frame_skip() const;
+  double control_dt() const;
+  int64_t max_episode_steps() const;
+  int64_t episode_step() const;
+
+  void Seed(uint64_t seed);
+  // Starts an episode from qpos0 and zero velocity plus reset noise; writes
+  // obs_dim floats.
+  void Reset(float* obs);
+  // action: act_dim values in [-1, 1] (clipped), mapped affinely onto the
+  // actuators' ctrlrange. Writes the observation after the step.
+  StepResult Step(const float* action, float* obs);
+
+  // The named reward terms of the last step, in term_names() order, such that
+  // their sum is the reward (humanoid: forward, healthy, -ctrl_cost, -contact_cost).
+  const std::vector<std::string>& term_names() const;
+  const std::vector<double>& last_terms() const;
+  // Height of the root body (qpos[2]) for free-floating models, else 0.
+  double root_height() const;
+
+  // Everything a resumed run needs to continue bit for bit: physics state
+  // (including the solver's warm start), the episode counter and the RNG.
+  std::string SaveState() const;
+  void LoadState(const std::string& bytes);
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace taskgeo::asac

@@ -1,0 +1,158 @@
+#include "taskgeo/asac/sweep.h"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "taskgeo/core/error.h"
+#include "taskgeo/core/files.h"
+
+extern char** environ;
+
+namespace taskgeo::asac {
+namespace {
+
+std::string Compact(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+bool SweepConfig::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (out.empty()) return fail("sweep 'out' is empty");
+  if (processes < 1) return fail("sweep 'processes' " + std::to_string(processes) + " is below 1");
+  if (methods.empty()) return fail("sweep 'methods' is empty");
+  if (seeds.empty()) return fail("sweep 'seeds' is empty");
+  if (eta.empty() || recency.empty()) return fail("sweep 'eta' and 'recency' need at least one value each");
+  for (const std::string& a : args)
+    for (const char* reserved : {"--seed", "--run-dir", "--temperature", "--eta", "--recency", "--resume"})
+      if (a == reserved) return fail("sweep 'args' may not contain " + a + " (the sweep sets it)");
+  return true;
+}
+
+SweepConfig SweepConfig::FromJson(const std::string& text) {
+  SweepConfig c;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(text);
+    for (const auto& [key, value] : j.items())
+      if (key != "out" && key != "processes" && key != "args" && key != "methods" && key != "seeds" && key != "eta" &&
+          key != "recency")
+        throw Error("sweep config has an unknown field '" + key + "'");
+    c.out = j.at("out").get<std::string>();
+    if (j.contains("processes")) c.processes = j.at("processes").get<int>();
+    if (j.contains("args")) c.args = j.at("args").get<std::vector<std::string>>();
+    c.methods = j.at("methods").get<std::vector<std::string>>();
+    c.seeds = j.at("seeds").get<std::vector<int64_t>>();
+    if (j.contains("eta")) c.eta = j.at("eta").get<std::vector<double>>();
+    if (j.contains("recency")) c.recency = j.at("recency").get<std::vector<int64_t>>();
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(std::string("sweep config: ") + e.what());
+  }
+  std::string why;
+  if (!c.IsValid(&why)) throw Error(why);
+  return c;
+}
+
+std::vector<SweepRun> SweepConfig::Expand() const {
+  std::vector<SweepRun> runs;
+  for (const std::string& method : methods) {
+    const bool mew = method.rfind("mew", 0) == 0;
+    const std::vector<double> etas = mew ? eta : std::vector<double>{0};
+    const std::vector<int64_t> recencies = mew ? recency : std::vector<int64_t>{0};
+    for (double e : etas)
+      for (int64_t n : recencies)
+        for (int64_t seed : seeds) {
+          SweepRun r;
+          std::string label = method;
+          for (char& ch : label)
+            if (ch == ':') ch = '_';
+          if (mew) label += "_eta" + Compact(e) + "_N" + std::to_string(n);
+          r.name = label + "_seed" + std::to_string(seed);
+          r.dir = out + "/" + r.name;
+          r.args = args;
+          r.args.insert(r.args.end(), {"--temperature", method, "--seed", std::to_string(seed), "--run-dir", r.dir});
+          if (mew) r.args.insert(r.args.end(), {"--eta", Compact(e), "--recency", std::to_string(n)});
+          runs.push_back(std::move(r));
+        }
+  }
+  return runs;
+}
+
+std::string SweepSummary::Brief() const {
+  std::ostringstream o;
+  o << "sweep of " << runs << " runs: " << skipped << " already finished, " << resumed << " resumed, " << started
+    << " started, " << failed << " failed";
+  for (const std::string& f : failures) o << "; " << f;
+  return o.str();
+}
+
+SweepSummary RunSweep(const SweepConfig& config, const std::string& executable) {
+  std::string why;
+  if (!config.IsValid(&why)) throw Error(why);
+  SweepSummary summary;
+  const std::vector<SweepRun> runs = config.Expand();
+  summary.runs = static_cast<int64_t>(runs.size());
+  MakeDirectories(config.out);
+  std::map<pid_t, std::string> running;
+  auto wait_one = [&]() {
+    int status = 0;
+    const pid_t pid = ::waitpid(-1, &status, 0);
+    if (pid < 0) throw Error("sweep: waitpid failed");
+    const auto it = running.find(pid);
+    if (it == running.end()) return;
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      ++summary.failed;
+      summary.failures.push_back(it->second + ": " +
+                                 (WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status))
+                                                    : "signal " + std::to_string(WTERMSIG(status))));
+    }
+    running.erase(it);
+  };
+  for (const SweepRun& run : runs) {
+    if (FileExists(run.dir + "/summary.json")) {
+      ++summary.skipped;
+      continue;
+    }
+    std::vector<std::string> argv{executable, "train"};
+    if (FileExists(run.dir + "/run.json")) {
+      argv.insert(argv.end(), {"--resume", run.dir});
+      ++summary.resumed;
+    } else {
+      argv.insert(argv.end(), run.args.begin(), run.args.end());
+      ++summary.started;
+    }
+    while (static_cast<int>(running.size()) >= config.processes) wait_one();
+    MakeDirectories(run.dir);
+    posix_spawn_file_actions_t files;
+    posix_spawn_file_actions_init(&files);
+    const std::string out = run.dir + "/train.out";
+    posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, out.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    posix_spawn_file_actions_adddup2(&files, STDOUT_FILENO, STDERR_FILENO);
+    std::vector<char*> cargv;
+    for (std::string& a : argv) cargv.push_back(a.data());
+    cargv.push_back(nullptr);
+    pid_t pid = 0;
+    const int rc = ::posix_spawn(&pid, executable.c_str(), &files, nullptr, cargv.data(), environ);
+    posix_spawn_file_actions_destroy(&files);
+    if (rc != 0) throw Error("sweep: cannot start '" + executable + "' for run " + run.name);
+    running[pid] = run.name;
+    std::fprintf(stderr, "sweep: %s %s (%zu running)\n", argv[2] == "--resume" ? "resuming" : "starting",
+                 run.name.c_str(), running.size());
+  }
+  while (!running.empty()) wait_one();
+  return summary;
+}
+
+}  // namespace taskgeo::asac

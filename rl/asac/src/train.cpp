@@ -1,0 +1,570 @@
+#include "taskgeo/asac/train.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <random>
+#include <sstream>
+
+#include "taskgeo/core/error.h"
+#include "taskgeo/core/files.h"
+#include "taskgeo/core/parse.h"
+#include "taskgeo/core/progress.h"
+
+namespace taskgeo::asac {
+
+const std::vector<std::string> kLogColumns = {"step",  "eval_return", "reward_rate", "episode_length",
+                                              "alpha", "friction",    "rho",         "critic_loss",
+                                              "actor_loss", "steps_per_s"};
+
+namespace {
+
+using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr const char* kCheckpointMagic = "taskgeo-asac-checkpoint-1\n";
+
+// SplitMix64 of (seed, stream): independent seeds for the environment, the
+// evaluation environment and the trainer's RNG from one user seed.
+uint64_t Mix(uint64_t seed, uint64_t stream) {
+  uint64_t z = seed + 0x9e3779b97f4a7c15ULL * (stream + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+std::string Path(const std::string& dir, const char* name) { return dir + "/" + name; }
+
+// The last `capacity` rewards, contiguous and oldest first at every moment:
+// each reward is written twice, at i and i + capacity, so the window is
+// always data_[head, head + capacity) with no copy per update.
+class RewardWindow {
+ public:
+  explicit RewardWindow(int64_t capacity) : capacity_(std::max<int64_t>(1, capacity)), data_(2 * capacity_, 0.0) {}
+  void Push(double r) {
+    data_[static_cast<size_t>(head_)] = r;
+    data_[static_cast<size_t>(head_ + capacity_)] = r;
+    head_ = (head_ + 1) % capacity_;
+    count_ = std::min(count_ + 1, capacity_);
+  }
+  const double* data() const { return &data_[static_cast<size_t>(head_ + capacity_ - count_)]; }
+  int64_t size() const { return count_; }
+  json Save() const { return {{"head", head_}, {"count", count_}, {"data", data_}}; }
+  void Load(const json& j) {
+    Require(j.at("data").size() == data_.size(), "checkpoint reward window has another recency");
+    head_ = j.at("head").get<int64_t>();
+    count_ = j.at("count").get<int64_t>();
+    data_ = j.at("data").get<std::vector<double>>();
+  }
+
+ private:
+  int64_t capacity_;
+  std::vector<double> data_;
+  int64_t head_ = 0, count_ = 0;
+};
+
+std::string EncodeSections(const std::map<std::string, std::string>& sections) {
+  std::string out = kCheckpointMagic;
+  for (const auto& [name, data] : sections) {
+    const uint64_t n = name.size(), d = data.size();
+    out.append(reinterpret_cast<const char*>(&n), sizeof(n)).append(name);
+    out.append(reinterpret_cast<const char*>(&d), sizeof(d)).append(data);
+  }
+  return out;
+}
+
+std::map<std::string, std::string> DecodeSections(const std::string& bytes, const std::string& path) {
+  const size_t magic = std::strlen(kCheckpointMagic);
+  Require(bytes.compare(0, magic, kCheckpointMagic) == 0, "'" + path + "' is not a taskgeo ASAC checkpoint");
+  std::map<std::string, std::string> out;
+  size_t pos = magic;
+  auto take = [&](std::string* dst) {
+    uint64_t n = 0;
+    Require(pos + sizeof(n) <= bytes.size(), "checkpoint '" + path + "' is truncated");
+    std::memcpy(&n, bytes.data() + pos, sizeof(n));
+    pos += sizeof(n);
+    Require(pos + n <= bytes.size(), "checkpoint '" + path + "' is truncated");
+    dst->assign(bytes, pos, n);
+    pos += n;
+  };
+  while (pos < bytes.size()) {
+    std::string name, data;
+    take(&name);
+    take(&data);
+    out[name] = std::move(data);
+  }
+  for (const char* s : {"meta", "agent", "replay", "env", "obs"})
+    Require(out.count(s) == 1, "checkpoint '" + path + "' lacks its '" + s + "' section");
+  return out;
+}
+
+std::string FormatRow(const std::vector<double>& v) {
+  std::string line;
+  char buf[64];
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (i == 0)
+      std::snprintf(buf, sizeof(buf), "%lld", static_cast<long long>(v[0]));
+    else
+      std::snprintf(buf, sizeof(buf), ",%.9g", v[i]);
+    line += buf;
+  }
+  return line + "\n";
+}
+
+std::string Header() {
+  std::string h;
+  for (size_t i = 0; i < kLogColumns.size(); ++i) h += (i ? "," : "") + kLogColumns[i];
+  return h + "\n";
+}
+
+// Keeps the header and the complete rows up to `step`: what a run that
+// stopped at its checkpoint would have written.
+void TruncateLog(const std::string& path, int64_t step) {
+  const std::string text = FileExists(path) ? ReadFile(path) : std::string();
+  std::string kept = Header();
+  size_t pos = text.find('\n');
+  while (pos != std::string::npos && pos + 1 < text.size()) {
+    const size_t end = text.find('\n', pos + 1);
+    if (end == std::string::npos) break;  // a torn last line
+    const std::string line = text.substr(pos + 1, end - pos);
+    if (std::stoll(line) > step) break;
+    kept += line;
+    pos = end;
+  }
+  WriteFileAtomically(path, kept);
+}
+
+class LogFile {
+ public:
+  explicit LogFile(const std::string& path) : path_(path) {
+    fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT, 0644);
+    if (fd_ < 0) throw Error("cannot open log '" + path + "': " + std::strerror(errno));
+  }
+  ~LogFile() { ::close(fd_); }
+  LogFile(const LogFile&) = delete;
+  LogFile& operator=(const LogFile&) = delete;
+  // One write per row: a kill leaves whole rows in the file.
+  void Write(const std::string& line) {
+    if (::write(fd_, line.data(), line.size()) != static_cast<ssize_t>(line.size()))
+      throw Error("cannot append to log '" + path_ + "': " + std::strerror(errno));
+  }
+
+ private:
+  std::string path_;
+  int fd_;
+};
+
+json EnvToJson(const EnvOptions& e) {
+  return {{"task", ToString(e.task)},
+          {"model_path", e.model_path},
+          {"frame_skip", e.frame_skip},
+          {"reset_noise", e.reset_noise},
+          {"max_episode_steps", e.max_episode_steps}};
+}
+
+json AgentToJson(const AgentOptions& a) {
+  return {{"variant", ToString(a.variant)},       {"gamma", a.gamma},         {"hidden", a.hidden},
+          {"learning_rate", a.learning_rate},     {"tau", a.tau},             {"rho_step", a.rho_step},
+          {"rho0", a.rho0},                       {"log_std_min", a.log_std_min}, {"log_std_max", a.log_std_max},
+          {"threads", a.threads}};
+}
+
+json TemperatureToJson(const rl::TemperatureOptions& t) {
+  return {{"mode", t.mode},
+          {"convention", t.convention},
+          {"alpha0", t.alpha0},
+          {"eta", t.eta},
+          {"recency", t.recency},
+          {"eps", t.eps},
+          {"warmup", t.warmup},
+          {"alpha_min", t.alpha_min},
+          {"window", t.window},
+          {"target_entropy", t.target_entropy},
+          {"learning_rate", t.learning_rate},
+          {"total_steps", t.total_steps},
+          {"alpha_final", t.alpha_final},
+          {"estimator", t.estimator},
+          {"max_lag", t.max_lag},
+          {"sokal_c", t.sokal_c},
+          {"adam_beta1", t.adam_beta1},
+          {"adam_beta2", t.adam_beta2},
+          {"adam_epsilon", t.adam_epsilon}};
+}
+
+template <typename T>
+void Get(const json& j, const char* key, T* out) {
+  if (j.contains(key)) *out = j.at(key).get<T>();
+}
+
+}  // namespace
+
+bool TrainOptions::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  std::string sub;
+  if (!env.IsValid(&sub)) return fail(sub);
+  if (!agent.IsValid(&sub)) return fail(sub);
+  if (!temperature.IsValid(&sub)) return fail(sub);
+  if (steps < 1) return fail("steps " + std::to_string(steps) + " is below 1");
+  if (log_every < 1 || steps % log_every != 0)
+    return fail("steps " + std::to_string(steps) + " is not a multiple of log_every " + std::to_string(log_every));
+  if (warmup < 0) return fail("warmup " + std::to_string(warmup) + " is negative");
+  if (buffer < 1) return fail("buffer " + std::to_string(buffer) + " is below 1");
+  if (batch < 1) return fail("batch " + std::to_string(batch) + " is below 1");
+  if (updates_per_step < 1) return fail("updates per step " + std::to_string(updates_per_step) + " is below 1");
+  if (eval_every < 1 || eval_every % log_every != 0)
+    return fail("eval_every " + std::to_string(eval_every) + " is not a positive multiple of log_every " +
+                std::to_string(log_every));
+  if (eval_episodes < 0) return fail("eval_episodes " + std::to_string(eval_episodes) + " is negative");
+  if (checkpoint_every < 1 || checkpoint_every % log_every != 0)
+    return fail("checkpoint_every " + std::to_string(checkpoint_every) + " is not a positive multiple of log_every " +
+                std::to_string(log_every));
+  if (run_dir.empty()) return fail("run directory is empty");
+  return true;
+}
+
+std::string TrainOptions::ToJson() const {
+  const json j = {{"env", EnvToJson(env)},
+                  {"agent", AgentToJson(agent)},
+                  {"temperature", TemperatureToJson(temperature)},
+                  {"steps", steps},
+                  {"seed", seed},
+                  {"warmup", warmup},
+                  {"buffer", buffer},
+                  {"batch", batch},
+                  {"updates_per_step", updates_per_step},
+                  {"log_every", log_every},
+                  {"eval_every", eval_every},
+                  {"eval_episodes", eval_episodes},
+                  {"checkpoint_every", checkpoint_every},
+                  {"run_dir", run_dir}};
+  return j.dump(2) + "\n";
+}
+
+TrainOptions TrainOptions::FromJson(const std::string& text) {
+  TrainOptions o;
+  try {
+    const json j = json::parse(text);
+    if (j.contains("env")) {
+      const json& e = j.at("env");
+      if (e.contains("task")) o.env.task = TaskKindFromString(e.at("task").get<std::string>());
+      Get(e, "model_path", &o.env.model_path);
+      Get(e, "frame_skip", &o.env.frame_skip);
+      Get(e, "reset_noise", &o.env.reset_noise);
+      Get(e, "max_episode_steps", &o.env.max_episode_steps);
+    }
+    if (j.contains("agent")) {
+      const json& a = j.at("agent");
+      if (a.contains("variant")) o.agent.variant = VariantFromString(a.at("variant").get<std::string>());
+      Get(a, "gamma", &o.agent.gamma);
+      Get(a, "hidden", &o.agent.hidden);
+      Get(a, "learning_rate", &o.agent.learning_rate);
+      Get(a, "tau", &o.agent.tau);
+      Get(a, "rho_step", &o.agent.rho_step);
+      Get(a, "rho0", &o.agent.rho0);
+      Get(a, "log_std_min", &o.agent.log_std_min);
+      Get(a, "log_std_max", &o.agent.log_std_max);
+      Get(a, "threads", &o.agent.threads);
+    }
+    if (j.contains("temperature")) {
+      const json& t = j.at("temperature");
+      Get(t, "mode", &o.temperature.mode);
+      Get(t, "convention", &o.temperature.convention);
+      Get(t, "alpha0", &o.temperature.alpha0);
+      Get(t, "eta", &o.temperature.eta);
+      Get(t, "recency", &o.temperature.recency);
+      Get(t, "eps", &o.temperature.eps);
+      Get(t, "warmup", &o.temperature.warmup);
+      Get(t, "alpha_min", &o.temperature.alpha_min);
+      Get(t, "window", &o.temperature.window);
+      Get(t, "target_entropy", &o.temperature.target_entropy);
+      Get(t, "learning_rate", &o.temperature.learning_rate);
+      Get(t, "total_steps", &o.temperature.total_steps);
+      Get(t, "alpha_final", &o.temperature.alpha_final);
+      Get(t, "estimator", &o.temperature.estimator);
+      Get(t, "max_lag", &o.temperature.max_lag);
+      Get(t, "sokal_c", &o.temperature.sokal_c);
+      Get(t, "adam_beta1", &o.temperature.adam_beta1);
+      Get(t, "adam_beta2", &o.temperature.adam_beta2);
+      Get(t, "adam_epsilon", &o.temperature.adam_epsilon);
+    }
+    Get(j, "steps", &o.steps);
+    Get(j, "seed", &o.seed);
+    Get(j, "warmup", &o.warmup);
+    Get(j, "buffer", &o.buffer);
+    Get(j, "batch", &o.batch);
+    Get(j, "updates_per_step", &o.updates_per_step);
+    Get(j, "log_every", &o.log_every);
+    Get(j, "eval_every", &o.eval_every);
+    Get(j, "eval_episodes", &o.eval_episodes);
+    Get(j, "checkpoint_every", &o.checkpoint_every);
+    Get(j, "run_dir", &o.run_dir);
+  } catch (const json::exception& e) {
+    throw Error(std::string("training options JSON: ") + e.what());
+  }
+  return o;
+}
+
+void ParseTemperature(const std::string& text, rl::TemperatureOptions* out) {
+  const size_t colon = text.find(':');
+  const std::string mode = text.substr(0, colon);
+  if (mode != "mew" && mode != "auto" && mode != "const" && mode != "linear-beta" && mode != "exp")
+    throw Error("unknown temperature '" + text + "' (expected mew, auto, const:ALPHA, linear-beta or exp)");
+  out->mode = mode;
+  if (colon != std::string::npos) out->alpha0 = ParseFinite(text.substr(colon + 1), "temperature alpha in '" + text + "'");
+}
+
+std::string TrainSummary::Brief() const {
+  std::ostringstream o;
+  o << "trained " << steps << " steps (" << updates << " updates, " << episodes << " episodes"
+    << (resumed_from >= 0 ? ", resumed from step " + std::to_string(resumed_from) : std::string()) << ") in "
+    << seconds << " s; last eval return " << last_eval_return << ", alpha " << final_alpha << " (" << scheduler
+    << "), rho " << rho << "; " << env << "; BLAS: " << blas;
+  return o.str();
+}
+
+void StoreTransition(ReplayBuffer* replay, Variant variant, const float* obs, const float* action,
+                     const StepResult& result, const float* next_obs, const float* first_obs) {
+  const float reward = static_cast<float>(result.reward);
+  if (result.terminated && variant == Variant::kAverageReward)
+    replay->Add(obs, action, reward, first_obs, false);
+  else
+    replay->Add(obs, action, reward, next_obs, result.terminated && variant == Variant::kDiscounted);
+}
+
+double Evaluate(Agent& agent, const EnvOptions& env_options, int64_t episodes, uint64_t eval_seed) {
+  if (episodes <= 0) return kNaN;
+  Env env(env_options);
+  env.Seed(eval_seed);
+  std::vector<float> obs(static_cast<size_t>(env.obs_dim())), action(static_cast<size_t>(env.act_dim()));
+  double total = 0;
+  for (int64_t e = 0; e < episodes; ++e) {
+    env.Reset(obs.data());
+    for (;;) {
+      agent.Act(obs.data(), true, action.data());
+      const StepResult r = env.Step(action.data(), obs.data());
+      total += r.reward;
+      if (r.terminated || r.truncated) break;
+    }
+  }
+  return total / static_cast<double>(episodes);
+}
+
+namespace {
+
+// The state of a run and its loop; Train and Resume differ only in how it
+// starts.
+class Run {
+ public:
+  explicit Run(TrainOptions options)
+      : o_(std::move(options)),
+        env_(o_.env),
+        agent_(env_.obs_dim(), env_.act_dim(), o_.agent, o_.seed),
+        replay_(o_.buffer, env_.obs_dim(), env_.act_dim()),
+        window_(std::max<int64_t>(1, o_.temperature.recency)),
+        rng_(Mix(o_.seed, 0)),
+        obs_(static_cast<size_t>(env_.obs_dim())) {
+    rl::TemperatureOptions t = o_.temperature;
+    if (t.mode == "auto" && t.target_entropy == 0) t.target_entropy = -static_cast<double>(env_.act_dim());
+    std::string why;
+    if (!t.IsValid(&why)) throw Error("temperature options: " + why);
+    scheduler_ = rl::MakeTemperatureScheduler(t);
+    env_.Seed(Mix(o_.seed, 1));
+    env_.Reset(obs_.data());
+  }
+
+  // Returns the step the checkpoint was taken at.
+  int64_t LoadCheckpoint(const std::string& path) {
+    const auto sections = DecodeSections(ReadFile(path), path);
+    const json meta = json::parse(sections.at("meta"));
+    step_ = meta.at("step").get<int64_t>();
+    episodes_ = meta.at("episodes").get<int64_t>();
+    last_eval_ = meta.at("last_eval").is_null() ? kNaN : meta.at("last_eval").get<double>();
+    friction_ = meta.at("friction").get<double>();
+    window_.Load(meta.at("rewards"));
+    std::istringstream rng(meta.at("rng").get<std::string>());
+    rng >> rng_;
+    Require(!rng.fail(), "checkpoint '" + path + "' has a corrupt RNG state");
+    scheduler_->LoadState(meta.at("scheduler").get<std::string>());
+    agent_.Load(sections.at("agent"));
+    replay_.Load(sections.at("replay"));
+    env_.LoadState(sections.at("env"));
+    const std::string& obs = sections.at("obs");
+    Require(obs.size() == obs_.size() * sizeof(float), "checkpoint '" + path + "' has an observation of another size");
+    std::memcpy(obs_.data(), obs.data(), obs.size());
+    return step_;
+  }
+
+  TrainSummary Loop(int64_t resumed_from) {
+    const auto start = Clock::now();
+    const std::string dir = o_.run_dir;
+    LogFile log(Path(dir, "log.csv"));
+    std::optional<ProgressBar> progress;
+    if (o_.progress) progress.emplace("train " + ToString(o_.env.task), o_.steps - step_);
+    std::vector<float> action(static_cast<size_t>(env_.act_dim())), next(obs_.size()), first(obs_.size());
+    std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+    ReplayBatch batch;
+    // Accumulators of the current log window; zero at every checkpoint,
+    // which falls on a row.
+    double reward_sum = 0, length_sum = 0, critic_sum = 0, actor_sum = 0;
+    int64_t ended = 0, updates = 0;
+    auto window_start = Clock::now();
+    while (step_ < o_.steps) {
+      if (step_ < o_.warmup) {
+        for (float& a : action) a = uniform(rng_);
+      } else {
+        agent_.Act(obs_.data(), false, action.data());
+      }
+      const StepResult r = env_.Step(action.data(), next.data());
+      ++step_;
+      reward_sum += r.reward;
+      window_.Push(r.reward);
+      if (r.terminated || r.truncated) {
+        ++episodes_;
+        ++ended;
+        length_sum += static_cast<double>(env_.episode_step());
+        env_.Reset(first.data());
+        StoreTransition(&replay_, o_.agent.variant, obs_.data(), action.data(), r, next.data(), first.data());
+        obs_ = first;
+      } else {
+        StoreTransition(&replay_, o_.agent.variant, obs_.data(), action.data(), r, next.data(), nullptr);
+        obs_.swap(next);
+      }
+      if (step_ > o_.warmup) {
+        for (int64_t k = 0; k < o_.updates_per_step; ++k) {
+          replay_.Sample(o_.batch, rng_, &batch);
+          const UpdateReport u = agent_.Update(batch, scheduler_->alpha());
+          rl::SchedulerInput in;
+          in.rewards = window_.data();
+          in.num_rewards = window_.size();
+          in.mean_log_pi = u.mean_log_pi;
+          in.step = agent_.updates();
+          friction_ = scheduler_->Update(in).friction;
+          critic_sum += u.critic_loss;
+          actor_sum += u.actor_loss;
+          ++updates;
+        }
+      }
+      if (step_ % o_.log_every == 0) {
+        const double seconds = std::chrono::duration<double>(Clock::now() - window_start).count();
+        double eval = kNaN;
+        if (step_ % o_.eval_every == 0 && o_.eval_episodes > 0) {
+          eval = Evaluate(agent_, o_.env, o_.eval_episodes, Mix(o_.seed, 2));
+          last_eval_ = eval;
+        }
+        const double n = static_cast<double>(o_.log_every);
+        log.Write(FormatRow({static_cast<double>(step_), eval, reward_sum / n,
+                             ended ? length_sum / static_cast<double>(ended) : kNaN, scheduler_->alpha(), friction_,
+                             agent_.rho(), updates ? critic_sum / static_cast<double>(updates) : kNaN,
+                             updates ? actor_sum / static_cast<double>(updates) : kNaN, n / seconds}));
+        reward_sum = length_sum = critic_sum = actor_sum = 0;
+        ended = updates = 0;
+        if (step_ % o_.checkpoint_every == 0 || step_ == o_.steps) SaveCheckpoint();
+        window_start = Clock::now();
+      }
+      if (progress) progress->Advance();
+    }
+    if (progress) progress->Finish();
+
+    TrainSummary s;
+    s.steps = step_;
+    s.resumed_from = resumed_from;
+    s.updates = agent_.updates();
+    s.episodes = episodes_;
+    s.last_eval_return = last_eval_;
+    s.final_alpha = scheduler_->alpha();
+    s.rho = agent_.rho();
+    s.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    s.scheduler = scheduler_->name();
+    s.env = env_.Describe();
+    s.blas = DescribeBlas();
+    const json j = {{"steps", s.steps},
+                    {"resumed_from", s.resumed_from},
+                    {"updates", s.updates},
+                    {"episodes", s.episodes},
+                    {"last_eval_return", std::isnan(s.last_eval_return) ? json() : json(s.last_eval_return)},
+                    {"final_alpha", s.final_alpha},
+                    {"rho", s.rho},
+                    {"seconds", s.seconds},
+                    {"scheduler", s.scheduler},
+                    {"env", s.env},
+                    {"blas", s.blas}};
+    WriteFileAtomically(Path(dir, "summary.json"), j.dump(2) + "\n");
+    return s;
+  }
+
+ private:
+  void SaveCheckpoint() {
+    std::ostringstream rng;
+    rng << rng_;
+    const json meta = {{"step", step_},
+                       {"episodes", episodes_},
+                       {"last_eval", std::isnan(last_eval_) ? json() : json(last_eval_)},
+                       {"friction", friction_},
+                       {"rewards", window_.Save()},
+                       {"rng", rng.str()},
+                       {"scheduler", scheduler_->SaveState()}};
+    std::map<std::string, std::string> sections;
+    sections["meta"] = meta.dump();
+    sections["agent"] = agent_.Save();
+    sections["replay"] = replay_.Save();
+    sections["env"] = env_.SaveState();
+    sections["obs"].assign(reinterpret_cast<const char*>(obs_.data()), obs_.size() * sizeof(float));
+    WriteFileAtomically(Path(o_.run_dir, "checkpoint.bin"), EncodeSections(sections));
+  }
+
+  TrainOptions o_;
+  Env env_;
+  Agent agent_;
+  ReplayBuffer replay_;
+  RewardWindow window_;
+  std::mt19937_64 rng_;
+  std::unique_ptr<rl::TemperatureScheduler> scheduler_;
+  std::vector<float> obs_;
+  int64_t step_ = 0, episodes_ = 0;
+  double last_eval_ = kNaN, friction_ = 0;
+};
+
+}  // namespace
+
+TrainSummary Train(const TrainOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw Error("training options: " + why);
+  const std::string& dir = options.run_dir;
+  if (FileExists(Path(dir, "run.json")))
+    throw Error("run directory '" + dir + "' holds a run already (continue it with --resume)");
+  MakeDirectories(dir);
+  Run run(options);
+  WriteFileAtomically(Path(dir, "run.json"), options.ToJson());
+  WriteFileAtomically(Path(dir, "log.csv"), Header());
+  return run.Loop(-1);
+}
+
+TrainSummary Resume(const std::string& run_dir, int64_t steps) {
+  const std::string config = Path(run_dir, "run.json");
+  Require(FileExists(config), "'" + run_dir + "' holds no run (no run.json)");
+  TrainOptions options = TrainOptions::FromJson(ReadFile(config));
+  options.run_dir = run_dir;
+  if (steps > 0) options.steps = steps;
+  std::string why;
+  if (!options.IsValid(&why)) throw Error("training options in '" + config + "': " + why);
+  Run run(options);
+  const std::string checkpoint = Path(run_dir, "checkpoint.bin");
+  int64_t from = 0;
+  if (FileExists(checkpoint)) from = run.LoadCheckpoint(checkpoint);
+  TruncateLog(Path(run_dir, "log.csv"), from);
+  if (steps > 0) WriteFileAtomically(config, options.ToJson());
+  return run.Loop(from);
+}
+
+}  // namespace taskgeo::asac
