@@ -1,5 +1,6 @@
 #include "taskgeo/mdp/markov_chain.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <variant>
@@ -13,15 +14,23 @@ struct ChainReduction::Impl {
   std::variant<StateReduction<double>, StateReduction<long double>> engine;
 };
 
-ChainReduction::ChainReduction(const Eigen::MatrixXd& P, int reference, bool extended_precision) : P_(P) {
+ChainReduction::ChainReduction(const Eigen::MatrixXd& P, int preferred, bool extended_precision) {
   const int n = static_cast<int>(P.rows());
   Require(n > 0 && P.cols() == n, "Markov chain: transition matrix must be square and non-empty");
   Require(P.allFinite() && P.minCoeff() >= 0.0, "Markov chain: transition matrix has a negative or non-finite entry");
   const double worst_row = (P.rowwise().sum().array() - 1.0).abs().maxCoeff();
   Require(worst_row <= 1e-10, "Markov chain: a row sums to 1 +/- " + std::to_string(worst_row) + ", not 1");
-  Require(reference < n, "Markov chain: reference state " + std::to_string(reference) + " out of range");
-  auto run = [&](int ref) {
-    const Eigen::VectorXi order = RecurrentOrder(P, ref);
+  Require(preferred < n, "Markov chain: reference state " + std::to_string(preferred) + " out of range");
+  row_start_.assign(1, 0);
+  for (int s = 0; s < n; ++s) {
+    for (int t = 0; t < n; ++t)
+      if (t != s && P(s, t) != 0.0) {
+        column_.push_back(t);
+        value_.push_back(P(s, t));
+      }
+    row_start_.push_back(static_cast<int>(column_.size()));
+  }
+  auto run = [&](const Eigen::VectorXi& order) {
     reference_ = order[n - 1];
     if (extended_precision) {
       StateReduction<long double> e(P.cast<long double>(), order);
@@ -33,13 +42,17 @@ ChainReduction::ChainReduction(const Eigen::MatrixXd& P, int reference, bool ext
       impl_ = std::make_shared<Impl>(Impl{std::move(e)});
     }
   };
-  run(reference);
-  if (reference >= 0) return;
-  // The Poisson residual of the reference row is ~ eps / mu_ref: prefer the
-  // state of largest stationary mass.
+  Eigen::VectorXi order;
+  try {
+    order = RecurrentOrder(P, preferred);
+  } catch (const Error&) {
+    if (preferred < 0) throw;
+    order = RecurrentOrder(P, -1);  // the preferred state is transient in this chain
+  }
+  run(order);
   int best = 0;
   stationary_.maxCoeff(&best);
-  if (best != reference_ && stationary_[reference_] < 0.5 * stationary_[best]) run(best);
+  if (best != reference_ && stationary_[reference_] < 0.5 * stationary_[best]) run(RecurrentOrder(P, best));
 }
 
 double ChainReduction::min_relative_pivot() const {
@@ -64,9 +77,9 @@ Eigen::MatrixXd ChainReduction::SolvePoisson(const Eigen::MatrixXd& f, int refin
       long double mean = 0;
       for (int s = 0; s < n; ++s) {
         long double r = f(s, c);
-        for (int t = 0; t < n; ++t)
-          if (t != s && P_(s, t) != 0.0)
-            r -= static_cast<long double>(P_(s, t)) * (static_cast<long double>(g(s, c)) - g(t, c));
+        for (int k = row_start_[static_cast<size_t>(s)]; k < row_start_[static_cast<size_t>(s) + 1]; ++k)
+          r -= static_cast<long double>(value_[static_cast<size_t>(k)]) *
+               (static_cast<long double>(g(s, c)) - g(column_[static_cast<size_t>(k)], c));
         residual(s, c) = static_cast<double>(r);
         mean += stationary_[s] * r;
       }

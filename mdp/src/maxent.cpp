@@ -73,7 +73,7 @@ Eigen::VectorXd SoftMaxValue(const Mdp& mdp, const Eigen::VectorXd& q, double al
 }
 
 PolicyEvaluation EvaluatePolicy(const Mdp& mdp, const Eigen::VectorXd& reward, const Eigen::MatrixXd& policy,
-                                double alpha, bool extended_precision) {
+                                double alpha, bool extended_precision, int reference_hint) {
   const int S = mdp.num_states(), A = mdp.num_actions();
   Require(reward.size() == mdp.num_pairs(), "policy evaluation: reward must have S*A entries");
   Require(policy.rows() == S && policy.cols() == A, "policy evaluation: policy must be S x A");
@@ -81,7 +81,7 @@ PolicyEvaluation EvaluatePolicy(const Mdp& mdp, const Eigen::VectorXd& reward, c
               (policy.rowwise().sum().array() - 1.0).abs().maxCoeff() <= 1e-10,
           "policy evaluation: every row of the policy must be a probability distribution");
   PolicyEvaluation ev;
-  ev.chain = std::make_shared<ChainReduction>(StateChain(mdp, policy), -1, extended_precision);
+  ev.chain = std::make_shared<ChainReduction>(StateChain(mdp, policy), reference_hint, extended_precision);
   ev.stationary = ev.chain->stationary();
   Eigen::VectorXd r_pi(S), ent(S);
   for (int s = 0; s < S; ++s) {
@@ -112,8 +112,9 @@ struct Finished {
 
 // Evaluates a policy exactly and measures the Bellman residual of its
 // (gain, bias): the same yardstick for every method.
-Finished Finish(const Mdp& mdp, const Eigen::VectorXd& reward, const Eigen::MatrixXd& pi, double alpha, bool ext) {
-  Finished f{EvaluatePolicy(mdp, reward, pi, alpha, ext), 0};
+Finished Finish(const Mdp& mdp, const Eigen::VectorXd& reward, const Eigen::MatrixXd& pi, double alpha, bool ext,
+                int hint = -1) {
+  Finished f{EvaluatePolicy(mdp, reward, pi, alpha, ext, hint), 0};
   const Eigen::VectorXd v = SoftMaxValue(mdp, reward + ExpectNext(mdp, f.ev.bias), alpha);
   f.residual = ((f.ev.gain + f.ev.bias.array()) - v.array()).abs().maxCoeff();
   return f;
@@ -176,8 +177,10 @@ MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const M
   bool polished = false;
   std::vector<double> history;
   std::optional<std::pair<Finished, Eigen::MatrixXd>> best;
+  int hint = -1;
   for (int it = 1; it <= max_it; ++it) {
-    Finished f = Finish(mdp, r, pi, o.alpha, o.extended_precision);
+    Finished f = Finish(mdp, r, pi, o.alpha, o.extended_precision, hint);
+    hint = f.ev.chain->reference();
     residual = f.residual;
     history.push_back(residual);
     if (!best || residual < best->first.residual) best.emplace(f, pi);

@@ -9,6 +9,10 @@
 
 namespace taskgeo::mdp {
 
+namespace {
+int ClassPeriod(const Mdp& mdp);
+}  // namespace
+
 Mdp::Mdp(int num_states, int num_actions, std::vector<std::vector<Transition>> kernel,
          Eigen::MatrixXd features, Eigen::VectorXd base_reward, std::string name)
     : num_states_(num_states), num_actions_(num_actions), features_(std::move(features)),
@@ -64,6 +68,11 @@ Mdp::Mdp(int num_states, int num_actions, std::vector<std::vector<Transition>> k
         state_only_features_ = false;
         break;
       }
+  try {
+    period_ = ClassPeriod(*this);
+  } catch (const Error& e) {
+    unichain_error_ = e.what();
+  }
 }
 
 Eigen::VectorXd Mdp::Reward(const Eigen::VectorXd& lambda) const {
@@ -105,7 +114,10 @@ Eigen::VectorXd ExpectNext(const Mdp& mdp, const Eigen::VectorXd& state_values) 
   return out;
 }
 
-int CheckUnichain(const Mdp& mdp) {
+namespace {
+
+// Throws unless unichain; returns the closed class's period.
+int ClassPeriod(const Mdp& mdp) {
   const int S = mdp.num_states(), A = mdp.num_actions();
   std::vector<std::vector<int>> succ(static_cast<size_t>(S));
   for (int s = 0; s < S; ++s)
@@ -137,6 +149,13 @@ int CheckUnichain(const Mdp& mdp) {
     }
   }
   return period == 0 ? 1 : period;
+}
+
+}  // namespace
+
+int CheckUnichain(const Mdp& mdp) {
+  if (!mdp.unichain_error_.empty()) throw Error(mdp.unichain_error_);
+  return mdp.period_;
 }
 
 int ClassStructure::num_closed() const { return static_cast<int>(std::count(closed.begin(), closed.end(), 1)); }

@@ -15,17 +15,20 @@
 // (g = Z f with Z the fundamental matrix (I - P + 1 mu^T)^{-1}).
 #include <Eigen/Dense>
 #include <memory>
+#include <vector>
 
 namespace taskgeo::mdp {
 
 class ChainReduction {
  public:
-  // Eliminates every state but a reference state. reference < 0 picks one:
-  // the state of largest stationary mass (found by a first reduction), which
-  // keeps the Poisson residual of the reference row at eps / mu_ref.
-  // Throws taskgeo::Error if P is not square, not stochastic, or not unichain
-  // (a zero pivot: a set of states that cannot reach the reference).
-  explicit ChainReduction(const Eigen::MatrixXd& P, int reference = -1, bool extended_precision = false);
+  // Eliminates every state but a reference state, which must be recurrent;
+  // the Poisson residual of its row is ~ eps / mu_ref, so the state of
+  // largest stationary mass is best. `preferred` >= 0 is tried first (a
+  // previous solve's reference, say) and kept if it is recurrent and holds
+  // at least half the largest mass; otherwise, and for -1, a second
+  // reduction uses the largest-mass state. Throws taskgeo::Error if P is not
+  // square, not stochastic, or not unichain.
+  explicit ChainReduction(const Eigen::MatrixXd& P, int preferred = -1, bool extended_precision = false);
 
   int reference() const { return reference_; }
   const Eigen::VectorXd& stationary() const { return stationary_; }
@@ -46,7 +49,9 @@ class ChainReduction {
   struct Impl;
   std::shared_ptr<const Impl> impl_;
   int reference_ = -1;
-  Eigen::MatrixXd P_;
+  // Off-diagonal non-zeros of P, row by row, for the refinement residual.
+  std::vector<int> row_start_, column_;
+  std::vector<double> value_;
   Eigen::VectorXd stationary_;
 };
 

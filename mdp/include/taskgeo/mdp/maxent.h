@@ -80,8 +80,10 @@ struct PolicyEvaluation {
   Eigen::VectorXd bias;     // solves gain + h = r_pi + P_pi h, mu^T h = 0
   std::shared_ptr<const ChainReduction> chain;
 };
+// reference_hint: a state likely to carry much stationary mass (a previous
+// evaluation's reference), which saves a second chain reduction.
 PolicyEvaluation EvaluatePolicy(const Mdp& mdp, const Eigen::VectorXd& reward, const Eigen::MatrixXd& policy,
-                                double alpha, bool extended_precision = false);
+                                double alpha, bool extended_precision = false, int reference_hint = -1);
 
 // pi(a|s) = softmax_a(Q(s,a)/alpha) for Q with one entry per pair.
 Eigen::MatrixXd SoftmaxPolicy(const Mdp& mdp, const Eigen::VectorXd& q, double alpha);

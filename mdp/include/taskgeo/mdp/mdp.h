@@ -59,6 +59,11 @@ class Mdp {
   std::string name_;
   bool deterministic_ = true;
   bool state_only_features_ = true;
+  // The class structure is a property of the kernel alone: found once at
+  // construction, reported by CheckUnichain on every solve.
+  int period_ = 0;
+  std::string unichain_error_;
+  friend int CheckUnichain(const Mdp& mdp);
 };
 
 // Dense state chain P_pi(s, s') = sum_a pi(a|s) P(s'|s,a); policy is S x A.
@@ -71,7 +76,8 @@ Eigen::MatrixXd ExpectNext(const Mdp& mdp, const Eigen::MatrixXd& state_values);
 // Throws taskgeo::Error unless the MDP is unichain under a full-support
 // policy (every MaxEnt policy has full support): its transition graph, the
 // union over actions, must have exactly one closed communicating class.
-// Returns that class's period (1 = aperiodic).
+// Returns that class's period (1 = aperiodic). Cheap: the answer is computed
+// when the Mdp is built.
 int CheckUnichain(const Mdp& mdp);
 
 }  // namespace taskgeo::mdp
