@@ -110,11 +110,13 @@ Registration anneal_command({"anneal", "Temperature annealing on an exact tabula
         j["friction"] = rl::ToString(a.friction);
         j["eta"] = r.speed;
         j["calibration_trials"] = r.calibration_trials;
+        j["calibration_mismatch"] = r.calibration_mismatch;
       }
       if (a.schedule == rl::AnnealSchedule::kEntropyTarget) {
         j["target_entropy"] = r.target_entropy;
         j["learning_rate"] = r.speed;
         j["calibration_trials"] = r.calibration_trials;
+        j["calibration_mismatch"] = r.calibration_mismatch;
       }
       if (a.schedule == rl::AnnealSchedule::kOptimal)
         j["optimal"] = {{"grid_points", r.optimal.grid_points},

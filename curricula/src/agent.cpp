@@ -59,21 +59,21 @@ AgentModel AgentModelFromString(const std::string& text) {
   AgentModel m;
   const size_t colon = text.find(':');
   const std::string head = text.substr(0, colon), arg = colon == std::string::npos ? "" : text.substr(colon + 1);
+  const std::string what = "agent model '" + text + "'";
   if (head == "lag" && colon == std::string::npos) {
     m.kind = AgentKind::kLag;
   } else if (head == "vi" && !arg.empty()) {
     m.kind = AgentKind::kValueIteration;
-    const double M = ParseFinite(arg, "--agent vi:M");
-    Require(M == std::floor(M) && M >= 1 && M <= 1e9, "--agent vi:M needs a whole M >= 1, got '" + arg + "'");
+    const double M = ParseFinite(arg, what);
+    Require(M == std::floor(M) && M >= 1 && M <= 1e9, what + ": M must be a whole number >= 1");
     m.sweeps = static_cast<int>(M);
   } else if (head == "q" && !arg.empty()) {
     m.kind = AgentKind::kQAveraging;
-    m.rate = ParseFinite(arg, "--agent q:ETA");
+    m.rate = ParseFinite(arg, what);
   } else {
-    throw Error("unknown agent model '" + text + "' (expected lag, vi:M or q:ETA)");
+    throw Error("unknown " + what + " (expected lag, vi:M or q:ETA)");
   }
-  std::string why;
-  Require(m.IsValid(&why), "agent model '" + text + "': " + why);
+  RequireValid(m, what);
   return m;
 }
 
@@ -93,8 +93,7 @@ std::string AgentRun::BriefReport() const {
 }
 
 AgentTracker::AgentTracker(const Mdp& mdp, const AgentOptions& options) : mdp_(mdp), options_(options) {
-  std::string why;
-  Require(options.IsValid(&why), "agent options: " + why);
+  RequireValid(options, "agent options");
   run_.model = options.model;
 }
 

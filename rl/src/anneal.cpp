@@ -170,8 +170,7 @@ bool SolveTridiagonal(std::vector<double> diag, const std::vector<double>& off, 
 
 OptimalSchedule OptimalLagSchedule(const Mdp& mdp, const Eigen::VectorXd& reward, double beta0, double beta_final,
                                    int steps, const mdp::MaxEntOptions& solver, const OptimalScheduleOptions& options) {
-  std::string why;
-  Require(options.IsValid(&why), "optimal schedule options: " + why);
+  RequireValid(options, "optimal schedule options");
   Require(std::isfinite(beta0) && beta0 > 0 && std::isfinite(beta_final) && beta_final > beta0,
           "optimal schedule: needs 0 < beta0 < beta_final (cooling), got beta0 " + std::to_string(beta0) +
               ", beta_final " + std::to_string(beta_final));
@@ -312,7 +311,7 @@ OptimalSchedule OptimalLagSchedule(const Mdp& mdp, const Eigen::VectorXd& reward
         }
         if (!positive) continue;
         const double Ft = total(trial);
-        if (Ft <= F - 1e-4 * t * decrement) {
+        if (Ft < F && Ft <= F - 1e-4 * t * decrement) {
           x = std::move(trial);
           F = Ft;
           accepted = true;
@@ -320,9 +319,10 @@ OptimalSchedule OptimalLagSchedule(const Mdp& mdp, const Eigen::VectorXd& reward
         }
       }
       if (!accepted) {
-        // No descent left at rounding level: the decrement is what the
-        // exact cost's digits resolve; treat as converged only there.
-        Require(decrement <= 1e3 * options.refine_tolerance * F,
+        // No strict descent: the gradient is at the rounding level of the
+        // cost (F carries ~1e-13 relative rounding from the cancellation in
+        // each Bregman term); accepted only while the decrement is that small.
+        Require(decrement <= 1e-8 * F,
                 "optimal schedule: Newton line search failed with decrement " + std::to_string(decrement) +
                     " (cumulative regret " + std::to_string(F) + ")");
         converged = true;
@@ -378,7 +378,9 @@ namespace {
 // Finds u with f(u) = 0 for an increasing f, starting from u0 with the
 // bracket grown by `stride`; f may return +infinity for "certainly above".
 // Illinois regula falsi inside the bracket, bisection where a side is
-// infinite. Stops when |f| <= tolerance.
+// infinite. Stops when |f| <= tolerance, or when the bracket is narrower
+// than 1e-13 |u| + 1e-300 (f jumps there: sampled friction), returning the
+// side with the smaller finite |f|.
 template <class F>
 double FindRoot(F f, double u0, double stride, double tolerance, int max_iterations, int& trials,
                 const std::string& what) {
@@ -403,6 +405,8 @@ double FindRoot(F f, double u0, double stride, double tolerance, int max_iterati
   }
   int side = 0;
   for (;;) {
+    if (ub - ua <= 1e-13 * std::max(std::abs(ua), std::abs(ub)) + 1e-300)
+      return std::isfinite(fb) && std::abs(fb) < std::abs(fa) ? ub : ua;
     double u = std::isfinite(fb) ? (ua * fb - ub * fa) / (fb - fa) : 0.5 * (ua + ub);
     if (!(u > ua && u < ub)) u = 0.5 * (ua + ub);
     const double fu = eval(u);
@@ -431,8 +435,7 @@ std::vector<double> Alphas(const std::vector<double>& betas) {
 
 AnnealResult RunAnnealing(const Mdp& mdp, const Eigen::VectorXd& reward, const AnnealOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  std::string why;
-  Require(options.IsValid(&why), "anneal options: " + why);
+  RequireValid(options, "anneal options");
   Require(reward.size() == mdp.num_pairs() && reward.allFinite(), "anneal: reward must be finite with S*A entries");
   AnnealResult res;
   res.options = options;
@@ -536,6 +539,9 @@ AnnealResult RunAnnealing(const Mdp& mdp, const Eigen::VectorXd& reward, const A
       const double u = FindRoot(f, std::log(std::max(length, 1e-300) / S), std::log(2.0), options.calibration_tolerance,
                                 options.calibration_max_iterations, res.calibration_trials, "mew");
       res.speed = std::exp(u);
+      best = run(res.speed);
+      res.calibration_mismatch = best.complete ? best.betas.back() / beta_final - 1 : INFINITY;
+      Require(best.complete, "mew: the calibrated speed overshoots alpha_final before stage S");
       best.betas.back() = beta_final;
       alphas = Alphas(best.betas);
       res.friction = best.friction;
@@ -576,8 +582,10 @@ AnnealResult RunAnnealing(const Mdp& mdp, const Eigen::VectorXd& reward, const A
       const double u0 = std::log(0.25 * std::log(options.alpha0 / options.alpha_final) / S);
       const double u = FindRoot(f, u0, std::log(2.0), options.calibration_tolerance, options.calibration_max_iterations,
                                 res.calibration_trials, "entropy-target");
-      f(u);
+      const double mismatch = f(u);
+      Require(std::isfinite(mismatch), "entropy-target: the calibrated rate passes alpha_final before stage S");
       res.speed = std::exp(u);
+      res.calibration_mismatch = std::exp(mismatch) - 1;
       trial_alphas.back() = options.alpha_final;
       alphas = trial_alphas;
       break;

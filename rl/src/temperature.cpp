@@ -262,8 +262,7 @@ MewScheduler::MewScheduler(const TemperatureOptions& options)
       lags_(LagsOf(options)),
       beta_(1.0 / options.alpha0),
       fft_(lags_) {
-  std::string why;
-  Require(options.IsValid(&why), "temperature options: " + why);
+  RequireValid(options, "temperature options");
   if (estimator_kind_ == FrictionEstimatorKind::kRolling)
     rolling_ = std::make_unique<RollingAutocovariance>(options.recency, options.max_lag);
 }
@@ -351,8 +350,7 @@ void MewScheduler::LoadState(const std::string& state) {
 }
 
 std::unique_ptr<TemperatureScheduler> MakeTemperatureScheduler(const TemperatureOptions& options) {
-  std::string why;
-  Require(options.IsValid(&why), "temperature options: " + why);
+  RequireValid(options, "temperature options");
   switch (TemperatureModeFromString(options.mode)) {
     case TemperatureMode::kMew: return std::make_unique<MewScheduler>(options);
     case TemperatureMode::kConstant: return std::make_unique<ConstantScheduler>(options);

@@ -84,8 +84,9 @@ struct OptimalScheduleOptions {
   // Refinement stops when the Newton decrement -g.d (about twice the
   // remaining excess over the stationary point) satisfies
   //   -g.d <= refine_tolerance * F,   F = the cumulative lag regret,
-  // or throws after refine_max_iterations.
-  double refine_tolerance = 1e-14;
+  // or when no step decreases F any more while -g.d <= 1e-8 F (rounding
+  // level of the gradient); throws otherwise or after refine_max_iterations.
+  double refine_tolerance = 1e-12;
   int refine_max_iterations = 50;
 
   bool IsValid(std::string* why) const;
@@ -125,8 +126,9 @@ struct AnnealOptions {
   uint64_t seed = 1;  // sampled: stage k uses seed + k, for every trial speed alike
   // mew (eta) and entropy-target (learning rate) are calibrated so that the
   // last stage lands on alpha_final: stop when
-  //   |beta_S / beta_final - 1| <= calibration_tolerance,
-  // the last stage is then set to alpha_final exactly; more than
+  //   |beta_S / beta_final - 1| <= calibration_tolerance
+  // (or when the speed is pinned to 1e-13 relative where beta_S jumps), the
+  // last stage is then set to alpha_final exactly; more than
   // calibration_max_iterations trials throw.
   double calibration_tolerance = 1e-12;
   int calibration_max_iterations = 200;
@@ -147,6 +149,10 @@ struct AnnealResult {
   double speed = 0;
   double target_entropy = 0;      // entropy-target: H(pi*(alpha_final))
   int calibration_trials = 0;
+  // beta_S / beta_final - 1 of the calibrated run before its last stage was
+  // set to alpha_final: within calibration_tolerance for exact friction; with
+  // sampled friction beta_S jumps with the noise, and the last step absorbs it.
+  double calibration_mismatch = 0;
   std::vector<double> friction;         // mew: friction used at each step (S entries)
   std::vector<double> friction_stderr;  // mew, sampled: its standard error
   OptimalSchedule optimal;              // optimal: how it was found
