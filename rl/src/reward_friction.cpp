@@ -29,7 +29,7 @@ RewardFriction RewardFrictionEstimator::Estimate(const double* rewards, int64_t 
   Require(n >= 2, "reward friction: needs at least 2 rewards, got " + std::to_string(n));
   Require(n <= INT32_MAX, "reward friction: window of " + std::to_string(n) + " rewards is too long");
   for (int64_t i = 0; i < n; ++i)
-    Require(std::isfinite(rewards[i]), "reward friction: reward " + std::to_string(i) + " is not finite");
+    if (!std::isfinite(rewards[i])) throw Error("reward friction: reward " + std::to_string(i) + " is not finite");
   if (!fft_ || fft_->length() != n) fft_ = std::make_unique<geometry::AutocovarianceFft>(static_cast<int>(n));
   return FromLagSum(geometry::SumLags(fft_->Autocovariance(rewards), lags_), n);
 }
@@ -39,12 +39,12 @@ RollingAutocovariance::RollingAutocovariance(int64_t capacity, int max_lag)
   Require(capacity >= 2, "rolling autocovariance: capacity must be >= 2, got " + std::to_string(capacity));
   Require(max_lag >= 0 && max_lag < capacity, "rolling autocovariance: max_lag must lie in [0, capacity - 1], got " +
                                                   std::to_string(max_lag));
-  ring_.assign(static_cast<size_t>(capacity), 0.0);
+  ring_.assign(2 * static_cast<size_t>(capacity), 0.0);
   products_.assign(static_cast<size_t>(max_lag) + 1, 0.0);
 }
 
 void RollingAutocovariance::Push(double reward) {
-  Require(std::isfinite(reward), "rolling autocovariance: reward is not finite");
+  if (!std::isfinite(reward)) throw Error("rolling autocovariance: reward " + std::to_string(reward) + " is not finite");
   if (!has_shift_) {
     shift_ = reward;
     has_shift_ = true;
@@ -53,15 +53,20 @@ void RollingAutocovariance::Push(double reward) {
   if (size_ == capacity_) {
     const double oldest = At(0);
     const int64_t lags = std::min<int64_t>(max_lag_, size_ - 1);
-    for (int64_t k = 0; k <= lags; ++k) products_[static_cast<size_t>(k)] -= oldest * At(k);
+    const double* w = ring_.data() + head_;
+    double* p = products_.data();
+    for (int64_t k = 0; k <= lags; ++k) p[k] -= oldest * w[k];
     total_ -= oldest;
     head_ = (head_ + 1) % capacity_;
     --size_;
   }
-  ring_[static_cast<size_t>((head_ + size_) % capacity_)] = y;
+  const size_t slot = static_cast<size_t>((head_ + size_) % capacity_);
+  ring_[slot] = ring_[slot + static_cast<size_t>(capacity_)] = y;
   ++size_;
   const int64_t lags = std::min<int64_t>(max_lag_, size_ - 1);
-  for (int64_t k = 0; k <= lags; ++k) products_[static_cast<size_t>(k)] += y * At(size_ - 1 - k);
+  const double* newest = ring_.data() + head_ + size_ - 1;
+  double* p = products_.data();
+  for (int64_t k = 0; k <= lags; ++k) p[k] += y * newest[-k];
   total_ += y;
   if (++pushes_since_refresh_ >= capacity_) Refresh();
 }
@@ -133,7 +138,8 @@ RollingAutocovariance RollingAutocovariance::FromState(const State& s) {
   r.has_shift_ = s.has_shift;
   r.pushes_since_refresh_ = s.pushes_since_refresh;
   r.size_ = static_cast<int64_t>(s.window.size());
-  for (int64_t i = 0; i < r.size_; ++i) r.ring_[static_cast<size_t>(i)] = s.window[static_cast<size_t>(i)];
+  for (int64_t i = 0; i < r.size_; ++i)
+    r.ring_[static_cast<size_t>(i)] = r.ring_[static_cast<size_t>(i + s.capacity)] = s.window[static_cast<size_t>(i)];
   r.products_ = s.products;
   r.total_ = s.total;
   return r;

@@ -203,7 +203,7 @@ class EntropyTargetScheduler : public TemperatureScheduler {
   std::string name() const override { return "auto"; }
   double alpha() const override { return std::exp(log_alpha_); }
   SchedulerReport Update(const SchedulerInput& input) override {
-    Require(std::isfinite(input.mean_log_pi), "entropy-target scheduler: mean log pi is not finite");
+    if (!std::isfinite(input.mean_log_pi)) throw Error("entropy-target scheduler: mean log pi is not finite");
     const double before = alpha();
     ++updates_;
     if (updates_ <= o_.warmup) return Report(1.0 / before, false);
@@ -271,11 +271,11 @@ std::string MewScheduler::name() const { return "mew/" + ToString(convention_); 
 double MewScheduler::alpha() const { return 1.0 / beta_; }
 
 RewardFriction MewScheduler::EstimateFriction(const SchedulerInput& input) {
-  Require(input.rewards != nullptr || input.num_rewards == 0, "MEW scheduler: rewards pointer is null");
+  if (input.rewards == nullptr && input.num_rewards != 0) throw Error("MEW scheduler: rewards pointer is null");
   const int64_t n = std::min(input.num_rewards, options_.recency);
   const double* recent = input.rewards + (input.num_rewards - n);
   if (estimator_kind_ == FrictionEstimatorKind::kFft) {
-    Require(n >= 2, "MEW scheduler: needs at least 2 rewards, got " + std::to_string(input.num_rewards));
+    if (n < 2) throw Error("MEW scheduler: needs at least 2 rewards, got " + std::to_string(input.num_rewards));
     return fft_.Estimate(recent, n);
   }
   // Incremental only when the rewards it holds plus the new ones cover the

@@ -85,12 +85,14 @@ class RollingAutocovariance {
   static RollingAutocovariance FromState(const State& state);
 
  private:
-  double At(int64_t i) const { return ring_[static_cast<size_t>((head_ + i) % capacity_)]; }  // y, i from oldest
+  // y, i from the oldest. Every value is stored twice, at p and p + N, so
+  // the window is contiguous from head_ and the hot loops need no modulo.
+  double At(int64_t i) const { return ring_[static_cast<size_t>(head_ + i)]; }
   void Refresh();
 
   int64_t capacity_;
   int max_lag_;
-  std::vector<double> ring_;  // y = r - shift
+  std::vector<double> ring_;  // y = r - shift, 2N entries
   int64_t head_ = 0, size_ = 0;
   double shift_ = 0;
   bool has_shift_ = false;

@@ -1,0 +1,103 @@
+// Cost of the MEW friction step (issue 6, SPEC 5/6): the reference code's
+// full FFT recompute of the last N rewards at every gradient step, against
+// the rolling estimator that updates lags 0..L as each reward arrives.
+// Targets: full recompute < 2 ms at N = 50,000; rolling < 20 us per reward
+// at L = 1,000. Prints medians over repetitions and their ratios.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include "taskgeo/rl/temperature.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace taskgeo::rl;
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// An AR(1) reward stream with a Humanoid-like mean (~5 per step).
+std::vector<double> Rewards(size_t n) {
+  std::mt19937_64 rng(42);
+  std::normal_distribution<double> normal;
+  std::vector<double> x(n);
+  double y = 0;
+  for (double& v : x) v = 5.0 + (y = 0.95 * y + normal(rng));
+  return x;
+}
+
+template <class F>
+double MedianSeconds(int repetitions, F f) {
+  std::vector<double> t;
+  for (int i = 0; i < repetitions; ++i) {
+    const auto start = Clock::now();
+    f();
+    t.push_back(std::chrono::duration<double>(Clock::now() - start).count());
+  }
+  return Median(t);
+}
+
+}  // namespace
+
+int main() {
+  const std::vector<double> stream = Rewards(400000);
+  std::printf("MEW friction step (medians; one thread)\n\n");
+  std::printf("%-44s %12s\n", "full FFT recompute (reference behaviour)", "per update");
+  double full50k = 0;
+  for (int64_t N : {500, 5000, 50000}) {
+    for (const char* window : {"full", "sokal"}) {
+      TemperatureOptions o;
+      o.recency = N;
+      o.window = window;
+      MewScheduler s(o);
+      size_t offset = 0;
+      const double t = MedianSeconds(N >= 50000 ? 300 : 2000, [&] {
+        SchedulerInput in;
+        in.rewards = stream.data() + (offset++ % 1000);
+        in.num_rewards = N;
+        s.Update(in);
+      });
+      if (N == 50000 && std::string(window) == "full") full50k = t;
+      std::printf("  N = %6lld, %-5s window %26.3f us\n", static_cast<long long>(N), window, t * 1e6);
+    }
+  }
+
+  std::printf("\n%-44s %12s %12s\n", "rolling estimator (window N = 50,000)", "push", "push+query");
+  double rolling1000 = 0;
+  for (int L : {100, 1000}) {
+    RollingAutocovariance r(50000, L);
+    size_t t = 0;
+    for (; t < 50000; ++t) r.Push(stream[t]);
+    // Blocks of 1000 pushes; the exact refresh every N pushes lands in one
+    // block out of 50 and is amortised in the mean below.
+    std::vector<double> per_push;
+    double total = 0;
+    int blocks = 0;
+    for (int b = 0; b < 150; ++b) {
+      const auto start = Clock::now();
+      for (int i = 0; i < 1000; ++i) r.Push(stream[t++]);
+      const double s = std::chrono::duration<double>(Clock::now() - start).count() / 1000;
+      per_push.push_back(s);
+      total += s;
+      ++blocks;
+    }
+    const taskgeo::geometry::LagSumOptions sokal{taskgeo::geometry::LagWindow::kSokal, 5.0};
+    const double query = MedianSeconds(2000, [&] {
+      r.Push(stream[t++ % stream.size()]);
+      r.Estimate(sokal);
+    });
+    if (L == 1000) rolling1000 = query;
+    std::printf("  L = %4d lags: median %8.3f us, mean %.3f us (refresh amortised) %10.3f us\n", L,
+                Median(per_push) * 1e6, total / blocks * 1e6, query * 1e6);
+  }
+  std::printf("\nfull recompute (N = 50,000) / rolling push+query (L = 1,000): %.1fx\n", full50k / rolling1000);
+  std::printf("targets: full < 2000 us (%s), rolling < 20 us per reward (%s)\n", full50k < 2e-3 ? "met" : "missed",
+              rolling1000 < 2e-5 ? "met" : "missed");
+  return 0;
+}
