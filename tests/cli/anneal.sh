@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# taskgeo anneal end to end: every schedule lands on alpha_final in S steps,
+# the optimum is below the others, the CSV is complete; bad input gives one
+# line on stderr and a non-zero exit.
+set -u
+taskgeo="$1"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+run() {  # name schedule extra-args...
+  local name="$1" s="$2"; shift 2
+  "$taskgeo" anneal --env gridworld --size 5 --lambda 1.0,0.5 --alpha0 0.2 --alpha-final 0.02 --steps 20 \
+    --schedule "$s" "$@" --out "$tmp/$name.csv" --json > "$tmp/$name.json" || fail "anneal --schedule $s exited $?"
+}
+run optimal optimal --grid-points 300
+run mew mew --convention text
+run linear-beta linear-beta
+run exp exp
+run entropy-target entropy-target --agent lag
+run vi mew --convention bregman --agent vi:3
+/usr/bin/python3 - "$tmp" <<'PY' || fail "anneal outputs"
+import csv, json, sys
+d = sys.argv[1]
+res = {s: json.load(open(f"{d}/{s}.json")) for s in ("optimal", "linear-beta", "exp", "entropy-target", "mew")}
+for s, j in res.items():
+    assert j["final_alpha"] == 0.02 and len(j["alphas"]) == 21 and j["alphas"][0] == 0.2, s
+    assert j["cumulative_regret"] > 0, s
+    rows = list(csv.DictReader(open(f"{d}/{s}.csv")))
+    assert len(rows) == 21 and abs(float(rows[-1]["cumulative_regret"]) - j["cumulative_regret"]) < 1e-12, s
+for s in ("linear-beta", "exp", "entropy-target", "mew"):
+    assert res["optimal"]["cumulative_regret"] < res[s]["cumulative_regret"], s
+vi = json.load(open(f"{d}/vi.json"))
+# Three warm-started soft VI sweeps per stage track this small grid world to
+# rounding: regret at the 1e-15 level, never materially negative.
+assert vi["agent"] == "vi:3" and vi["convention"] == "bregman" and vi["cumulative_regret"] > -1e-12
+PY
+
+expect_error() {  # pattern args...
+  local pattern="$1"; shift
+  local err
+  err=$("$taskgeo" anneal "$@" 2>&1 >/dev/null) && fail "anneal $* succeeded"
+  [ "$(printf '%s\n' "$err" | wc -l)" -eq 1 ] || fail "anneal $*: error is not one line: $err"
+  printf '%s' "$err" | grep -q -- "$pattern" || fail "anneal $*: '$err' does not name '$pattern'"
+}
+expect_error "alpha_final" --alpha0 0.1 --alpha-final 0.2
+expect_error "sqrt" --convention sqrt
+expect_error "vi:0" --agent vi:0
+expect_error "cosine" --schedule cosine
+expect_error "steps" --steps 0
+echo "anneal CLI: ok"
