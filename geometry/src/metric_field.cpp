@@ -167,6 +167,7 @@ void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& o, int64_t chun
   const int64_t begin = chunk * size, end = std::min(f.grid.num_points(), begin + size);
   Require(begin < end, "metric field: chunk " + std::to_string(chunk) + " is out of range");
   mdp::MaxEntOptions maxent = o.maxent;
+  Eigen::VectorXd previous_bias;
   double solve_s = 0, friction_s = 0, iterations = 0;
   using Clock = std::chrono::steady_clock;
   for (int64_t i = begin; i < end; ++i) {
@@ -189,7 +190,10 @@ void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& o, int64_t chun
     solve_s += std::chrono::duration<double>(t1 - t0).count();
     friction_s += std::chrono::duration<double>(t2 - t1).count();
     iterations += sol.iterations;
-    maxent.initial_bias = sol.bias;  // warm start the next point of the chunk
+    // Warm start the next point of the chunk, extrapolating linearly along
+    // it: the first Newton residual drops from O(step) to O(step^2).
+    maxent.initial_bias = i > begin ? Eigen::VectorXd(2.0 * sol.bias - previous_bias) : sol.bias;
+    previous_bias = sol.bias;
     f.gain[i] = sol.gain;
     f.feature_mean.row(i) = sol.feature_mean.transpose();
     for (int a = 0; a < L; ++a)

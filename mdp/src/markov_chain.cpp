@@ -17,17 +17,25 @@ struct ChainReduction::Impl {
 ChainReduction::ChainReduction(const Eigen::MatrixXd& P, int preferred, bool extended_precision) {
   const int n = static_cast<int>(P.rows());
   Require(n > 0 && P.cols() == n, "Markov chain: transition matrix must be square and non-empty");
-  Require(P.allFinite() && P.minCoeff() >= 0.0, "Markov chain: transition matrix has a negative or non-finite entry");
-  const double worst_row = (P.rowwise().sum().array() - 1.0).abs().maxCoeff();
-  Require(worst_row <= 1e-10, "Markov chain: a row sums to 1 +/- " + std::to_string(worst_row) + ", not 1");
   Require(preferred < n, "Markov chain: reference state " + std::to_string(preferred) + " out of range");
+  // One pass validates P and collects its off-diagonal non-zeros by row.
+  const Eigen::MatrixXd Pt = P.transpose();  // rows of P as contiguous columns
   row_start_.assign(1, 0);
+  column_.reserve(static_cast<size_t>(n) * 8);
+  value_.reserve(static_cast<size_t>(n) * 8);
   for (int s = 0; s < n; ++s) {
-    for (int t = 0; t < n; ++t)
-      if (t != s && P(s, t) != 0.0) {
+    double sum = 0;
+    for (int t = 0; t < n; ++t) {
+      const double p = Pt(t, s);
+      if (!(std::isfinite(p) && p >= 0.0)) throw Error("Markov chain: transition matrix has a negative or non-finite entry");
+      sum += p;
+      if (t != s && p != 0.0) {
         column_.push_back(t);
-        value_.push_back(P(s, t));
+        value_.push_back(p);
       }
+    }
+    if (!(std::abs(sum - 1.0) <= 1e-10))
+      throw Error("Markov chain: row " + std::to_string(s) + " sums to " + std::to_string(sum) + ", not 1");
     row_start_.push_back(static_cast<int>(column_.size()));
   }
   auto run = [&](const Eigen::VectorXi& order) {
@@ -42,14 +50,20 @@ ChainReduction::ChainReduction(const Eigen::MatrixXd& P, int preferred, bool ext
       impl_ = std::make_shared<Impl>(Impl{std::move(e)});
     }
   };
-  Eigen::VectorXi order;
+  // A zero pivot appears exactly when the reference is transient or the
+  // chain has several closed classes (the last eliminated state of a closed
+  // class without the reference has nowhere to go), so the class structure
+  // is analysed only when the first reduction fails.
+  Eigen::VectorXi order(n);
+  const int ref = preferred >= 0 ? preferred : n - 1;
+  for (int k = 0, j = 0; j < n; ++j)
+    if (j != ref) order[k++] = j;
+  order[n - 1] = ref;
   try {
-    order = RecurrentOrder(P, preferred);
+    run(order);
   } catch (const Error&) {
-    if (preferred < 0) throw;
-    order = RecurrentOrder(P, -1);  // the preferred state is transient in this chain
+    run(RecurrentOrder(P, -1));
   }
-  run(order);
   int best = 0;
   stationary_.maxCoeff(&best);
   if (best != reference_ && stationary_[reference_] < 0.5 * stationary_[best]) run(RecurrentOrder(P, best));
@@ -71,6 +85,7 @@ Eigen::MatrixXd ChainReduction::SolvePoisson(const Eigen::MatrixXd& f, int refin
   };
   Eigen::MatrixXd g = solve(f);
   const int n = static_cast<int>(f.rows());
+  if (refinement_steps < 0) refinement_steps = min_relative_pivot() < 1e-6 ? 1 : 0;
   for (int step = 0; step < refinement_steps; ++step) {
     Eigen::MatrixXd residual(n, f.cols());
     for (int c = 0; c < f.cols(); ++c) {

@@ -44,9 +44,9 @@ class StateReduction {
 
   StateReduction(const Matrix& P, const Eigen::VectorXi& order) : order_(order) {
     const int n = static_cast<int>(P.rows());
-    a_.resize(n, n);
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j) a_(i, j) = i == j ? T(0) : P(order_[i], order_[j]);
+    const Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> perm(order_);
+    a_ = perm.transpose() * P * perm;  // a_(i, j) = P(order_[i], order_[j])
+    a_.diagonal().setZero();
     pivot_.resize(n);
     std::vector<int> cols, rows;
     for (int k = 0; k + 1 < n; ++k) {

@@ -39,7 +39,9 @@ class ChainReduction {
   // double in the cancellation-free form sum_{s'} P(s,s') (g(s) - g(s'))
   // and solves for a correction: in metastable chains, where g reaches
   // ~1e10, this is what brings the residual down to rounding of f.
-  Eigen::MatrixXd SolvePoisson(const Eigen::MatrixXd& f, int refinement_steps = 1) const;
+  // refinement_steps < 0: one step when the chain is metastable
+  // (min_relative_pivot() < 1e-6), none otherwise.
+  Eigen::MatrixXd SolvePoisson(const Eigen::MatrixXd& f, int refinement_steps = -1) const;
 
   // The smallest elimination pivot relative to its row's original outflow:
   // tiny when the chain is nearly decomposable (metastable).
