@@ -1,0 +1,209 @@
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "command.h"
+#include "env_options.h"
+#include "json_output.h"
+#include "taskgeo/core/error.h"
+#include "taskgeo/core/files.h"
+#include "taskgeo/core/parse.h"
+#include "taskgeo/curricula/optimal_schedule.h"
+#include "taskgeo/curricula/regret.h"
+#include "taskgeo/geometry/metric_field.h"
+#include "taskgeo/geometry/metric_sampled.h"
+
+namespace taskgeo::apps {
+namespace {
+
+struct CurriculumCli {
+  std::string from = "0.0,0.8", to = "0.8,0.0";
+  std::string schedule = "linear";
+  std::string agent = "lag";
+  int stages = 100;
+  std::string metric = "exact";
+  std::string field;  // a saved metric field; empty: sampled here
+  std::string range = "-1:1";
+  int resolution = 101;
+  int threads = 0;
+  std::string geodesic_solver;  // empty: lattice (truncated metric) or auto (exact)
+  int stencil = 0;              // 0: 4 (truncated, the paper's moves) or 16 (exact)
+  double radius = 3.0;
+  bool no_refine = false;
+  int refine_iterations = 60;
+  std::string out;
+  bool json = false;
+};
+
+// "exact" or "truncated:T".
+geometry::FrictionOptions ParseMetric(const std::string& text) {
+  geometry::FrictionOptions o;
+  if (text == "exact") {
+    o.method = geometry::FrictionMethod::kExact;
+  } else if (text.rfind("truncated:", 0) == 0) {
+    const double T = ParseFinite(text.substr(10), "--metric truncated:T");
+    Require(T == std::floor(T) && T >= 0 && T <= 1e9, "--metric truncated:T needs a whole T >= 0, got '" + text + "'");
+    o.method = geometry::FrictionMethod::kTruncated;
+    o.horizon = static_cast<int>(T);
+  } else {
+    throw Error("unknown --metric '" + text + "' (expected exact or truncated:T)");
+  }
+  RequireValid(o, "--metric " + text);
+  return o;
+}
+
+Registration curriculum_command(
+    {"curriculum", "Exact regret of a curriculum (linear, geodesic, metric-speed, optimal or CSV) under an agent model",
+     [](CLI::App& app) -> std::function<void()> {
+       auto env = std::make_shared<EnvOptions>();
+       auto c = std::make_shared<CurriculumCli>();
+       env->Add(app);
+       app.add_option("--from", c->from, "first stage lambda_0")->capture_default_str();
+       app.add_option("--to", c->to, "last stage lambda_K")->capture_default_str();
+       app.add_option("--schedule", c->schedule, "linear, geodesic, linear-metric-speed, optimal, or a CSV file")
+           ->capture_default_str();
+       app.add_option("--agent", c->agent, "agent model: lag, vi:M or q:ETA")->capture_default_str();
+       app.add_option("--stages", c->stages, "K stages (K + 1 points)")->capture_default_str();
+       app.add_option("--metric", c->metric, "friction metric: exact (T = infinity) or truncated:T")
+           ->capture_default_str();
+       app.add_option("--field", c->field, "saved metric field F.npy for geodesic / metric-speed / optimal");
+       app.add_option("--range", c->range, "field grid lo:hi on every axis when no --field")->capture_default_str();
+       app.add_option("--resolution", c->resolution, "field grid points per axis when no --field")
+           ->capture_default_str();
+       app.add_option("--threads", c->threads, "field sampling threads (0: all cores)")->capture_default_str();
+       app.add_option("--geodesic-solver", c->geodesic_solver,
+                      "shooting, relax, lattice, spectral or auto (default: lattice for truncated, auto for exact)");
+       app.add_option("--stencil", c->stencil, "lattice stencil 4, 8, 16, 32 (default: 4 truncated, 16 exact)");
+       app.add_option("--radius", c->radius, "optimal: lattice step radius in cells")->capture_default_str();
+       app.add_flag("--no-refine", c->no_refine, "optimal: keep the lattice DP schedule");
+       app.add_option("--refine-iterations", c->refine_iterations, "optimal: Ceres L-BFGS iterations")
+           ->capture_default_str();
+       app.add_option("--out", c->out, "per-stage CSV (written atomically)");
+       app.add_flag("--json", c->json, "machine-readable output");
+       return [=]() {
+         const mdp::Mdp m = env->Build();
+         const Eigen::VectorXd from = ParseLambda(c->from, m, "--from"), to = ParseLambda(c->to, m, "--to");
+         Require(c->stages >= 1, "--stages must be >= 1, got " + std::to_string(c->stages));
+         curricula::CurriculumOptions co;
+         co.alpha = env->alpha;
+         co.agent.model = curricula::AgentModelFromString(c->agent);
+         co.agent.solver = env->MaxEnt();
+         co.friction = ParseMetric(c->metric);
+         const bool exact = co.friction.method == geometry::FrictionMethod::kExact;
+
+         const bool named = c->schedule == "linear" || c->schedule == "geodesic" ||
+                            c->schedule == "linear-metric-speed" || c->schedule == "optimal";
+         if (!named)
+           Require(FileExists(c->schedule), "--schedule '" + c->schedule +
+                                                "' is neither linear, geodesic, linear-metric-speed, optimal nor a "
+                                                "readable CSV file");
+         const curricula::ScheduleKind kind =
+             named ? curricula::ScheduleKindFromString(c->schedule) : curricula::ScheduleKind::kFile;
+
+         // The field: what the lattice, the sampled metric and the DP work on.
+         geometry::MetricField field;
+         const bool needs_field = kind == curricula::ScheduleKind::kGeodesic ||
+                                  kind == curricula::ScheduleKind::kLinearMetricSpeed ||
+                                  kind == curricula::ScheduleKind::kOptimal;
+         if (needs_field) {
+           if (!c->field.empty()) {
+             field = geometry::LoadMetricField(c->field);
+             Require(std::abs(field.alpha - env->alpha) <= 1e-12 * env->alpha,
+                     "--field " + c->field + " was computed at alpha " + std::to_string(field.alpha) +
+                         ", not --alpha " + std::to_string(env->alpha));
+             Require(field.method == co.friction.method, "--field " + c->field + " holds the " +
+                                                             geometry::ToString(field.method) +
+                                                             " friction, --metric asks for " + c->metric);
+           } else {
+             const auto [lo, hi] = ParseRange(c->range, "--range");
+             geometry::MetricFieldOptions fo;
+             fo.maxent = env->MaxEnt();
+             fo.friction = co.friction;
+             fo.threads = c->threads;
+             field = geometry::SampleMetricField(m, geometry::GridAxes::Uniform(m.num_features(), lo, hi, c->resolution),
+                                                 fo);
+           }
+         }
+
+         curricula::Schedule schedule;
+         nlohmann::json info;
+         std::string report;
+         if (kind == curricula::ScheduleKind::kLinear) {
+           schedule = curricula::LinearSchedule(from, to, c->stages);
+         } else if (kind == curricula::ScheduleKind::kFile) {
+           schedule = curricula::ScheduleFromCsv(ReadFile(c->schedule), m.num_features(), c->schedule);
+         } else if (kind == curricula::ScheduleKind::kOptimal) {
+           curricula::OptimalScheduleOptions oo;
+           oo.stages = c->stages;
+           oo.radius = c->radius;
+           oo.refine = !c->no_refine;
+           oo.max_iterations = c->refine_iterations;
+           oo.maxent = env->MaxEnt();
+           curricula::OptimalScheduleSummary s;
+           schedule = curricula::OptimalSchedule(m, field, from, to, oo, &s);
+           report = s.BriefReport();
+           info = {{"lattice_cost", s.lattice_cost},      {"lattice_nodes", s.lattice_nodes},
+                   {"steps_per_node", s.steps_per_node},  {"refined", s.refined},
+                   {"initial_exact_cost", s.initial_exact_cost}, {"refined_cost", s.refined_cost},
+                   {"refine_iterations", s.refine_iterations},   {"refine_message", s.refine_message},
+                   {"radius", c->radius}};
+         } else {
+           const auto metric = geometry::SampledMetric::FromField(field, {}, "field-" + c->metric);
+           solvers::GeodesicOptions go;
+           go.lattice.axes = field.grid.axes;
+           go.lattice.stencil = c->stencil ? c->stencil : (exact ? 16 : 4);
+           RequireValid(go, "geodesic solver options");
+           if (kind == curricula::ScheduleKind::kGeodesic) {
+             const std::string solver = c->geodesic_solver.empty() ? (exact ? "auto" : "lattice") : c->geodesic_solver;
+             solvers::SolverSummary s;
+             schedule = curricula::GeodesicSchedule(*metric, from, to, c->stages, solver, go, &s);
+             report = s.BriefReport();
+             info = {{"solver", solver},       {"stencil", go.lattice.stencil}, {"length", s.length},
+                     {"energy", s.energy},     {"regularization", s.regularization},
+                     {"termination", solvers::ToString(s.termination)}};
+           } else {
+             schedule = curricula::LinearMetricSpeedSchedule(*metric, from, to, c->stages, go.lattice.regularization);
+           }
+           info["length_on_field"] = geometry::Length(*metric, geometry::Path{schedule.points,
+                                                                               Eigen::VectorXd::LinSpaced(
+                                                                                   schedule.points.rows(), 0, 1),
+                                                                               geometry::PathInterpolation::kLinear});
+         }
+
+         const curricula::CurriculumEvaluation ev = curricula::EvaluateCurriculum(m, schedule, co);
+         if (!c->out.empty()) WriteFileAtomically(c->out, ev.ToCsv());
+         if (c->json) {
+           nlohmann::json regret = nlohmann::json::array(), predicted = nlohmann::json::array();
+           for (const curricula::CurriculumStage& st : ev.stages) {
+             regret.push_back(st.regret);
+             predicted.push_back(st.predicted);
+           }
+           nlohmann::json j = {{"schedule", curricula::ToString(kind)},
+                               {"agent", curricula::ToString(ev.model)},
+                               {"stages", schedule.stages()},
+                               {"alpha", env->alpha},
+                               {"metric", c->metric},
+                               {"from", ToJson(from)},
+                               {"to", ToJson(to)},
+                               {"cumulative_regret", ev.cumulative_regret},
+                               {"predicted_excess_work", ev.predicted_excess_work},
+                               {"ratio", ev.ratio},
+                               {"max_residual", ev.max_residual},
+                               {"wall_seconds", ev.wall_seconds},
+                               {"points", ToJson(schedule.points)},
+                               {"regret", regret},
+                               {"predicted", predicted}};
+           if (!info.is_null()) j["schedule_info"] = info;
+           if (kind == curricula::ScheduleKind::kFile) j["schedule_file"] = c->schedule;
+           if (!c->out.empty()) j["out"] = c->out;
+           std::cout << j.dump(2) << "\n";
+         } else {
+           if (!report.empty()) std::printf("%s\n", report.c_str());
+           std::printf("%s\n", ev.BriefReport().c_str());
+           if (!c->out.empty()) std::printf("wrote %s\n", c->out.c_str());
+         }
+       };
+     }});
+
+}  // namespace
+}  // namespace taskgeo::apps

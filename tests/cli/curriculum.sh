@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# `taskgeo curriculum` end to end on a small grid world: every schedule kind,
+# the JSON keys, the atomic CSV, and one-line errors for bad input.
+set -u
+taskgeo="$1"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+common=(--env gridworld --size 5 --alpha 0.3 --from 0.0,0.8 --to 0.8,0.0 --stages 10)
+
+check() {  # json, expected schedule kind
+  /usr/bin/python3 -c '
+import json, sys
+d = json.loads(sys.argv[1])
+for k in ("cumulative_regret", "predicted_excess_work", "ratio", "points", "regret", "predicted", "agent", "schedule"):
+    assert k in d, k
+assert d["schedule"] == sys.argv[2], d["schedule"]
+assert len(d["points"]) == 11 and len(d["regret"]) == 11, len(d["points"])
+assert d["cumulative_regret"] >= 0 and d["predicted_excess_work"] >= 0
+assert abs(d["points"][0][0]) < 1e-12 and abs(d["points"][0][1] - 0.8) < 1e-12, d["points"][0]
+assert abs(d["points"][-1][0] - 0.8) < 1e-12 and abs(d["points"][-1][1]) < 1e-12, d["points"][-1]
+assert abs(sum(d["regret"]) - d["cumulative_regret"]) < 1e-12
+' "$1" "$2" || fail "$2 json"
+}
+
+json=$("$taskgeo" curriculum "${common[@]}" --schedule linear --agent lag --out "$tmp/linear.csv" --json) || fail "linear exited"
+check "$json" linear
+[ -f "$tmp/linear.csv" ] && head -1 "$tmp/linear.csv" | grep -q '^stage,lambda_1,lambda_2,regret,cumulative_regret' || fail "csv header"
+[ "$(wc -l < "$tmp/linear.csv")" -eq 12 ] || fail "csv rows"
+ls "$tmp" | grep -q tmp && fail "temporary file left behind"
+
+"$taskgeo" metric-field --size 5 --alpha 0.3 --range=-1:1 --resolution 21 --threads 1 --out "$tmp/f.npy" > /dev/null || fail "field"
+json=$("$taskgeo" curriculum "${common[@]}" --schedule geodesic --field "$tmp/f.npy" --geodesic-solver lattice --agent vi:3 --json) || fail "geodesic exited"
+check "$json" geodesic
+json=$("$taskgeo" curriculum "${common[@]}" --schedule linear-metric-speed --field "$tmp/f.npy" --agent q:0.5 --json) || fail "metric-speed exited"
+check "$json" linear-metric-speed
+json=$("$taskgeo" curriculum "${common[@]}" --schedule optimal --field "$tmp/f.npy" --refine-iterations 5 --json --out "$tmp/opt.csv") || fail "optimal exited"
+check "$json" optimal
+json_file=$("$taskgeo" curriculum "${common[@]}" --schedule "$tmp/opt.csv" --agent lag --json) || fail "file schedule exited"
+check "$json_file" file
+/usr/bin/python3 -c '
+import json, sys
+a, b = json.loads(sys.argv[1]), json.loads(sys.argv[2])
+assert abs(a["cumulative_regret"] - b["cumulative_regret"]) < 1e-12, (a["cumulative_regret"], b["cumulative_regret"])
+' "$json" "$json_file" || fail "a schedule read back from its CSV costs the same"
+json=$("$taskgeo" curriculum "${common[@]}" --schedule linear --metric truncated:200 --json) || fail "truncated exited"
+check "$json" linear
+
+expect_error() {
+  local what="$1"; shift
+  local err
+  err=$("$taskgeo" "$@" 2>&1 >/dev/null)
+  local rc=$?
+  [ $rc -ne 0 ] || fail "$what: exit code 0"
+  [ "$(printf '%s\n' "$err" | wc -l)" -eq 1 ] || fail "$what: error is not one line: $err"
+  echo "ok: $what -> $err"
+}
+expect_error "unknown schedule" curriculum "${common[@]}" --schedule straight
+expect_error "bad agent" curriculum "${common[@]}" --agent vi:0
+expect_error "bad metric" curriculum "${common[@]}" --metric truncated:x
+expect_error "zero stages" curriculum --stages 0
+expect_error "bad from" curriculum --from 0.1
+expect_error "metric mismatch" curriculum "${common[@]}" --schedule geodesic --field "$tmp/f.npy" --metric truncated:2000
+expect_error "off-lattice end" curriculum --env gridworld --size 5 --alpha 0.3 --from 0.05,0.8 --to 0.8,0 --schedule optimal --field "$tmp/f.npy"
+printf 'lambda_1,lambda_2\n0,0.8\n0.4,oops\n' > "$tmp/bad.csv"
+expect_error "bad csv" curriculum "${common[@]}" --schedule "$tmp/bad.csv"
+echo "curriculum: passed"
