@@ -2,13 +2,19 @@
 // full FFT recompute of the last N rewards at every gradient step, against
 // the rolling estimator that updates lags 0..L as each reward arrives.
 // Targets: full recompute < 2 ms at N = 50,000; rolling < 20 us per reward
-// at L = 1,000. Prints medians over repetitions and their ratios.
+// at L = 1,000. Prints medians over repetitions and their ratios; then the
+// estimator's accuracy against the exact zeta(beta) on tabular MDPs
+// (mean and spread over independent trajectories, and the median of the
+// Madras-Sokal error bar it reports).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <random>
+#include <string>
 #include <vector>
 
+#include "taskgeo/mdp/builders.h"
+#include "taskgeo/rl/anneal.h"
 #include "taskgeo/rl/temperature.h"
 
 namespace {
@@ -99,5 +105,48 @@ int main() {
   std::printf("\nfull recompute (N = 50,000) / rolling push+query (L = 1,000): %.1fx\n", full50k / rolling1000);
   std::printf("targets: full < 2000 us (%s), rolling < 20 us per reward (%s)\n", full50k < 2e-3 ? "met" : "missed",
               rolling1000 < 2e-5 ? "met" : "missed");
+
+  std::printf("\nFFT estimator vs exact zeta(beta) (16 trajectories each; z = (mean - exact) / (spread / 4))\n");
+  const taskgeo::mdp::Mdp grid = taskgeo::mdp::GridWorld({5, 0.0});
+  taskgeo::mdp::RandomMdpOptions ro;
+  ro.num_states = 10;
+  ro.num_actions = 3;
+  ro.seed = 3;
+  const taskgeo::mdp::Mdp random = taskgeo::mdp::RandomErgodicMdp(ro);
+  struct Case {
+    const taskgeo::mdp::Mdp* mdp;
+    double beta;
+  };
+  for (const Case& c : {Case{&grid, 3.0}, Case{&grid, 5.0}, Case{&random, 2.0}}) {
+    const Eigen::VectorXd r = c.mdp->Reward(Eigen::Vector2d(1.0, 0.5));
+    const TemperaturePoint p = ExactTemperaturePoint(*c.mdp, r, c.beta, {}, true);
+    std::printf("%s, beta = %g: exact zeta %.6g, C(0) %.6g, S2 %.6g, theta_s'' %.6g\n", c.mdp->name().c_str(), c.beta,
+                p.friction, p.variance, p.two_sided, p.curvature);
+    for (int64_t N : {500, 5000, 50000}) {
+      for (const auto& [window, sokal_c] : {std::pair{taskgeo::geometry::LagWindow::kFull, 5.0},
+                                            std::pair{taskgeo::geometry::LagWindow::kSokal, 5.0},
+                                            std::pair{taskgeo::geometry::LagWindow::kSokal, 50.0}}) {
+        RewardFrictionEstimator est({window, sokal_c});
+        std::vector<double> v, se;
+        for (int i = 0; i < 16; ++i) {
+          const std::vector<double> x =
+              SampleRewardSeries(*c.mdp, p.solution.policy, p.solution.pair_distribution, r, N, 1000 + uint64_t(i));
+          const RewardFriction f = est.Estimate(x.data(), N);
+          v.push_back(f.one_sided);
+          se.push_back(f.standard_error);
+        }
+        double mean = 0, var = 0;
+        for (double x : v) mean += x / 16;
+        for (double x : v) var += (x - mean) * (x - mean) / 15;
+        const double spread = std::sqrt(var);
+        const std::string label = window == taskgeo::geometry::LagWindow::kFull
+                                      ? std::string("full")
+                                      : "sokal c=" + std::to_string(static_cast<int>(sokal_c));
+        std::printf("  N = %6lld %-11s: mean %11.4e  spread %10.3e  error bar (median) %10.3e  z %7.2f\n",
+                    static_cast<long long>(N), label.c_str(), mean, spread,
+                    Median(se), spread > 0 ? (mean - p.friction) / (spread / 4) : 0.0);
+      }
+    }
+  }
   return 0;
 }
