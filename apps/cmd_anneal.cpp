@@ -19,7 +19,7 @@ struct AnnealCli {
   int steps = 100, grid_points = 800;
   int64_t samples = 5000;
   uint64_t seed = 1;
-  double eps = 1e-8;
+  double eps = 1e-8, sokal_c = 5.0;
   std::string out;
   bool json = false;
 };
@@ -58,6 +58,8 @@ Registration anneal_command({"anneal", "Temperature annealing on an exact tabula
       ->capture_default_str();
   app.add_option("--samples", o->samples, "mew, sampled: rewards per stage (recency N)")->capture_default_str();
   app.add_option("--window", o->window, "mew, sampled: lag window, sokal or full")->capture_default_str();
+  app.add_option("--sokal-c", o->sokal_c, "mew, sampled, sokal: window constant c (M >= c tau_int)")
+      ->capture_default_str();
   app.add_option("--seed", o->seed, "mew, sampled: random seed")->capture_default_str();
   app.add_option("--eps", o->eps, "mew: eps under the root")->capture_default_str();
   app.add_option("--grid-points", o->grid_points, "optimal: DP grid nodes")->capture_default_str();
@@ -83,6 +85,7 @@ Registration anneal_command({"anneal", "Temperature annealing on an exact tabula
     a.samples = o->samples;
     a.window = geometry::LagWindowFromString(o->window);
     a.seed = o->seed;
+    a.sokal_c = o->sokal_c;
     a.eps = o->eps;
     a.optimal.grid_points = o->grid_points;
     a.agent = curricula::AgentModelFromString(o->agent);

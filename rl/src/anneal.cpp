@@ -351,6 +351,7 @@ bool AnnealOptions::IsValid(std::string* why) const {
   if (!(std::isfinite(eps) && eps >= 0)) return fail("eps must be >= 0, got " + std::to_string(eps));
   if (friction == FrictionSource::kSampled && samples < 16)
     return fail("samples N must be >= 16, got " + std::to_string(samples));
+  if (!(sokal_c > 0)) return fail("sokal_c must be positive, got " + std::to_string(sokal_c));
   if (!(calibration_tolerance > 0) || calibration_max_iterations < 1)
     return fail("calibration tolerance and iterations must be positive");
   if (!optimal.IsValid(why) || !agent.IsValid(why)) return false;
@@ -465,7 +466,7 @@ AnnealResult RunAnnealing(const Mdp& mdp, const Eigen::VectorXd& reward, const A
       break;
     }
     case AnnealSchedule::kMew: {
-      RewardFrictionEstimator estimator({options.window, 5.0});
+      RewardFrictionEstimator estimator({options.window, options.sokal_c});
       // The friction the scheduler sees at beta (stage k): exact, or the FFT
       // estimate from N fresh rewards of pi*(beta).
       auto friction_at = [&](double beta, int k, const TemperaturePoint* near) {

@@ -123,6 +123,7 @@ struct AnnealOptions {
   FrictionSource friction = FrictionSource::kExact;
   int64_t samples = 5000;  // sampled: N rewards per stage (the recency window)
   geometry::LagWindow window = geometry::LagWindow::kSokal;
+  double sokal_c = 5.0;  // sampled, Sokal window: M >= c tau_int(M)
   uint64_t seed = 1;  // sampled: stage k uses seed + k, for every trial speed alike
   // mew (eta) and entropy-target (learning rate) are calibrated so that the
   // last stage lands on alpha_final: stop when
