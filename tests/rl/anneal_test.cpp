@@ -161,6 +161,29 @@ TEST(Annealing, BregmanScheduleApproachesTheOptimumAsStepsGrow) {
   EXPECT_LT(excess.back(), 0.25 * excess.front());
 }
 
+TEST(Annealing, SchedulerDrivenByTheEstimatorTracksTheExactOne) {
+  // Where the reward keeps fluctuating (this random MDP, alpha 0.5 -> 0.1),
+  // N = 5000 fresh rewards per stage (Sokal, c = 50) keep every beta within
+  // 2% of the schedule driven by the exact friction (0.84% measured; on the
+  // grid world's cold end the estimate is 0 and it does not track:
+  // docs/mew.md).
+  const mdp::Mdp m = RandomMdp();
+  const Eigen::VectorXd r = m.Reward(Eigen::Vector2d(1.0, 0.5));
+  AnnealOptions o;
+  o.steps = 20;
+  o.alpha0 = 0.5;
+  o.alpha_final = 0.1;
+  const AnnealResult exact = RunAnnealing(m, r, o);
+  o.friction = FrictionSource::kSampled;
+  o.samples = 5000;
+  o.sokal_c = 50;
+  const AnnealResult sampled = RunAnnealing(m, r, o);
+  ASSERT_EQ(sampled.alphas.size(), exact.alphas.size());
+  for (size_t k = 0; k < exact.alphas.size(); ++k) EXPECT_NEAR(exact.alphas[k] / sampled.alphas[k], 1.0, 0.02) << k;
+  EXPECT_NEAR(sampled.cumulative_regret / exact.cumulative_regret, 1.0, 0.02);
+  EXPECT_EQ(sampled.friction_stderr.size(), size_t(o.steps));
+}
+
 TEST(Annealing, OneStepOptimumIsTheDirectJump) {
   const mdp::Mdp m = SmallGrid();
   const Eigen::VectorXd r = GridReward(m);
