@@ -5,7 +5,8 @@
 // at L = 1,000. Prints medians over repetitions and their ratios; then the
 // estimator's accuracy against the exact zeta(beta) on tabular MDPs
 // (mean and spread over independent trajectories, and the median of the
-// Madras-Sokal error bar it reports).
+// Madras-Sokal error bar it reports); last, the annealing comparison on
+// random MDPs, which `taskgeo anneal --env` does not build.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -145,6 +146,49 @@ int main() {
         std::printf("  N = %6lld %-11s: mean %11.4e  spread %10.3e  error bar (median) %10.3e  z %7.2f\n",
                     static_cast<long long>(N), label.c_str(), mean, spread,
                     Median(se), spread > 0 ? (mean - p.friction) / (spread / 4) : 0.0);
+      }
+    }
+  }
+
+  std::printf("\nAnnealing on random MDPs (10 states, 3 actions, seeds 3..5), alpha 0.5 -> 0.05, lag agent,\n"
+              "exact friction, eps = 0: cumulative regret / the lag-optimal schedule's\n");
+  struct Spec {
+    const char* label;
+    AnnealSchedule schedule;
+    MewConvention convention;
+  };
+  const Spec specs[] = {{"linear-beta", AnnealSchedule::kLinearBeta, MewConvention::kText},
+                        {"exp", AnnealSchedule::kExponential, MewConvention::kText},
+                        {"entropy-target", AnnealSchedule::kEntropyTarget, MewConvention::kText},
+                        {"text", AnnealSchedule::kMew, MewConvention::kText},
+                        {"algorithm1", AnnealSchedule::kMew, MewConvention::kAlgorithm1},
+                        {"reference-code", AnnealSchedule::kMew, MewConvention::kReferenceCode},
+                        {"bregman", AnnealSchedule::kMew, MewConvention::kBregman}};
+  std::printf("%-28s %4s %11s", "MDP", "S", "optimum");
+  for (const Spec& sp : specs) std::printf(" %14s", sp.label);
+  std::printf("\n");
+  for (const bool deterministic : {true, false}) {
+    for (uint64_t seed : {3, 4, 5}) {
+      taskgeo::mdp::RandomMdpOptions mo = ro;
+      mo.seed = seed;
+      mo.deterministic = deterministic;
+      const taskgeo::mdp::Mdp m = taskgeo::mdp::RandomErgodicMdp(mo);
+      const Eigen::VectorXd r = m.Reward(Eigen::Vector2d(1.0, 0.5));
+      for (int S : {25, 100}) {
+        AnnealOptions o;
+        o.alpha0 = 0.5;
+        o.alpha_final = 0.05;
+        o.steps = S;
+        o.eps = 0;
+        o.schedule = AnnealSchedule::kOptimal;
+        const double opt = RunAnnealing(m, r, o).cumulative_regret;
+        std::printf("%-28s %4d %11.4e", (m.name() + (deterministic ? " deterministic" : " stochastic")).c_str(), S, opt);
+        for (const Spec& sp : specs) {
+          o.schedule = sp.schedule;
+          o.convention = sp.convention;
+          std::printf(" %14.4f", RunAnnealing(m, r, o).cumulative_regret / opt);
+        }
+        std::printf("\n");
       }
     }
   }
