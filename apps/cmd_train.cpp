@@ -36,6 +36,8 @@ struct TrainCli {
     app.add_option("--recency", o.temperature.recency, "MEW: rewards in the friction window")->capture_default_str();
     app.add_option("--convention", o.temperature.convention, "MEW: text | algorithm1 | reference-code | bregman")
         ->capture_default_str();
+    app.add_option("--window", o.temperature.window, "MEW lag window: full (reference code) | sokal")
+        ->capture_default_str();
     app.add_option("--estimator", o.temperature.estimator, "MEW friction estimator: fft | rolling")
         ->capture_default_str();
     app.add_option("--variant", variant, "average (ASAC, gamma = 1) | discounted (SAC)")->capture_default_str();

@@ -6,7 +6,11 @@
 // that sgemm_ resolved to. Each figure is the median over blocks.
 //
 //   bench_asac_throughput [--blocks 5] [--steps 100] [--threads 1,2] [--mode mew]
+#include <time.h>
+
 #include <algorithm>
+#include <fstream>
+#include <thread>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -27,6 +31,21 @@ using namespace taskgeo::asac;
 using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+// CPU seconds of the whole process: on a shared machine wall time measures
+// the other tenants too, CPU time what this process consumed.
+double ProcessCpuSeconds() {
+  timespec t{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+std::string LoadAverage() {
+  std::ifstream in("/proc/loadavg");
+  std::string one, five;
+  in >> one >> five;
+  return one + " (1 min), " + five + " (5 min)";
+}
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -51,7 +70,8 @@ int main(int argc, char** argv) {
     }
   }
   Env env(EnvOptions{});
-  std::printf("%s\nBLAS: %s\n", env.Describe().c_str(), DescribeBlas().c_str());
+  std::printf("%s\nBLAS: %s\nmachine: %u hardware threads, load average %s\n", env.Describe().c_str(),
+              DescribeBlas().c_str(), std::thread::hardware_concurrency(), LoadAverage().c_str());
   std::printf("update: batch 256, 256-256 MLPs, one gradient step per env step; scheduler %s\n", mode.c_str());
   const int obs_dim = env.obs_dim(), act_dim = env.act_dim();
   std::vector<float> obs(static_cast<size_t>(obs_dim)), next(obs.size()), action(static_cast<size_t>(act_dim));
@@ -81,10 +101,11 @@ int main(int argc, char** argv) {
     to.target_entropy = -act_dim;
     auto scheduler = rl::MakeTemperatureScheduler(to);
     ReplayBatch batch;
-    std::vector<double> rate, sim, act, rep, upd, sch;
+    std::vector<double> rate, cpu_rate, sim, act, rep, upd, sch;
     for (int b = -1; b < blocks; ++b) {  // block -1 warms caches and allocators
       double t_sim = 0, t_act = 0, t_rep = 0, t_upd = 0, t_sch = 0;
       const auto start = Clock::now();
+      const double cpu_start = ProcessCpuSeconds();
       for (int s = 0; s < steps; ++s) {
         auto t0 = Clock::now();
         agent.Act(obs.data(), false, action.data());
@@ -113,9 +134,10 @@ int main(int argc, char** argv) {
         t_upd += Seconds(t3, t4);
         t_sch += Seconds(t4, t5);
       }
-      const double total = Seconds(start, Clock::now());
+      const double total = Seconds(start, Clock::now()), cpu = ProcessCpuSeconds() - cpu_start;
       if (b < 0) continue;
       rate.push_back(steps / total);
+      cpu_rate.push_back(steps / cpu);
       sim.push_back(1e3 * t_sim / steps);
       act.push_back(1e3 * t_act / steps);
       rep.push_back(1e3 * t_rep / steps);
@@ -126,9 +148,10 @@ int main(int argc, char** argv) {
     const double outside = Median(sim) + Median(act) + Median(rep) + Median(sch);
     std::printf(
         "threads %d: %.1f env steps/s (median of %d blocks of %d); per step %.2f ms = simulation %.3f + acting %.3f "
-        "+ replay %.3f + update %.2f + scheduler %.3f ms; outside the update %.1f%%\n",
+        "+ replay %.3f + update %.2f + scheduler %.3f ms; outside the update %.1f%%; steps per CPU second %.1f "
+        "(the rate with the cores to itself, for 1 thread)\n",
         static_cast<int>(t), Median(rate), blocks, steps, per_step, Median(sim), Median(act), Median(rep),
-        Median(upd), Median(sch), 100.0 * outside / per_step);
+        Median(upd), Median(sch), 100.0 * outside / per_step, Median(cpu_rate));
   }
   std::printf("targets (issue 3): >= 60 env steps/s end to end; outside the update < 10%% of the step\n");
   return 0;

@@ -34,6 +34,17 @@ const std::map<std::string, std::string>& BuiltinModels() {
 }  // namespace taskgeo::asac::detail
 " @ONLY)
 
+# SPEC 6: libtorch's matrix products go through whichever sgemm_ the process
+# binds first, and other layers' dependencies (ceres, via solvers) put ATLAS's
+# libf77blas on the link line ahead of the BLAS alternative: OpenBLAS, linked
+# first and kept although nothing names it directly, wins the binding.
+find_library(TASKGEO_OPENBLAS NAMES openblas libopenblas.so.0)
+if(TASKGEO_OPENBLAS)
+  set(asac_blas "-Wl,--no-as-needed" ${TASKGEO_OPENBLAS} "-Wl,--as-needed")
+else()
+  message(WARNING "OpenBLAS not found (libopenblas0-pthread): libtorch may run on a slower BLAS")
+endif()
+
 taskgeo_add_layer(asac
   SOURCES
     ${CMAKE_CURRENT_BINARY_DIR}/models.cpp
@@ -42,7 +53,7 @@ taskgeo_add_layer(asac
     ${CMAKE_CURRENT_SOURCE_DIR}/src/agent.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/train.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/sweep.cpp
-  PUBLIC_DEPS taskgeo::core ${TORCH_LIBRARIES}
+  PUBLIC_DEPS ${asac_blas} taskgeo::core ${TORCH_LIBRARIES}
   PRIVATE_DEPS mujoco::mujoco nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 # The scheduler library lands separately; until it does the interface header
 # is all there is, and executables linking taskgeo::asac cannot link yet.

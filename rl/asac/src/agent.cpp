@@ -12,7 +12,9 @@
 #include <torch/types.h>
 #include <torch/utils.h>
 
+#include <climits>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <sstream>
 
@@ -89,16 +91,24 @@ void SetComputeThreads(int threads) {
 }
 
 std::string DescribeBlas() {
-  std::string out = "unknown BLAS";
   Dl_info info{};
-  if (void* sgemm = ::dlsym(RTLD_DEFAULT, "sgemm_"); sgemm && ::dladdr(sgemm, &info) && info.dli_fname)
-    out = std::string("sgemm_ from ") + info.dli_fname;
-  using GetConfig = char* (*)();
-  if (auto config = reinterpret_cast<GetConfig>(::dlsym(RTLD_DEFAULT, "openblas_get_config")))
-    out += std::string(" (") + config() + ")";
-  else if (::dlsym(RTLD_DEFAULT, "ATL_buildinfo"))
-    out += " (ATLAS)";
-  return out;
+  void* sgemm = ::dlsym(RTLD_DEFAULT, "sgemm_");
+  if (!sgemm || !::dladdr(sgemm, &info) || !info.dli_fname) return "unknown BLAS (no sgemm_ bound)";
+  // The file the binding came from, through the update-alternatives links.
+  char resolved[PATH_MAX];
+  const std::string file = ::realpath(info.dli_fname, resolved) ? resolved : info.dli_fname;
+  std::string kind = "unrecognised BLAS";
+  if (file.find("openblas") != std::string::npos) {
+    kind = "OpenBLAS";
+    using GetConfig = char* (*)();
+    if (auto config = reinterpret_cast<GetConfig>(::dlsym(RTLD_DEFAULT, "openblas_get_config")))
+      kind += std::string(" (") + config() + ")";
+  } else if (file.find("atlas") != std::string::npos || file.find("f77blas") != std::string::npos) {
+    kind = "ATLAS";
+  } else if (file.find("/blas/") != std::string::npos) {
+    kind = "reference BLAS";
+  }
+  return kind + ", sgemm_ from " + file;
 }
 
 namespace {

@@ -62,6 +62,8 @@ constexpr double kLocomotionControlDt = 0.015;
 // the entropy bonus.
 constexpr double kCartPoleMaxAngle = 0.2, kCartPoleMaxX = 2.4, kCartPoleFallReward = -100.0;
 
+constexpr double kPendulumMaxSpeed = 8.0;
+
 double WrapAngle(double a) { return std::remainder(a, 2.0 * M_PI); }
 
 void Append(std::string* out, const void* data, size_t bytes) {
@@ -116,7 +118,11 @@ mjModel* LoadModel(const EnvOptions& o) {
     label = o.model_path.empty() ? std::string(kHumanoidModelPath) : o.model_path;
     m = mj_loadXML(label.c_str(), nullptr, error, sizeof(error));
   }
-  if (!m) throw Error("cannot load MJCF '" + label + "': " + error);
+  if (!m) {
+    std::string why = error;  // MuJoCo's message spans lines; the CLI prints one
+    std::replace(why.begin(), why.end(), '\n', ' ');
+    throw Error("cannot load MJCF '" + label + "': " + why);
+  }
   return m;
 }
 
@@ -334,6 +340,11 @@ StepResult Env::Step(const float* action, float* obs) {
       // Gym's costs, on the state the action was taken in.
       const double theta = WrapAngle(s.d->qpos[0]), omega = s.d->qvel[0];
       s.Simulate(action);
+      // Gym bounds the speed at 8 rad/s. Without the bound a spinning
+      // pendulum leaves the region the critic has seen and its
+      // extrapolation can reward spinning faster (the average-reward agent,
+      // with no discount to damp it, then runs away).
+      s.d->qvel[0] = std::clamp(s.d->qvel[0], -kPendulumMaxSpeed, kPendulumMaxSpeed);
       const double torque = s.d->ctrl[0] * s.m->actuator_gear[0];
       s.terms[0] = -theta * theta;
       s.terms[1] = -0.1 * omega * omega;

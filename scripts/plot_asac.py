@@ -1,0 +1,149 @@
+#!/usr/bin/python3
+"""Figures 2-4 of the paper from `taskgeo train` / `taskgeo sweep` run directories.
+
+    /usr/bin/python3 scripts/plot_asac.py RUNS_DIR [--out DIR]
+
+Every RUNS_DIR/*/ holding run.json and log.csv is one run; runs that differ
+only in their seed are one method, drawn as mean +- std over seeds (at the
+steps all of them reached).
+
+  fig2_methods.png  eval return and alpha vs steps: MEW, SAC-auto, constant 0.05 and 0.2
+  fig3_speed.png    MEW at each speed eta: alpha vs steps on log-log axes, and eval return
+  fig4_recency.png  MEW at each recency N: alpha vs steps on log-log axes, and eval return
+
+A figure whose runs are absent is skipped with a message, never drawn empty.
+"""
+import argparse
+import collections
+import json
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def load_runs(root):
+    runs = []
+    for name in sorted(os.listdir(root)):
+        d = os.path.join(root, name)
+        cfg, log = os.path.join(d, "run.json"), os.path.join(d, "log.csv")
+        if not (os.path.isfile(cfg) and os.path.isfile(log)):
+            continue
+        with open(cfg) as f:
+            options = json.load(f)
+        data = np.genfromtxt(log, delimiter=",", names=True)
+        if data.size < 1:
+            continue
+        data = np.atleast_1d(data)
+        t = options["temperature"]
+        runs.append({"dir": d, "mode": t["mode"], "alpha0": t["alpha0"], "eta": t["eta"],
+                     "recency": t["recency"], "seed": options["seed"], "log": data})
+    return runs
+
+
+def label(run):
+    if run["mode"] == "const":
+        return "constant %g" % run["alpha0"]
+    if run["mode"] == "auto":
+        return "SAC-auto"
+    if run["mode"] == "mew":
+        return "MEW eta=%g N=%d" % (run["eta"], run["recency"])
+    return run["mode"]
+
+
+def group(runs, key):
+    groups = collections.OrderedDict()
+    for r in runs:
+        groups.setdefault(key(r), []).append(r)
+    return groups
+
+
+def mean_std(runs, column):
+    """Mean and std over seeds of one column at the steps every run logged."""
+    n = min(len(r["log"]) for r in runs)
+    steps = runs[0]["log"]["step"][:n]
+    values = np.array([r["log"][column][:n] for r in runs])
+    keep = ~np.isnan(values).any(axis=0)
+    return steps[keep], values[:, keep].mean(axis=0), values[:, keep].std(axis=0), len(runs)
+
+
+def band(ax, runs, column, name, log_x=False):
+    steps, mean, std, seeds = mean_std(runs, column)
+    if len(steps) == 0:
+        return
+    line, = ax.plot(steps, mean, label="%s (%d seed%s)" % (name, seeds, "" if seeds == 1 else "s"))
+    ax.fill_between(steps, mean - std, mean + std, color=line.get_color(), alpha=0.2)
+    if log_x:
+        ax.set_xscale("log")
+
+
+def most_common(runs, key):
+    return collections.Counter(key(r) for r in runs).most_common(1)[0][0]
+
+
+def figure(path, title, groups, names, alpha_loglog):
+    fig, (ax_r, ax_a) = plt.subplots(1, 2, figsize=(11, 4))
+    for key, runs in groups.items():
+        band(ax_r, runs, "eval_return", names(key))
+        band(ax_a, runs, "alpha", names(key), log_x=alpha_loglog)
+    ax_r.set_xlabel("environment steps")
+    ax_r.set_ylabel("evaluation return (deterministic)")
+    ax_a.set_xlabel("environment steps")
+    ax_a.set_ylabel("temperature alpha")
+    if alpha_loglog:
+        ax_a.set_yscale("log")
+    ax_r.legend(fontsize=7)
+    ax_a.legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    print("wrote", path)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", help="directory whose subdirectories are run directories")
+    parser.add_argument("--out", default=None, help="where the PNGs go (default: RUNS_DIR)")
+    args = parser.parse_args()
+    runs = load_runs(args.runs)
+    if not runs:
+        sys.exit("plot_asac: no run directories (run.json + log.csv) under %s" % args.runs)
+    out = args.out or args.runs
+    os.makedirs(out, exist_ok=True)
+
+    mew = [r for r in runs if r["mode"] == "mew"]
+    # Figure 2: one MEW setting (the most common) against the baselines.
+    fig2 = [r for r in runs if r["mode"] in ("auto", "const")]
+    if mew:
+        eta, n = most_common(mew, lambda r: (r["eta"], r["recency"]))
+        fig2 += [r for r in mew if r["eta"] == eta and r["recency"] == n]
+    if fig2:
+        figure(os.path.join(out, "fig2_methods.png"), "Figure 2: MEW vs SAC-auto vs constant temperature",
+               group(fig2, label), lambda k: k, alpha_loglog=False)
+    else:
+        print("plot_asac: no runs for figure 2")
+
+    # Figures 3 and 4: MEW's speed at the common recency, MEW's recency at the common speed.
+    for path, title, fixed, varied, fmt in (
+            ("fig3_speed.png", "Figure 3: MEW speed sweep", "recency", "eta", "eta = %g"),
+            ("fig4_recency.png", "Figure 4: MEW recency sweep", "eta", "recency", "N = %d")):
+        if not mew:
+            print("plot_asac: no MEW runs for", path)
+            continue
+        value = most_common(mew, lambda r: r[fixed])
+        chosen = sorted([r for r in mew if r[fixed] == value], key=lambda r: r[varied])
+        groups = group(chosen, lambda r: r[varied])
+        if len(groups) < 2:
+            print("plot_asac: %s needs MEW runs at two or more values of %s (%s = %g)" % (path, varied, fixed, value))
+            continue
+        figure(os.path.join(out, path), "%s (%s = %g)" % (title, fixed, value), groups, lambda k: fmt % k,
+               alpha_loglog=True)
+
+
+if __name__ == "__main__":
+    main()
