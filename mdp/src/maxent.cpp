@@ -147,9 +147,10 @@ MaxEntSolution Package(const Mdp& mdp, Finished&& f, const Eigen::MatrixXd& pi, 
   throw Error(s.str());
 }
 
-// Below this a policy probability risks denormal arithmetic in the chain
-// reduction (ratios of such numbers overflow).
-constexpr double kSafeProbability = 1e-150;
+// Far from the solution, a Newton step to probabilities below this risks
+// hitting times (products of inverse rates) that overflow in the chain
+// reduction; near it (residual < 1e-3) steps are small and always taken.
+constexpr double kSafeProbability = 1e-60;
 
 // Double precision has stalled (a metastable chain): continue Newton in
 // float128 from the best double iterate. The returned policy is rounded to
@@ -200,7 +201,10 @@ MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const M
     // next chain is numerically reducible. Any mixture (1-t) pi + t pi'
     // still improves the gain (the soft advantage is concave in the
     // policy), so halve the step then; near the solution t = 1 always.
-    pi = improved.minCoeff() >= kSafeProbability ? improved : Eigen::MatrixXd(0.5 * (pi + improved));
+    Require(improved.allFinite(), "MaxEnt policy-iteration: the bias of an iterate is not finite (the chain is too "
+                                  "close to decomposable for double precision at alpha = " + std::to_string(o.alpha) + ")");
+    const bool near_solution = residual < 1e-3;
+    pi = near_solution || improved.minCoeff() >= kSafeProbability ? improved : Eigen::MatrixXd(0.5 * (pi + improved));
   }
   NotConverged(o, max_it, residual);
 }

@@ -109,6 +109,20 @@ TEST(MaxEnt, GridWorldMethodsAgreeAtLowTemperature) {
   EXPECT_LT(pi_sol.iterations, 30);
 }
 
+TEST(MaxEnt, LowTemperaturesConvergeFromAColdStart) {
+  // alpha down to 0.005: probabilities of 1e-87 and Newton steps that
+  // would underflow from the uniform start (the safeguarded step copes).
+  const mdp::Mdp m = mdp::GridWorld();
+  for (double alpha : {0.02, 0.015, 0.01, 0.005}) {
+    mdp::MaxEntOptions o;
+    o.alpha = alpha;
+    const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, Eigen::Vector2d(1.0, 0.5), o);
+    EXPECT_LE(sol.residual, 1e-12);
+    o.method = MaxEntMethod::kRelativeValueIteration;
+    EXPECT_NEAR(mdp::SolveMaxEnt(m, Eigen::Vector2d(1.0, 0.5), o).gain, sol.gain, 1e-12) << alpha;
+  }
+}
+
 TEST(MaxEnt, MetastableDiagonalConvergesInExtendedPrecision) {
   const mdp::Mdp m = mdp::GridWorld();
   const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, Eigen::Vector2d(0.9, 0.9), {});
