@@ -122,6 +122,8 @@ Finished Finish(const Mdp& mdp, const Eigen::VectorXd& reward, const Eigen::Matr
 
 MaxEntSolution Package(const Mdp& mdp, Finished&& f, const Eigen::MatrixXd& pi, int iterations,
                        const MaxEntOptions& options) {
+  Require(std::isfinite(f.ev.gain) && f.ev.bias.allFinite() && f.ev.stationary.allFinite() && std::isfinite(f.residual),
+          "MaxEnt " + ToString(options.method) + ": the solution is not finite (alpha = " + std::to_string(options.alpha) + ")");
   MaxEntSolution sol;
   sol.gain = f.ev.gain;
   sol.bias = f.ev.bias;

@@ -85,6 +85,9 @@ class StateReduction {
       T s = 0;
       for (int i = k + 1; i < n; ++i) s += mu[i] * a_(i, k);
       mu[k] = s / pivot_[k];
+      // Masses relative to a light reference can exceed the exponent range
+      // (a state entered at rate 1 and left at rate 1e-59): rescale as we go.
+      if (mu[k] > T(1e150)) mu.tail(n - k) /= mu[k];
     }
     const T total = mu.sum();
     stationary_.resize(n);
