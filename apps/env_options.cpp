@@ -2,16 +2,22 @@
 
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/parse.h"
-#include "taskgeo/mdp/builders.h"
 #include "taskgeo/mdp/io.h"
 
 namespace taskgeo::apps {
 
 void EnvOptions::Add(CLI::App& app) {
-  app.add_option("--env", env, "MDP: gridworld (the paper's), two-state, or json (with --mdp)")->capture_default_str();
+  app.add_option("--env", env, "MDP: gridworld (the paper's), two-state, random, or json (with --mdp)")
+      ->capture_default_str();
   app.add_option("--size", size, "grid world side N")->capture_default_str();
   app.add_option("--slip", slip, "grid world slip probability")->capture_default_str();
   app.add_option("--mdp", mdp_file, "MDP file (schema taskgeo.mdp/1) for --env json");
+  app.add_option("--states", random.num_states, "random MDP: states")->capture_default_str();
+  app.add_option("--actions", random.num_actions, "random MDP: actions")->capture_default_str();
+  app.add_option("--features", random.num_features, "random MDP: features L")->capture_default_str();
+  app.add_option("--branching", random.branching, "random MDP: successors per pair")->capture_default_str();
+  app.add_option("--deterministic", random.deterministic, "random MDP: one successor per pair")->capture_default_str();
+  app.add_option("--mdp-seed", random.seed, "random MDP: seed")->capture_default_str();
   app.add_option("--alpha", alpha, "temperature alpha > 0")->capture_default_str();
   app.add_option("--solver", solver, "MaxEnt solver: policy-iteration, rvi or perron")->capture_default_str();
   app.add_option("--tolerance", tolerance, "Bellman residual tolerance")->capture_default_str();
@@ -20,11 +26,12 @@ void EnvOptions::Add(CLI::App& app) {
 mdp::Mdp EnvOptions::Build() const {
   if (env == "gridworld") return mdp::GridWorld({size, slip});
   if (env == "two-state") return mdp::TwoStateChain(1.0);
+  if (env == "random") return mdp::RandomErgodicMdp(random);
   if (env == "json") {
     Require(!mdp_file.empty(), "--env json needs --mdp FILE");
     return mdp::LoadMdp(mdp_file);
   }
-  throw Error("unknown --env '" + env + "' (expected gridworld, two-state or json)");
+  throw Error("unknown --env '" + env + "' (expected gridworld, two-state, random or json)");
 }
 
 mdp::MaxEntOptions EnvOptions::MaxEnt() const {

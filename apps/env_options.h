@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <string>
 
+#include "taskgeo/mdp/builders.h"
 #include "taskgeo/mdp/maxent.h"
 #include "taskgeo/mdp/mdp.h"
 
@@ -15,6 +16,7 @@ struct EnvOptions {
   int size = 7;
   double slip = 0.0;
   std::string mdp_file;
+  mdp::RandomMdpOptions random;
   double alpha = 0.2;
   std::string solver = "policy-iteration";
   double tolerance = 1e-12;
