@@ -1,0 +1,78 @@
+#pragma once
+// One interface for every geodesic solver: endpoints + metric (+ an optional
+// initial path) -> Path + Summary. Solvers are registered by name, so the
+// command line, the benchmark and the tests pick them alike:
+//
+//   shooting  CVODES integrates the geodesic equation, KINSOL solves for the
+//             initial velocity (Newton, Jacobian from forward sensitivities);
+//             multiple shooting splits [0, 1] into segments   (shooting.h)
+//   relax     the discrete energy of an N-point path minimised by Ceres   (relaxation.h)
+//   lattice   Dijkstra (Boost.Graph) on a lambda grid, 4/8/16/32 stencil (lattice.h)
+//   spectral  the path as a Chebyshev series, energy minimised by NLopt   (spectral.h)
+//   auto      lattice for the global route, relax to refine, shooting to polish (pipeline.h)
+//
+// Regularisation: a solver works with g + eps I, eps = its options'
+// `regularization` (absolute, in metric units; default 1e-14, ~ the rounding
+// of an O(1e-2) metric). It makes a semi-definite metric (SPEC 2: rank one
+// where a corner is never visited) invertible for the shooting equations
+// and factorisable for the relaxation's residuals, and adds at most
+// sqrt(eps) |d lambda| to a length. The summary reports the eps used, and
+// the path's length and energy are measured with it.
+//
+// A solve that does not meet its tolerance throws taskgeo::Error: a
+// GeodesicResult always holds a converged path.
+#include <Eigen/Dense>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "taskgeo/geometry/metric.h"
+#include "taskgeo/geometry/path.h"
+
+namespace taskgeo::solvers {
+
+// Why a solver stopped.
+enum class TerminationType {
+  kConverged,      // its tolerance was met
+  kNoConvergence,  // iteration limit reached or progress stalled above the tolerance
+  kFailure,        // the method broke down (left the domain, singular system, ...)
+};
+std::string ToString(TerminationType type);
+TerminationType TerminationTypeFromString(const std::string& name);
+
+struct SolverSummary {
+  std::string solver;
+  TerminationType termination = TerminationType::kFailure;
+  std::string message;
+  int iterations = 0;              // the solver's outer iterations (Newton, LM, L-BFGS; 1 for Dijkstra)
+  int64_t metric_evaluations = 0;  // calls of Metric::Evaluate during the solve
+  double wall_ms = 0;
+  double residual = 0;             // the quantity its tolerance bounds (see each solver's Options)
+  double tolerance = 0;
+  bool tolerance_met = false;
+  double regularization = 0;       // the eps of g + eps I
+  double length = 0;               // Length(metric, path, eps)
+  double energy = 0;               // Energy(metric, path, eps)
+  int path_points = 0;
+  std::vector<SolverSummary> stages;  // the auto pipeline's stages, in order
+
+  std::string BriefReport() const;
+};
+
+struct GeodesicResult {
+  geometry::Path path;
+  SolverSummary summary;
+};
+
+class GeodesicSolver {
+ public:
+  virtual ~GeodesicSolver() = default;
+  virtual std::string name() const = 0;
+  // initial: a path from `from` to `to` to start from (any times and
+  // interpolation), or null for the solver's default start.
+  virtual GeodesicResult Solve(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+                               const geometry::Path* initial = nullptr) const = 0;
+};
+
+}  // namespace taskgeo::solvers

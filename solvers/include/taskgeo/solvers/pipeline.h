@@ -1,0 +1,38 @@
+#pragma once
+// The `auto` pipeline: the lattice finds the global route (Dijkstra cannot
+// be trapped on the wrong side of a high-friction ridge, as a local method
+// started on the straight line can), relaxation refines it to a smooth
+// geodesic, and shooting polishes that to the ODE's tolerance. If the polish
+// fails to converge, the converged relaxation is the result and the summary
+// says so; the stages' own summaries are kept in summary.stages.
+#include <string>
+
+#include "taskgeo/solvers/geodesic_solver.h"
+#include "taskgeo/solvers/lattice.h"
+#include "taskgeo/solvers/relaxation.h"
+#include "taskgeo/solvers/shooting.h"
+
+namespace taskgeo::solvers {
+
+struct PipelineOptions {
+  bool polish = true;  // run the shooting stage
+  bool IsValid(std::string* why) const;
+};
+
+class PipelineSolver : public GeodesicSolver {
+ public:
+  PipelineSolver(LatticeOptions lattice = {}, RelaxationOptions relaxation = {}, ShootingOptions shooting = {},
+                 PipelineOptions options = {});
+  std::string name() const override { return "auto"; }
+  // An initial path replaces the lattice stage.
+  GeodesicResult Solve(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+                       const geometry::Path* initial = nullptr) const override;
+
+ private:
+  LatticeSolver lattice_;
+  RelaxationSolver relaxation_;
+  ShootingSolver shooting_;
+  PipelineOptions options_;
+};
+
+}  // namespace taskgeo::solvers

@@ -1,0 +1,44 @@
+#pragma once
+// Spectral path: lambda(t) = from + t (to - from) + t (1 - t) sum_{m<M} c_m T_m(2t - 1)
+// (Chebyshev polynomials T_m; the factor t (1 - t) pins the endpoints), and
+// the energy E(c) = int_0^1 lambda'^T (g + eps I) lambda' dt by Gauss-Legendre
+// quadrature, minimised over the coefficients by NLopt (L-BFGS by default)
+// with the analytic gradient
+//   dE/dc_{m,i} = int [2 (g lambda')_i b_m' + (lambda'^T d_i g lambda') b_m] dt.
+// For a smooth metric the error falls faster than any power of M; a field
+// interpolated with C1 patches limits it to an algebraic rate.
+#include <string>
+
+#include "taskgeo/solvers/geodesic_solver.h"
+
+namespace taskgeo::solvers {
+
+struct SpectralOptions {
+  int terms = 24;                 // M Chebyshev terms per coordinate
+  int quadrature_nodes = 0;       // Gauss-Legendre nodes; 0: 2 M + 16
+  std::string algorithm = "LD_LBFGS";  // an NLopt gradient algorithm name (LD_LBFGS, LD_MMA, LD_SLSQP, ...)
+  // Converged when NLopt stops on its relative energy tolerance
+  //   |E_i - E_{i+1}| <= energy_tolerance |E_i|
+  // or on x_tol_rel = 1e-12 -- or, should it stop on round-off, when
+  //   max |dE/dc| <= gradient_tolerance * E.
+  double energy_tolerance = 1e-15;
+  double gradient_tolerance = 1e-8;
+  int max_evaluations = 20000;    // objective evaluations
+  int output_points = 129;
+  double regularization = 1e-14;  // eps of g + eps I (absolute)
+  bool IsValid(std::string* why) const;
+};
+
+class SpectralSolver : public GeodesicSolver {
+ public:
+  explicit SpectralSolver(SpectralOptions options = {});
+  std::string name() const override { return "spectral"; }
+  GeodesicResult Solve(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+                       const geometry::Path* initial = nullptr) const override;
+  const SpectralOptions& options() const { return options_; }
+
+ private:
+  SpectralOptions options_;
+};
+
+}  // namespace taskgeo::solvers

@@ -1,0 +1,91 @@
+#include "common.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "taskgeo/core/error.h"
+
+namespace taskgeo::solvers {
+
+std::string ToString(TerminationType type) {
+  switch (type) {
+    case TerminationType::kConverged: return "converged";
+    case TerminationType::kNoConvergence: return "no-convergence";
+    case TerminationType::kFailure: return "failure";
+  }
+  return "unknown";
+}
+
+TerminationType TerminationTypeFromString(const std::string& name) {
+  if (name == "converged") return TerminationType::kConverged;
+  if (name == "no-convergence") return TerminationType::kNoConvergence;
+  if (name == "failure") return TerminationType::kFailure;
+  throw Error("unknown termination type '" + name + "' (expected converged, no-convergence or failure)");
+}
+
+std::string SolverSummary::BriefReport() const {
+  std::ostringstream s;
+  s.precision(12);
+  s << solver << ": " << ToString(termination) << " (" << message << "); length " << length << ", energy " << energy
+    << ", " << iterations << " iterations, " << metric_evaluations << " metric evaluations, ";
+  s.precision(4);
+  s << wall_ms << " ms, residual " << residual << " (tolerance " << tolerance << "), eps " << regularization << ", "
+    << path_points << " points";
+  for (const SolverSummary& stage : stages) s << "\n  " << stage.BriefReport();
+  return s.str();
+}
+
+namespace internal {
+
+void CheckProblem(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+                  const geometry::Path* initial, const std::string& solver) {
+  const int L = metric.dimension();
+  Require(from.size() == L && to.size() == L, solver + ": endpoints must have " + std::to_string(L) +
+                                                  " coordinates (the metric's dimension)");
+  auto describe = [](const Eigen::VectorXd& v) {
+    std::ostringstream s;
+    s.precision(10);
+    for (Eigen::Index i = 0; i < v.size(); ++i) s << (i ? "," : "") << v[i];
+    return s.str();
+  };
+  Require(metric.domain().Contains(from), solver + ": the start " + describe(from) + " lies outside the metric's domain " +
+                                              metric.domain().ToString());
+  Require(metric.domain().Contains(to), solver + ": the end " + describe(to) + " lies outside the metric's domain " +
+                                            metric.domain().ToString());
+  Require((from - to).norm() > 0, solver + ": the endpoints coincide");
+  if (initial) {
+    std::string why;
+    Require(initial->IsValid(&why), solver + ": initial path: " + why);
+    Require(initial->dimension() == L, solver + ": the initial path has the wrong dimension");
+    const double scale = 1e-9 * (1.0 + (from - to).norm());
+    Require((initial->points.row(0).transpose() - from).norm() <= scale &&
+                (initial->points.row(initial->size() - 1).transpose() - to).norm() <= scale,
+            solver + ": the initial path does not join the endpoints");
+  }
+}
+
+geometry::Path StartingPath(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+                            const geometry::Path* initial, int points, double regularization) {
+  if (!initial) return geometry::StraightPath(from, to, points);
+  geometry::Path p = geometry::ReparameterizeConstantSpeed(metric, *initial, points, regularization);
+  p.interpolation = geometry::PathInterpolation::kCubic;
+  p.points.row(0) = from.transpose();
+  p.points.row(points - 1) = to.transpose();
+  return p;
+}
+
+GeodesicResult Finish(const geometry::Metric& metric, geometry::Path path, SolverSummary summary,
+                      int64_t evaluations_at_start, const Stopwatch& clock) {
+  if (summary.termination == TerminationType::kConverged) {
+    summary.length = geometry::Length(metric, path, summary.regularization);
+    summary.energy = geometry::Energy(metric, path, summary.regularization);
+  }
+  summary.path_points = path.size();
+  summary.metric_evaluations = metric.evaluations() - evaluations_at_start;
+  summary.wall_ms = clock.ms();
+  if (summary.termination != TerminationType::kConverged) throw Error("geodesic " + summary.BriefReport());
+  return GeodesicResult{std::move(path), std::move(summary)};
+}
+
+}  // namespace internal
+}  // namespace taskgeo::solvers

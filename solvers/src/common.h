@@ -1,0 +1,34 @@
+#pragma once
+// Pieces every solver shares: timing, filling the summary's path
+// functionals, and the rule that an unconverged solve throws.
+#include <chrono>
+#include <string>
+
+#include "taskgeo/solvers/geodesic_solver.h"
+
+namespace taskgeo::solvers::internal {
+
+class Stopwatch {
+ public:
+  Stopwatch() : start_(std::chrono::steady_clock::now()) {}
+  double ms() const { return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count(); }
+
+ private:
+  std::chrono::steady_clock::time_point start_;
+};
+
+// Checks the endpoints (dimension, domain) and, if given, the initial path.
+void CheckProblem(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+                  const geometry::Path* initial, const std::string& solver);
+
+// An initial path for a solver that needs `points` samples: the given one
+// resampled at constant metric speed, or the straight line.
+geometry::Path StartingPath(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
+                            const geometry::Path* initial, int points, double regularization);
+
+// Fills length, energy, path size, evaluations and wall time, then throws
+// taskgeo::Error with the brief report unless the solve converged.
+GeodesicResult Finish(const geometry::Metric& metric, geometry::Path path, SolverSummary summary,
+                      int64_t evaluations_at_start, const Stopwatch& clock);
+
+}  // namespace taskgeo::solvers::internal

@@ -1,0 +1,54 @@
+// Every solver against the closed-form distances of the test manifolds.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "taskgeo/core/error.h"
+#include "taskgeo/geometry/metric.h"
+#include "taskgeo/solvers/registry.h"
+
+namespace {
+
+using namespace taskgeo;
+
+struct Case {
+  const char* name;
+  std::shared_ptr<const geometry::Metric> metric;
+  Eigen::Vector2d from, to;
+  double distance;
+};
+
+std::vector<Case> Cases() {
+  const Eigen::Vector2d p(-1.0, 0.5), q(1.2, 1.5);
+  const Eigen::Vector2d a(0.6, -0.4), b(2.3, 1.9);
+  const Eigen::Vector2d u(-1.0, 0.3), v(1.0, 0.6);
+  return {{"poincare", geometry::PoincareHalfPlane(), p, q, geometry::PoincareDistance(p, q)},
+          {"sphere", geometry::UnitSphere(), a, b, geometry::SphereDistance(a, b)},
+          {"warped-flat", geometry::WarpedFlat(0.5), u, v, geometry::WarpedFlatDistance(u, v, 0.5)}};
+}
+
+class PreciseSolvers : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(PreciseSolvers, LengthMatchesTheClosedFormDistance) {
+  for (const Case& c : Cases()) {
+    SCOPED_TRACE(c.name);
+    const auto solver = solvers::MakeSolver(GetParam());
+    const solvers::GeodesicResult r = solver->Solve(*c.metric, c.from, c.to);
+    std::printf("%-9s %-12s length %.12f exact %.12f rel %.2e  %d it %lld evals %.1f ms\n", GetParam().c_str(), c.name,
+                r.summary.length, c.distance, r.summary.length / c.distance - 1, r.summary.iterations,
+                static_cast<long long>(r.summary.metric_evaluations), r.summary.wall_ms);
+    EXPECT_NEAR(r.summary.length / c.distance, 1.0, 1e-6);
+    EXPECT_EQ(r.summary.termination, solvers::TerminationType::kConverged);
+    EXPECT_TRUE(r.summary.tolerance_met);
+    EXPECT_GT(r.summary.metric_evaluations, 0);
+    // At constant speed E = L^2.
+    EXPECT_NEAR(r.summary.energy / (r.summary.length * r.summary.length), 1.0, 1e-5);
+    EXPECT_NEAR((r.path.points.row(0).transpose() - c.from).norm(), 0.0, 1e-12);
+    EXPECT_NEAR((r.path.points.row(r.path.size() - 1).transpose() - c.to).norm(), 0.0, 1e-9);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Solvers, PreciseSolvers, ::testing::Values("shooting", "relax", "spectral", "auto"));
+
+}  // namespace
