@@ -92,10 +92,18 @@ int main(int argc, char** argv) {
     obs.swap(next);
   }
 
+  // Each thread count n > 1 runs twice: n threads for libtorch and the BLAS,
+  // then n for the BLAS only (libtorch's element-wise OpenMP regions serial).
+  std::vector<std::pair<int, bool>> configs;
   for (double t : ParseVector(threads_text, "--threads")) {
+    configs.push_back({static_cast<int>(t), false});
+    if (t > 1) configs.push_back({static_cast<int>(t), true});
+  }
+  for (const auto& [t, blas_only] : configs) {
     AgentOptions ao;
-    ao.threads = static_cast<int>(t);
+    ao.threads = blas_only ? 1 : t;
     Agent agent(obs_dim, act_dim, ao, 1);
+    if (blas_only) SetBlasThreads(t);
     rl::TemperatureOptions to;
     to.mode = mode;
     to.target_entropy = -act_dim;
@@ -147,10 +155,10 @@ int main(int argc, char** argv) {
     const double per_step = 1e3 / Median(rate);
     const double outside = Median(sim) + Median(act) + Median(rep) + Median(sch);
     std::printf(
-        "threads %d: %.1f env steps/s (median of %d blocks of %d); per step %.2f ms = simulation %.3f + acting %.3f "
+        "threads %d%s: %.1f env steps/s (median of %d blocks of %d); per step %.2f ms = simulation %.3f + acting %.3f "
         "+ replay %.3f + update %.2f + scheduler %.3f ms; outside the update %.1f%%; steps per CPU second %.1f "
         "(the rate with the cores to itself, for 1 thread)\n",
-        static_cast<int>(t), Median(rate), blocks, steps, per_step, Median(sim), Median(act), Median(rep),
+        t, blas_only ? " (BLAS only)" : "", Median(rate), blocks, steps, per_step, Median(sim), Median(act), Median(rep),
         Median(upd), Median(sch), 100.0 * outside / per_step, Median(cpu_rate));
   }
   std::printf("targets (issue 3): >= 60 env steps/s end to end; outside the update < 10%% of the step\n");

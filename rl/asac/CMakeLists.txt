@@ -36,12 +36,11 @@ const std::map<std::string, std::string>& BuiltinModels() {
 
 # SPEC 6: libtorch's matrix products go through whichever sgemm_ the process
 # binds first, and other layers' dependencies (ceres, via solvers) put ATLAS's
-# libf77blas on the link line ahead of the BLAS alternative: OpenBLAS, linked
-# first and kept although nothing names it directly, wins the binding.
+# libf77blas on executables' link lines, ahead of this library's. OpenBLAS
+# is therefore passed as a link option, which comes before every library on
+# the line, and kept although nothing names it directly: it wins the binding.
 find_library(TASKGEO_OPENBLAS NAMES openblas libopenblas.so.0)
-if(TASKGEO_OPENBLAS)
-  set(asac_blas "-Wl,--no-as-needed" ${TASKGEO_OPENBLAS} "-Wl,--as-needed")
-else()
+if(NOT TASKGEO_OPENBLAS)
   message(WARNING "OpenBLAS not found (libopenblas0-pthread): libtorch may run on a slower BLAS")
 endif()
 
@@ -53,7 +52,7 @@ taskgeo_add_layer(asac
     ${CMAKE_CURRENT_SOURCE_DIR}/src/agent.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/train.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/sweep.cpp
-  PUBLIC_DEPS ${asac_blas} taskgeo::core ${TORCH_LIBRARIES}
+  PUBLIC_DEPS taskgeo::core ${TORCH_LIBRARIES}
   PRIVATE_DEPS mujoco::mujoco nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 # The scheduler library lands separately; until it does the interface header
 # is all there is, and executables linking taskgeo::asac cannot link yet.
@@ -61,6 +60,9 @@ if(TARGET taskgeo_rl)
   target_link_libraries(taskgeo_asac PUBLIC taskgeo::rl)
 else()
   target_include_directories(taskgeo_asac PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)
+endif()
+if(TASKGEO_OPENBLAS)
+  target_link_options(taskgeo_asac INTERFACE "SHELL:-Wl,--push-state,--no-as-needed ${TASKGEO_OPENBLAS} -Wl,--pop-state")
 endif()
 # apps/cmd_train.cpp and cmd_sweep.cpp compile to nothing without this, so the
 # CLI still builds with -DTASKGEO_BUILD_RL=OFF.

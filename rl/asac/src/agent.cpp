@@ -84,6 +84,11 @@ SquashedSample SquashedGaussian(const torch::Tensor& mean, const torch::Tensor& 
 void SetComputeThreads(int threads) {
   Require(threads >= 1, "thread count " + std::to_string(threads) + " is below 1");
   at::set_num_threads(threads);
+  SetBlasThreads(threads);
+}
+
+void SetBlasThreads(int threads) {
+  Require(threads >= 1, "BLAS thread count " + std::to_string(threads) + " is below 1");
   // Debian's libtorch calls the generic libblas.so.3 and cannot tell OpenBLAS
   // its thread count; without this OpenBLAS would use every core.
   using SetThreads = void (*)(int);

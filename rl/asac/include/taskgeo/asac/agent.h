@@ -80,6 +80,9 @@ class Agent {
 
 // Sets libtorch's intra-op threads and, when the BLAS is OpenBLAS, its threads.
 void SetComputeThreads(int threads);
+// OpenBLAS's threads alone (no-op for another BLAS): matrix products in
+// parallel, libtorch's element-wise OpenMP regions left serial.
+void SetBlasThreads(int threads);
 // Which BLAS the process resolved sgemm_ to: library path, and OpenBLAS's
 // configuration string when it is OpenBLAS.
 std::string DescribeBlas();
