@@ -26,8 +26,10 @@ struct CurriculumCli {
   std::string range = "-1:1";
   int resolution = 101;
   int threads = 0;
-  std::string geodesic_solver;  // empty: lattice (truncated metric) or auto (exact)
-  int stencil = 0;              // 0: 4 (truncated, the paper's moves) or 16 (exact)
+  // The paper's 4-neighbour lattice: on the grid world's exact field the
+  // wider stencils and auto spend minutes on edges across the 1e9 wall.
+  std::string geodesic_solver = "lattice";
+  int stencil = 4;
   double radius = 3.0;
   bool no_refine = false;
   int refine_iterations = 60;
@@ -71,9 +73,10 @@ Registration curriculum_command(
        app.add_option("--resolution", c->resolution, "field grid points per axis when no --field")
            ->capture_default_str();
        app.add_option("--threads", c->threads, "field sampling threads (0: all cores)")->capture_default_str();
-       app.add_option("--geodesic-solver", c->geodesic_solver,
-                      "shooting, relax, lattice, spectral or auto (default: lattice for truncated, auto for exact)");
-       app.add_option("--stencil", c->stencil, "lattice stencil 4, 8, 16, 32 (default: 4 truncated, 16 exact)");
+       app.add_option("--geodesic-solver", c->geodesic_solver, "shooting, relax, lattice, spectral or auto")
+           ->capture_default_str();
+       app.add_option("--stencil", c->stencil, "lattice stencil 4, 8, 16 or 32 (the lattice stage of lattice and auto)")
+           ->capture_default_str();
        app.add_option("--radius", c->radius, "optimal: lattice step radius in cells")->capture_default_str();
        app.add_flag("--no-refine", c->no_refine, "optimal: keep the lattice DP schedule");
        app.add_option("--refine-iterations", c->refine_iterations, "optimal: Ceres L-BFGS iterations")
@@ -89,7 +92,6 @@ Registration curriculum_command(
          co.agent.model = curricula::AgentModelFromString(c->agent);
          co.agent.solver = env->MaxEnt();
          co.friction = ParseMetric(c->metric);
-         const bool exact = co.friction.method == geometry::FrictionMethod::kExact;
 
          const bool named = c->schedule == "linear" || c->schedule == "geodesic" ||
                             c->schedule == "linear-metric-speed" || c->schedule == "optimal";
@@ -151,10 +153,10 @@ Registration curriculum_command(
            const auto metric = geometry::SampledMetric::FromField(field, {}, "field-" + c->metric);
            solvers::GeodesicOptions go;
            go.lattice.axes = field.grid.axes;
-           go.lattice.stencil = c->stencil ? c->stencil : (exact ? 16 : 4);
+           go.lattice.stencil = c->stencil;
            RequireValid(go, "geodesic solver options");
            if (kind == curricula::ScheduleKind::kGeodesic) {
-             const std::string solver = c->geodesic_solver.empty() ? (exact ? "auto" : "lattice") : c->geodesic_solver;
+             const std::string& solver = c->geodesic_solver;
              solvers::SolverSummary s;
              schedule = curricula::GeodesicSchedule(*metric, from, to, c->stages, solver, go, &s);
              report = s.BriefReport();

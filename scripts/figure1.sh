@@ -2,7 +2,10 @@
 # The paper's Figure 1, regenerated in two versions (docs/curricula.md):
 #   paper: T = 2000 truncated friction, mu by power iteration, 4-neighbour
 #          lattice geodesic on the 101 x 101 grid over (-1, 1)^2;
-#   exact: T = infinity friction on the same grid, the auto geodesic solver.
+#   exact: T = infinity friction on the same grid, 4-neighbour lattice geodesic
+#          (auto, and the 8- and 16-stencil lattices, did not finish within
+#          minutes on this field: their edges across the exact 1e9 wall make
+#          the lattice's adaptive edge quadrature crawl; docs/curricula.md).
 # Both: the straight line, the straight line at constant metric speed, the
 # geodesic and the regret-optimal lag schedule, K = 100, from (0.0, 0.8) to
 # (0.8, 0.0), 7 x 7 grid world at alpha = 0.2, each under the lag, vi:M and
@@ -54,7 +57,7 @@ run paper truncated:2000 linear-metric-speed linear-metric-speed lag --field "$D
 run paper truncated:2000 geodesic geodesic lag --field "$DATA/paper/field.npy"
 run exact exact linear linear lag
 run exact exact linear-metric-speed linear-metric-speed lag --field "$DATA/exact/field.npy"
-run exact exact geodesic geodesic lag --field "$DATA/exact/field.npy"
+run exact exact geodesic geodesic lag --field "$DATA/exact/field.npy" --geodesic-solver lattice --stencil 4
 # The optimal lag schedule depends on theta* only (the same in both fields).
 run exact exact optimal optimal lag --field "$DATA/exact/field.npy"
 run paper truncated:2000 optimal "$DATA/exact/optimal.lag.csv" lag
@@ -74,7 +77,7 @@ done
 import glob, json, os, sys
 data, stages, alpha = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
 runs = []
-for path in sorted(glob.glob(os.path.join(data, "*", "*.json"))):
+for path in sorted(glob.glob(os.path.join(data, "*", "*.*.json"))):
     j = json.load(open(path))
     runs.append({"version": os.path.basename(os.path.dirname(path)),
                  "schedule": os.path.basename(path).split(".")[0], "agent": j["agent"], "metric": j["metric"],

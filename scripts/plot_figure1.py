@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 
 VERSIONS = {
     "paper": "paper-faithful: T = 2000 truncated friction, power iteration, 4-neighbour lattice geodesic",
-    "exact": "exact: T = infinity friction, auto geodesic (16-stencil lattice, relaxation, shooting)",
+    "exact": "exact: T = infinity friction, 4-neighbour lattice geodesic",
 }
 STYLES = {
     "linear": ("straight line", "tab:red", "-"),

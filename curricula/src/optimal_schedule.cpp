@@ -190,11 +190,14 @@ Schedule LatticeOptimalSchedule(const geometry::MetricField& field, const Eigen:
     if (i < 0) break;
     ++d[static_cast<size_t>(i)];
   }
-  int64_t reach = 0;
-  for (int k = 0; k < L; ++k) reach = std::max(reach, std::abs(a[static_cast<size_t>(k)] - b[static_cast<size_t>(k)]));
-  Require(double(reach) <= options.stages * options.radius,
+  // K steps of length <= radius cover at most K * radius cells (Euclidean).
+  double reach = 0;
+  for (int k = 0; k < L; ++k) reach += std::pow(double(a[static_cast<size_t>(k)] - b[static_cast<size_t>(k)]), 2);
+  reach = std::sqrt(reach);
+  Require(reach <= options.stages * options.radius,
           "optimal schedule: 'to' (" + PointText(to) + ") is " + std::to_string(reach) + " cells from 'from', beyond " +
-              std::to_string(options.stages) + " stages of radius " + std::to_string(options.radius));
+              std::to_string(options.stages) + " stages of radius " + std::to_string(options.radius) +
+              " (raise the radius or the stages)");
 
   const int K = options.stages;
   const double inf = std::numeric_limits<double>::infinity();
@@ -245,7 +248,9 @@ Schedule LatticeOptimalSchedule(const geometry::MetricField& field, const Eigen:
     cost.swap(next);
   }
   const int64_t end = flat(b);
-  Require(cost[static_cast<size_t>(end)] < inf, "optimal schedule: 'to' is unreachable");
+  Require(cost[static_cast<size_t>(end)] < inf, "optimal schedule: 'to' (" + PointText(to) + ") is unreachable in " +
+                                                   std::to_string(K) + " stages of radius " +
+                                                   std::to_string(options.radius) + " (raise the radius or the stages)");
   Schedule s;
   s.kind = ScheduleKind::kOptimal;
   s.points.resize(K + 1, L);
