@@ -284,7 +284,11 @@ GeodesicResult LatticeSolver::Solve(const geometry::Metric& metric, const Eigen:
   msg << "Dijkstra (Boost.Graph) on " << nx << " x " << ny << " nodes, " << o.stencil << "-neighbour stencil, "
       << edges.size() / 2 << " edges, " << examined << " vertices settled; lattice distance " << distance[target];
   s.message = msg.str();
-  return internal::Finish(metric, std::move(path), std::move(s), evaluations, clock);
+  GeodesicResult result = internal::Finish(metric, std::move(path), std::move(s), evaluations, clock);
+  // The polyline's length by the edges' adaptive quadrature: 4 Gauss nodes
+  // per edge (path.h) misjudge an edge that crosses a sampled wall.
+  result.summary.length = distance[target];
+  return result;
 }
 
 }  // namespace taskgeo::solvers

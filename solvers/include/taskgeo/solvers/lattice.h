@@ -15,6 +15,8 @@
 // worst direction of a flat metric) plus O(h) from the grid spacing: it is
 // a global route finder (it cannot get trapped on the wrong side of a
 // ridge), not a precise length.
+// The summary's length is the Dijkstra distance (the polyline's length by
+// the edges' adaptive quadrature), not path.h's fixed 4-node rule.
 // Endpoints off the grid are joined by straight edges to every node of the
 // 4 x 4 block of nodes around them.
 #include <string>

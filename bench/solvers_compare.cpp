@@ -1,0 +1,166 @@
+// Geodesic solver comparison: length error against a reference, wall time
+// and metric evaluations (medians over repeats, all in this run), for every
+// solver and setting on the closed-form manifolds and on the grid world's
+// sampled field. Prints a markdown table and writes CSV.
+//
+//   bench_solvers_compare [--out solvers.csv] [--repeats 3] [--field F.npy] [--quick]
+//
+// Without --field the grid world's exact field (7 x 7, alpha 0.2) is
+// computed on a 101 x 101 grid over [-1, 1]^2 first (a few seconds).
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "taskgeo/core/error.h"
+#include "taskgeo/core/files.h"
+#include "taskgeo/geometry/metric_field.h"
+#include "taskgeo/geometry/metric_sampled.h"
+#include "taskgeo/mdp/builders.h"
+#include "taskgeo/solvers/registry.h"
+
+using namespace taskgeo;
+
+namespace {
+
+struct Row {
+  std::string problem, solver, setting, status;
+  double length = 0, reference = 0, error = 0, ms = 0;
+  long long evaluations = 0;
+};
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+Row Run(const std::string& problem, const geometry::Metric& m, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+        double reference, const std::string& solver, const std::string& setting, const solvers::GeodesicOptions& o,
+        int repeats) {
+  Row row{problem, solver, setting, "converged"};
+  row.reference = reference;
+  std::vector<double> ms;
+  try {
+    for (int r = 0; r < repeats; ++r) {
+      const auto result = solvers::MakeSolver(solver, o)->Solve(m, a, b);
+      ms.push_back(result.summary.wall_ms);
+      row.length = result.summary.length;
+      row.evaluations = result.summary.metric_evaluations;
+    }
+    row.ms = Median(ms);
+    row.error = reference > 0 ? std::abs(row.length / reference - 1) : 0;
+  } catch (const Error& e) {
+    row.status = "failed";
+    const std::string what = e.what();
+    row.setting += " (" + what.substr(0, what.find(';')) + ")";
+  }
+  return row;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string out = "solvers.csv", field_path;
+  int repeats = 3;
+  bool quick = false;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
+    else if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) repeats = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--field") && i + 1 < argc) field_path = argv[++i];
+    else if (!std::strcmp(argv[i], "--quick")) quick = true;
+    else {
+      std::fprintf(stderr, "usage: %s [--out solvers.csv] [--repeats 3] [--field F.npy] [--quick]\n", argv[0]);
+      return 2;
+    }
+  }
+  std::vector<Row> rows;
+  struct Closed {
+    std::string name;
+    std::shared_ptr<const geometry::Metric> metric;
+    Eigen::Vector2d a, b;
+    double distance;
+  };
+  const Eigen::Vector2d p(-1.0, 0.5), q(1.2, 1.5), s0(0.6, -0.4), s1(2.3, 1.9), w0(-1.0, 0.3), w1(1.0, 0.6);
+  const std::vector<Closed> closed = {
+      {"poincare", geometry::PoincareHalfPlane(), p, q, geometry::PoincareDistance(p, q)},
+      {"sphere", geometry::UnitSphere(), s0, s1, geometry::SphereDistance(s0, s1)},
+      {"warped-flat", geometry::WarpedFlat(0.5), w0, w1, geometry::WarpedFlatDistance(w0, w1, 0.5)}};
+  for (const Closed& c : closed) {
+    for (int n : {17, 33, 65, 129}) {
+      solvers::GeodesicOptions o;
+      o.relaxation.points = n;
+      rows.push_back(Run(c.name, *c.metric, c.a, c.b, c.distance, "relax", "N=" + std::to_string(n), o, repeats));
+    }
+    for (int n : {33, 129}) {
+      solvers::GeodesicOptions o;
+      o.shooting.output_points = n;
+      rows.push_back(Run(c.name, *c.metric, c.a, c.b, c.distance, "shooting", "samples=" + std::to_string(n), o, repeats));
+    }
+    for (int m : {4, 8, 16, 24}) {
+      solvers::GeodesicOptions o;
+      o.spectral.terms = m;
+      rows.push_back(Run(c.name, *c.metric, c.a, c.b, c.distance, "spectral", "M=" + std::to_string(m), o, repeats));
+    }
+    for (int res : quick ? std::vector<int>{41} : std::vector<int>{41, 101})
+      for (int st : {4, 8, 16, 32}) {
+        solvers::GeodesicOptions o;
+        o.lattice.stencil = st;
+        o.lattice.resolution = res;
+        rows.push_back(Run(c.name, *c.metric, c.a, c.b, c.distance, "lattice",
+                           std::to_string(st) + "-nbr " + std::to_string(res) + "^2", o, repeats));
+      }
+    rows.push_back(Run(c.name, *c.metric, c.a, c.b, c.distance, "auto", "default", {}, repeats));
+  }
+
+  // The grid world's sampled field: no closed form; the reference is the
+  // 32-neighbour lattice on the field's own grid.
+  std::shared_ptr<geometry::SampledMetric> field;
+  if (!field_path.empty()) {
+    field = geometry::SampledMetric::Load(field_path);
+  } else {
+    geometry::MetricFieldOptions fo;
+    fo.progress = false;
+    fo.threads = 2;
+    field = geometry::SampledMetric::FromField(geometry::SampleMetricField(
+        mdp::GridWorld(), geometry::GridAxes::Uniform(2, -1.0, 1.0, quick ? 41 : 101), fo));
+  }
+  const Eigen::Vector2d g0(0.0, 0.8), g1(0.8, 0.0);
+  const std::string fname = "gridworld-" + std::to_string(field->grid().axes[0].size());
+  solvers::GeodesicOptions ref;
+  ref.lattice.axes = field->grid().axes;
+  ref.lattice.stencil = 32;
+  const Row reference = Run(fname, *field, g0, g1, 0, "lattice", "32-nbr field grid", ref, 1);
+  for (int st : {4, 8, 16, 32}) {
+    solvers::GeodesicOptions o;
+    o.lattice.axes = field->grid().axes;
+    o.lattice.stencil = st;
+    rows.push_back(Run(fname, *field, g0, g1, reference.length, "lattice", std::to_string(st) + "-nbr field grid", o, repeats));
+  }
+  {
+    solvers::GeodesicOptions o;
+    o.lattice.axes = field->grid().axes;
+    rows.push_back(Run(fname, *field, g0, g1, reference.length, "auto", "default", o, 1));
+    rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax", "straight start", o, 1));
+    rows.push_back(Run(fname, *field, g0, g1, reference.length, "spectral", "straight start", o, 1));
+  }
+
+  std::printf("| problem | solver | setting | status | length | rel. error | median ms | metric evals |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  std::ostringstream csv;
+  csv.precision(12);
+  csv << "problem,solver,setting,status,length,reference,relative_error,median_ms,metric_evaluations\n";
+  for (const Row& r : rows) {
+    std::printf("| %s | %s | %s | %s | %.10f | %.2e | %.2f | %lld |\n", r.problem.c_str(), r.solver.c_str(),
+                r.setting.c_str(), r.status.c_str(), r.length, r.error, r.ms, r.evaluations);
+    std::string setting = r.setting;
+    std::replace(setting.begin(), setting.end(), ',', ';');
+    csv << r.problem << "," << r.solver << "," << setting << "," << r.status << "," << r.length << "," << r.reference
+        << "," << r.error << "," << r.ms << "," << r.evaluations << "\n";
+  }
+  WriteFileAtomically(out, csv.str());
+  std::printf("\nwrote %s (%d repeats per row, medians; reference: closed forms, or the 32-neighbour lattice for the grid world)\n",
+              out.c_str(), repeats);
+  return 0;
+}
