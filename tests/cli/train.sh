@@ -34,7 +34,8 @@ expect_error "holds a run" train "${args[@]}" --run-dir "$tmp/a"
 pid=$!
 # Kill it between checkpoints, after the second one (step 1000) and before the run ends.
 for _ in $(seq 1 600); do
-  rows=$(($(wc -l < "$tmp/b/log.csv" 2> /dev/null || echo 1) - 1))
+  rows=0
+  [ -f "$tmp/b/log.csv" ] && rows=$(($(wc -l < "$tmp/b/log.csv") - 1))
   [ "$rows" -ge 13 ] && break
   sleep 0.05
 done
