@@ -100,7 +100,7 @@ Registration train_command({"train", "Train ASAC (or SAC) with a temperature sch
             opt->get_name() != "--no-progress")
           throw Error("--resume takes its options from " + cli->resume + "/run.json; " + opt->get_name() +
                       " cannot be given with it (only --steps, to extend the run)");
-      const asac::TrainSummary s = asac::Resume(cli->resume, self->count("--steps") ? cli->o.steps : 0);
+      const asac::TrainSummary s = asac::Resume(cli->resume, self->count("--steps") ? cli->o.steps : 0, !cli->no_progress);
       std::printf("%s\n", s.Brief().c_str());
       return;
     }

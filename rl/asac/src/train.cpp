@@ -550,11 +550,12 @@ TrainSummary Train(const TrainOptions& options) {
   return run.Loop(-1);
 }
 
-TrainSummary Resume(const std::string& run_dir, int64_t steps) {
+TrainSummary Resume(const std::string& run_dir, int64_t steps, bool progress) {
   const std::string config = Path(run_dir, "run.json");
   Require(FileExists(config), "'" + run_dir + "' holds no run (no run.json)");
   TrainOptions options = TrainOptions::FromJson(ReadFile(config));
   options.run_dir = run_dir;
+  options.progress = progress;
   if (steps > 0) options.steps = steps;
   std::string why;
   if (!options.IsValid(&why)) throw Error("training options in '" + config + "': " + why);

@@ -72,8 +72,9 @@ struct TrainSummary {
 // Fresh run: options.run_dir must not hold a run already.
 TrainSummary Train(const TrainOptions& options);
 // Continues the run in run_dir from its checkpoint (or from the start if it
-// died before the first one). steps > 0 overrides the stored total.
-TrainSummary Resume(const std::string& run_dir, int64_t steps = 0);
+// died before the first one). steps > 0 overrides the stored total;
+// progress is this invocation's choice, not the run's.
+TrainSummary Resume(const std::string& run_dir, int64_t steps = 0, bool progress = true);
 
 // How one environment step enters the replay buffer. ASAC: a fall leads
 // into the next episode's first state (first_obs), stored as non-terminal,
