@@ -194,8 +194,9 @@ GeodesicResult SpectralSolver::Solve(const geometry::Metric& metric, const Eigen
   s.residual = std::isfinite(energy) && energy > 0 ? obj.last_gradient_norm / energy : INFINITY;
   const bool stopped_on_tolerance =
       result == nlopt::SUCCESS || result == nlopt::FTOL_REACHED || result == nlopt::XTOL_REACHED;
-  s.tolerance_met = std::isfinite(energy) &&
-                    (stopped_on_tolerance || (result == nlopt::ROUNDOFF_LIMITED && s.residual <= o.gradient_tolerance));
+  // NLopt's tolerances also stop a stalled line search: stationarity decides.
+  s.tolerance_met = std::isfinite(energy) && (stopped_on_tolerance || result == nlopt::ROUNDOFF_LIMITED) &&
+                    s.residual <= o.gradient_tolerance;
   s.termination = s.tolerance_met ? TerminationType::kConverged
                                   : (result == nlopt::MAXEVAL_REACHED || result == nlopt::ROUNDOFF_LIMITED
                                          ? TerminationType::kNoConvergence

@@ -17,10 +17,10 @@ struct SpectralOptions {
   int terms = 24;                 // M Chebyshev terms per coordinate
   int quadrature_nodes = 0;       // Gauss-Legendre nodes; 0: 2 M + 16
   std::string algorithm = "LD_LBFGS";  // an NLopt gradient algorithm name (LD_LBFGS, LD_MMA, LD_SLSQP, ...)
-  // Converged when NLopt stops on its relative energy tolerance
-  //   |E_i - E_{i+1}| <= energy_tolerance |E_i|
-  // or on x_tol_rel = 1e-12 -- or, should it stop on round-off, when
-  //   max |dE/dc| <= gradient_tolerance * E.
+  // Converged when NLopt stops (on its relative energy tolerance
+  //   |E_i - E_{i+1}| <= energy_tolerance |E_i|,
+  // on x_tol_rel = 1e-12 or on round-off) at a stationary point:
+  //   max |dE/dc| <= gradient_tolerance * E   (the summary's residual).
   double energy_tolerance = 1e-15;
   double gradient_tolerance = 1e-8;
   int max_evaluations = 20000;    // objective evaluations
