@@ -6,7 +6,7 @@ set -u
 taskgeo="$1"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/common.bash"
 
 run() {  # name schedule extra-args...
   local name="$1" s="$2"; shift 2
@@ -36,16 +36,9 @@ vi = json.load(open(f"{d}/vi.json"))
 assert vi["agent"] == "vi:3" and vi["convention"] == "bregman" and vi["cumulative_regret"] > -1e-12
 PY
 
-expect_error() {  # pattern args...
-  local pattern="$1"; shift
-  local err
-  err=$("$taskgeo" anneal "$@" 2>&1 >/dev/null) && fail "anneal $* succeeded"
-  [ "$(printf '%s\n' "$err" | wc -l)" -eq 1 ] || fail "anneal $*: error is not one line: $err"
-  printf '%s' "$err" | grep -q -- "$pattern" || fail "anneal $*: '$err' does not name '$pattern'"
-}
-expect_error "alpha_final" --alpha0 0.1 --alpha-final 0.2
-expect_error "sqrt" --convention sqrt
-expect_error "vi:0" --agent vi:0
-expect_error "cosine" --schedule cosine
-expect_error "steps" --steps 0
+expect_error_naming "alpha_final" anneal --alpha0 0.1 --alpha-final 0.2
+expect_error_naming "sqrt" anneal --convention sqrt
+expect_error_naming "vi:0" anneal --agent vi:0
+expect_error_naming "cosine" anneal --schedule cosine
+expect_error_naming "steps" anneal --steps 0
 echo "anneal CLI: ok"

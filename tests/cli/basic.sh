@@ -5,7 +5,7 @@ set -u
 taskgeo="$1"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/common.bash"
 
 json=$("$taskgeo" solve --env gridworld --size 7 --alpha 0.2 --lambda 0.3,0.3 --json) || fail "solve exited $?"
 /usr/bin/python3 -c 'import json,sys; d=json.loads(sys.argv[1]); assert abs(d["gain"]-0.530574390369217)<1e-12, d["gain"]' "$json" || fail "solve gain"
@@ -37,16 +37,6 @@ cat > "$tmp/good.json" <<'JSON'
 JSON
 "$taskgeo" solve --env json --mdp "$tmp/good.json" --lambda 1 > /dev/null || fail "json MDP"
 
-expect_error() {
-  local what="$1"; shift
-  local err
-  err=$("$taskgeo" "$@" 2>&1 >/dev/null)
-  local rc=$?
-  [ $rc -ne 0 ] || fail "$what: exit code 0"
-  [ "$(printf '%s\n' "$err" | wc -l)" -eq 1 ] || fail "$what: error is not one line: $err"
-  case "$err" in *"$1"*) ;; esac
-  echo "ok: $what -> $err"
-}
 expect_error "alpha <= 0" solve --alpha 0
 expect_error "malformed lambda" solve --lambda 0.3,x
 expect_error "wrong lambda size" solve --lambda 0.3

@@ -5,7 +5,7 @@ set -u
 taskgeo="$1"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/common.bash"
 common=(--env gridworld --size 5 --alpha 0.3 --from 0.0,0.8 --to 0.8,0.0 --stages 10)
 
 check() {  # json, expected schedule kind
@@ -46,15 +46,6 @@ assert abs(a["cumulative_regret"] - b["cumulative_regret"]) < 1e-12, (a["cumulat
 json=$("$taskgeo" curriculum "${common[@]}" --schedule linear --metric truncated:200 --json) || fail "truncated exited"
 check "$json" linear
 
-expect_error() {
-  local what="$1"; shift
-  local err
-  err=$("$taskgeo" "$@" 2>&1 >/dev/null)
-  local rc=$?
-  [ $rc -ne 0 ] || fail "$what: exit code 0"
-  [ "$(printf '%s\n' "$err" | wc -l)" -eq 1 ] || fail "$what: error is not one line: $err"
-  echo "ok: $what -> $err"
-}
 expect_error "unknown schedule" curriculum "${common[@]}" --schedule straight
 expect_error "bad agent" curriculum "${common[@]}" --agent vi:0
 expect_error "bad metric" curriculum "${common[@]}" --metric truncated:x

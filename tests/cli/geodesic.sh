@@ -4,7 +4,7 @@ set -u
 taskgeo="$1"
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/common.bash"
 
 # Poincare half-plane: d((-1, 0.5), (1.2, 1.5)) = arccosh(1 + |p - q|^2 / (2 p_y q_y)).
 "$taskgeo" geodesic --metric poincare --from -1,0.5 --to 1.2,1.5 --solver relax --out "$dir/p.csv" --json > "$dir/p.json" \
@@ -27,20 +27,13 @@ PY
 "$taskgeo" geodesic --metric sphere --from 0.6,-0.4 --to 2.3,1.9 --solver lattice --stencil 32 --out "$dir/s.csv" > /dev/null \
   || fail "lattice on the sphere exited non-zero"
 
-expect_error() {
-  local what="$1"; shift
-  "$taskgeo" geodesic "$@" > "$dir/out" 2> "$dir/err"
-  local rc=$?
-  [ "$rc" -ne 0 ] || fail "$what: exit code 0"
-  [ "$(wc -l < "$dir/err")" -eq 1 ] || fail "$what: expected a one-line error, got: $(cat "$dir/err")"
-}
-expect_error "endpoint outside the half-plane" --metric poincare --from 0,-1 --to 1,1 --out "$dir/x.csv"
-expect_error "unknown solver" --metric poincare --from 0,1 --to 1,1 --solver magic --out "$dir/x.csv"
-expect_error "unknown metric" --metric nosuchfield.npy --from 0,1 --to 1,1 --out "$dir/x.csv"
-expect_error "wrong dimension" --metric sphere --from 0,1,2 --to 1,1 --out "$dir/x.csv"
-expect_error "bad stencil" --metric sphere --from 1,1 --to 2,2 --solver lattice --stencil 12 --out "$dir/x.csv"
+expect_error "endpoint outside the half-plane" geodesic --metric poincare --from 0,-1 --to 1,1 --out "$dir/x.csv"
+expect_error "unknown solver" geodesic --metric poincare --from 0,1 --to 1,1 --solver magic --out "$dir/x.csv"
+expect_error "unknown metric" geodesic --metric nosuchfield.npy --from 0,1 --to 1,1 --out "$dir/x.csv"
+expect_error "wrong dimension" geodesic --metric sphere --from 0,1,2 --to 1,1 --out "$dir/x.csv"
+expect_error "bad stencil" geodesic --metric sphere --from 1,1 --to 2,2 --solver lattice --stencil 12 --out "$dir/x.csv"
 # Single shooting from the straight line cannot reach this far, low pair
 # (the trajectory leaves the half-plane): it must fail, not report success.
-expect_error "non-convergence" --metric poincare --from -3,0.05 --to 3,0.05 --solver shooting --out "$dir/x.csv"
+expect_error "non-convergence" geodesic --metric poincare --from -3,0.05 --to 3,0.05 --solver shooting --out "$dir/x.csv"
 [ ! -e "$dir/x.csv" ] || fail "a failed solve wrote its output"
 echo "geodesic CLI: ok"

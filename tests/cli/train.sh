@@ -9,26 +9,20 @@ taskgeo="$1"
 "$taskgeo" train --help > /dev/null 2>&1 || { echo "SKIP: taskgeo has no train command"; exit 0; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/common.bash"
 
-expect_error() {  # expect_error WORD ARGS...: non-zero exit, one stderr line naming WORD
-  local word="$1"; shift
-  "$taskgeo" "$@" > /dev/null 2> "$tmp/err" && fail "accepted: $*"
-  [ "$(wc -l < "$tmp/err")" -eq 1 ] || fail "error is not one line: $(cat "$tmp/err")"
-  grep -q -- "$word" "$tmp/err" || fail "error does not name '$word': $(cat "$tmp/err")"
-}
-expect_error walker train --env walker --run-dir "$tmp/x"
-expect_error hot train --env pendulum --temperature hot --run-dir "$tmp/x"
-expect_error 1001 train --env pendulum --steps 1001 --log-every 1000 --run-dir "$tmp/x"
-expect_error nowhere.xml train --env /nowhere.xml --steps 1000 --run-dir "$tmp/x"
-expect_error run.json train --resume "$tmp/none"
+expect_error_naming walker train --env walker --run-dir "$tmp/x"
+expect_error_naming hot train --env pendulum --temperature hot --run-dir "$tmp/x"
+expect_error_naming 1001 train --env pendulum --steps 1001 --log-every 1000 --run-dir "$tmp/x"
+expect_error_naming nowhere.xml train --env /nowhere.xml --steps 1000 --run-dir "$tmp/x"
+expect_error_naming run.json train --resume "$tmp/none"
 
 args=(--env pendulum --temperature mew --eta 1e-3 --recency 500 --steps 3000 --warmup 500 --hidden 32,32
       --batch 64 --log-every 100 --eval-every 500 --eval-episodes 1 --checkpoint-every 500 --threads 1
       --seed 7 --no-progress)
 "$taskgeo" train "${args[@]}" --run-dir "$tmp/a" > /dev/null || fail "reference run exited $?"
 [ "$(wc -l < "$tmp/a/log.csv")" -eq 31 ] || fail "reference log has $(wc -l < "$tmp/a/log.csv") lines, not 31"
-expect_error "holds a run" train "${args[@]}" --run-dir "$tmp/a"
+expect_error_naming "holds a run" train "${args[@]}" --run-dir "$tmp/a"
 
 "$taskgeo" train "${args[@]}" --run-dir "$tmp/b" > /dev/null 2>&1 &
 pid=$!
@@ -48,7 +42,7 @@ rows=$(($(wc -l < "$tmp/b/log.csv") - 1))
 cut -d, -f1-9 "$tmp/a/log.csv" > "$tmp/a.cut"
 cut -d, -f1-9 "$tmp/b/log.csv" > "$tmp/b.cut"
 diff "$tmp/a.cut" "$tmp/b.cut" > "$tmp/diff" || fail "resumed log differs from the uninterrupted one (killed at $rows rows): $(head -5 "$tmp/diff")"
-expect_error "only --steps" train --resume "$tmp/b" --seed 3
+expect_error_naming "only --steps" train --resume "$tmp/b" --seed 3
 
 # A sweep of two methods, two processes; started again it skips both.
 cat > "$tmp/sweep.json" <<JSON
@@ -60,5 +54,5 @@ JSON
 [ -f "$tmp/sweep/const_0.1_seed1/summary.json" ] && [ -f "$tmp/sweep/mew_eta0.001_N500_seed1/summary.json" ] || fail "sweep run directories"
 "$taskgeo" sweep "$tmp/sweep.json" 2> /dev/null | grep -q "2 already finished" || fail "sweep repeated finished runs"
 echo '{"out": "x", "methods": ["mew"], "seeds": [1], "args": ["--seed", "3"]}' > "$tmp/bad.json"
-expect_error "seed" sweep "$tmp/bad.json"
+expect_error_naming "seed" sweep "$tmp/bad.json"
 echo "train.sh: all passed"

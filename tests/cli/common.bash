@@ -1,0 +1,20 @@
+# Shared by the CLI test scripts (sourced, not run: the test runner takes *.sh
+# only). Each script sets taskgeo="$1" first.
+
+fail() { echo "FAIL: $*"; exit 1; }
+
+# expect_error WHAT ARGS...: `taskgeo ARGS` must exit non-zero with exactly one
+# line on stderr (left in last_error).
+expect_error() {
+  local what="$1"; shift
+  last_error=$("$taskgeo" "$@" 2>&1 >/dev/null) && fail "$what: exit code 0 for: $*"
+  [ "$(printf '%s\n' "$last_error" | wc -l)" -eq 1 ] || fail "$what: error is not one line: $last_error"
+  echo "ok: $what -> $last_error"
+}
+
+# expect_error_naming WORD ARGS...: the same, and the line must contain WORD.
+expect_error_naming() {
+  local word="$1"; shift
+  expect_error "$word" "$@"
+  printf '%s' "$last_error" | grep -q -- "$word" || fail "error does not name '$word': $last_error"
+}
