@@ -248,7 +248,7 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
   std::atomic<int64_t> next{0};
   std::mutex mutex;
   std::exception_ptr failure;
-  ProgressBar progress("metric field", o.progress ? chunks : 0);
+  ProgressBar progress("metric field", chunks, o.progress);
   progress.Advance(total.chunks_resumed);
   auto worker = [&]() {
     MetricFieldSummary local;

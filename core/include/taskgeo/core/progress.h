@@ -11,7 +11,8 @@ namespace taskgeo {
 
 class ProgressBar {
  public:
-  ProgressBar(std::string label, int64_t total);
+  // enabled = false keeps it silent even on a terminal (a caller's option).
+  ProgressBar(std::string label, int64_t total, bool enabled = true);
   ~ProgressBar();
   void Advance(int64_t n = 1);
   void Finish();
