@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <vector>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/roots.h"
 
 namespace taskgeo::geometry {
 
@@ -97,18 +99,50 @@ int SegmentOf(const Path& p, double t) {
 // 4-point Gauss-Legendre on [0, 1].
 constexpr double kNodes[4] = {0.0694318442029737, 0.3300094782075719, 0.6699905217924281, 0.9305681557970263};
 constexpr double kWeights[4] = {0.1739274225687269, 0.3260725774312731, 0.3260725774312731, 0.1739274225687269};
+constexpr double kRelativeTolerance = 1e-10;
+constexpr int kMaxDepth = 30;
 
-// int over segment k of speed (power 1: length) or speed^2 (energy), in t.
-double SegmentIntegral(const Metric& metric, const Segments& seg, int k, double regularization, bool squared) {
-  const double h = seg.path.times[k + 1] - seg.path.times[k];
-  double sum = 0;
-  Eigen::VectorXd x, v;
-  for (int q = 0; q < 4; ++q) {
-    seg.At(k, kNodes[q], &x, &v);
-    const double e = std::max(0.0, v.dot(Regularized(metric.G(x), regularization) * v));
-    sum += kWeights[q] * (squared ? e : std::sqrt(e));
+// int_lo^hi f by 4-point Gauss-Legendre, bisected until the halves agree
+// with the whole to kRelativeTolerance (of the running total).
+template <class F>
+double AdaptiveGauss(const F& f, double lo, double hi) {
+  auto rule = [&](double l, double r) {
+    double sum = 0;
+    for (int q = 0; q < 4; ++q) sum += kWeights[q] * f(l + (r - l) * kNodes[q]);
+    return sum * (r - l);
+  };
+  struct Piece {
+    double l, r, whole;
+    int depth;
+  };
+  std::vector<Piece> stack = {{lo, hi, rule(lo, hi), 0}};
+  double total = 0;
+  while (!stack.empty()) {
+    const Piece p = stack.back();
+    stack.pop_back();
+    const double m = 0.5 * (p.l + p.r), left = rule(p.l, m), right = rule(m, p.r);
+    const double scale = std::abs(total) + std::abs(left + right);
+    if (p.depth >= kMaxDepth || std::abs(left + right - p.whole) <= kRelativeTolerance * scale) {
+      total += left + right;
+    } else {
+      stack.push_back({p.l, m, left, p.depth + 1});
+      stack.push_back({m, p.r, right, p.depth + 1});
+    }
   }
-  return sum * h;
+  return total;
+}
+
+// int over segment k, local u in [u0, u1], of speed (length) or speed^2 (energy), in t.
+double SegmentIntegral(const Metric& metric, const Segments& seg, int k, double regularization, bool squared,
+                       double u0 = 0, double u1 = 1) {
+  const double h = seg.path.times[k + 1] - seg.path.times[k];
+  Eigen::VectorXd x, v;
+  auto integrand = [&](double u) {
+    seg.At(k, u, &x, &v);
+    const double e = std::max(0.0, v.dot(Regularized(metric.G(x), regularization) * v));
+    return squared ? e : std::sqrt(e);
+  };
+  return AdaptiveGauss(integrand, u0, u1) * h;
 }
 
 }  // namespace
@@ -202,24 +236,13 @@ Path ReparameterizeConstantSpeed(const Metric& metric, const Path& path, int poi
     out.times[j] = double(j) / (points - 1);
     int k = static_cast<int>(std::upper_bound(s.data(), s.data() + s.size(), target) - s.data()) - 1;
     k = std::clamp(k, 0, path.size() - 2);
-    // Length within segment k up to u, by the same quadrature rescaled to [0, u].
-    auto partial = [&](double u) {
-      const double h = path.times[k + 1] - path.times[k];
-      double sum = 0;
-      Eigen::VectorXd y, v;
-      for (int q = 0; q < 4; ++q) {
-        seg.At(k, u * kNodes[q], &y, &v);
-        sum += kWeights[q] * std::sqrt(std::max(0.0, v.dot(Regularized(metric.G(y), regularization) * v)));
-      }
-      return sum * h * u;
-    };
-    double lo = 0, hi = 1;
-    const double need = target - s[k];
-    while (hi - lo > 1e-12) {
-      const double mid = 0.5 * (lo + hi);
-      (partial(mid) < need ? lo : hi) = mid;
-    }
-    seg.At(k, 0.5 * (lo + hi), &x, nullptr);
+    // The local u with length need within segment k: the length is
+    // monotone in u: regula falsi on [0, 1].
+    const double need = target - s[k], full = s[k + 1] - s[k];
+    const double u = IllinoisRoot(
+        [&](double v) { return SegmentIntegral(metric, seg, k, regularization, false, 0, v) - need; }, 0.0, 1.0, -need,
+        full - need, 1e-14 * L, 0.0, 1e-12);
+    seg.At(k, u, &x, nullptr);
     out.points.row(j) = x.transpose();
   }
   out.points.row(0) = path.points.row(0);

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/roots.h"
 #include "taskgeo/geometry/friction.h"
 
 namespace taskgeo::rl {
@@ -404,26 +405,7 @@ double FindRoot(F f, double u0, double stride, double tolerance, int max_iterati
     std::swap(ua, ub);
     std::swap(fa, fb);
   }
-  int side = 0;
-  for (;;) {
-    if (ub - ua <= 1e-13 * std::max(std::abs(ua), std::abs(ub)) + 1e-300)
-      return std::isfinite(fb) && std::abs(fb) < std::abs(fa) ? ub : ua;
-    double u = std::isfinite(fb) ? (ua * fb - ub * fa) / (fb - fa) : 0.5 * (ua + ub);
-    if (!(u > ua && u < ub)) u = 0.5 * (ua + ub);
-    const double fu = eval(u);
-    if (std::abs(fu) <= tolerance) return u;
-    if (fu < 0) {
-      ua = u;
-      fa = fu;
-      if (side == -1 && std::isfinite(fb)) fb *= 0.5;
-      side = -1;
-    } else {
-      ub = u;
-      fb = fu;
-      if (side == 1) fa *= 0.5;
-      side = 1;
-    }
-  }
+  return IllinoisRoot(eval, ua, ub, fa, fb, tolerance, 1e-13, 1e-300);
 }
 
 std::vector<double> Alphas(const std::vector<double>& betas) {

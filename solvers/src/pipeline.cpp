@@ -1,11 +1,34 @@
 #include "taskgeo/solvers/pipeline.h"
 
+#include <limits>
+#include <sstream>
+
 #include "common.h"
 #include "taskgeo/core/error.h"
 
 namespace taskgeo::solvers {
 
-bool PipelineOptions::IsValid(std::string*) const { return true; }
+bool PipelineOptions::IsValid(std::string* why) const {
+  if (polish_max_condition >= 1) return true;
+  if (why) *why = "polish_max_condition must be >= 1";
+  return false;
+}
+
+namespace {
+
+// The largest condition number of g + eps I at the path's points.
+double LargestCondition(const geometry::Metric& metric, const geometry::Path& path, double eps) {
+  double largest = 1;
+  for (int k = 0; k < path.size(); ++k) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(
+        geometry::Regularized(metric.G(path.points.row(k).transpose()), eps), Eigen::EigenvaluesOnly);
+    const Eigen::VectorXd& e = eig.eigenvalues();
+    largest = std::max(largest, e[0] > 0 ? e[e.size() - 1] / e[0] : std::numeric_limits<double>::infinity());
+  }
+  return largest;
+}
+
+}  // namespace
 
 PipelineSolver::PipelineSolver(LatticeOptions lattice, RelaxationOptions relaxation, ShootingOptions shooting,
                                PipelineOptions options)
@@ -31,7 +54,14 @@ GeodesicResult PipelineSolver::Solve(const geometry::Metric& metric, const Eigen
   GeodesicResult result = relaxation_.Solve(metric, from, to, initial);
   s.stages.push_back(result.summary);
   std::string note = "relaxation result";
-  if (options_.polish) {
+  const double condition = options_.polish ? LargestCondition(metric, result.path, result.summary.regularization) : 0;
+  if (options_.polish && condition > options_.polish_max_condition) {
+    std::ostringstream m;
+    m.precision(3);
+    m << "relaxation result; shooting polish skipped: g + eps I has condition " << condition
+      << " on the path (> " << options_.polish_max_condition << "), the geodesic equation is singular there";
+    note = m.str();
+  } else if (options_.polish) {
     try {
       GeodesicResult polished = shooting_.Solve(metric, from, to, &result.path);
       s.stages.push_back(polished.summary);

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "common.h"
+#include "discrete_energy.h"
 #include "taskgeo/core/error.h"
 
 namespace taskgeo::solvers {
@@ -19,7 +20,9 @@ bool RelaxationOptions::IsValid(std::string* why) const {
   if (!(regularization >= 0) || !std::isfinite(regularization)) return fail("relax: regularization must be >= 0");
   if (!(energy_tolerance > 0) || !(gradient_tolerance > 0) || !(stationarity_tolerance > 0))
     return fail("relax: tolerances must be positive");
-  if (max_iterations < 1) return fail("relax: max_iterations must be >= 1");
+  if (max_iterations < 1 || newton_iterations < 0) return fail("relax: max_iterations must be >= 1, newton_iterations >= 0");
+  if (stall_window < 1 || !(stall_decrease >= 0)) return fail("relax: stall_window must be >= 1, stall_decrease >= 0");
+  if (!(hessian_step > 0)) return fail("relax: hessian_step must be positive");
   return true;
 }
 
@@ -30,50 +33,55 @@ RelaxationSolver::RelaxationSolver(RelaxationOptions options) : options_(std::mo
 
 namespace {
 
-// r = c A(m) (b - a), A = (g(m) + eps I)^{1/2}, m = (a + b) / 2.
+// The residuals of one segment, one block per quadrature node x_q = a + s_q d:
+// r_q = c sqrt(w_q) A(x_q) d, A = (g + eps I)^{1/2}, d = b - a, so that
+// sum_q |r_q|^2 is c^2 times the segment's integral in discrete_energy.h.
 class SegmentCost : public ceres::CostFunction {
  public:
-  SegmentCost(const geometry::Metric& metric, double scale, double eps)
-      : metric_(metric), c_(scale), eps_(eps), L_(metric.dimension()) {
-    set_num_residuals(L_);
+  SegmentCost(const geometry::Metric& metric, double scale, double eps, internal::SegmentRule rule)
+      : metric_(metric), c_(scale), eps_(eps), L_(metric.dimension()), rule_(std::move(rule)) {
+    set_num_residuals(L_ * static_cast<int>(rule_.s.size()));
     mutable_parameter_block_sizes()->assign(2, L_);
   }
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     const Eigen::Map<const Eigen::VectorXd> a(parameters[0], L_), b(parameters[1], L_);
-    const Eigen::VectorXd m = 0.5 * (a + b), d = b - a;
+    const Eigen::VectorXd d = b - a;
     const geometry::Domain& domain = metric_.domain();
     // A step that leaves the domain is rejected; Ceres shrinks its trust region.
-    if (!domain.Contains(a) || !domain.Contains(b) || !domain.Contains(m)) return false;
-    Eigen::MatrixXd g;
-    std::vector<Eigen::MatrixXd> dg;
-    try {
-      metric_.Evaluate(m, &g, jacobians ? &dg : nullptr);
-    } catch (const Error&) {
-      return false;
-    }
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(geometry::Regularized(g, eps_));
-    const Eigen::VectorXd root = eig.eigenvalues().cwiseMax(0.0).cwiseSqrt();
-    const Eigen::MatrixXd& Q = eig.eigenvectors();
-    const Eigen::MatrixXd A = Q * root.asDiagonal() * Q.transpose();
-    Eigen::Map<Eigen::VectorXd>(residuals, L_) = c_ * A * d;
-    if (!jacobians) return true;
-    // Daleckii-Krein: dA_k = Q ((Q^T dg_k Q) o Phi) Q^T, Phi_ij = 1 / (sqrt d_i + sqrt d_j).
-    Eigen::MatrixXd phi(L_, L_);
-    for (int i = 0; i < L_; ++i)
-      for (int j = 0; j < L_; ++j) {
-        const double s = root[i] + root[j];
-        phi(i, j) = s > 0 ? 1.0 / s : 0.0;
+    if (!domain.Contains(a) || !domain.Contains(b)) return false;
+    const int rows = num_residuals();
+    for (size_t q = 0; q < rule_.s.size(); ++q) {
+      const double s = rule_.s[q], c = c_ * std::sqrt(rule_.w[q]);
+      const Eigen::Index row = static_cast<Eigen::Index>(q) * L_;
+      Eigen::MatrixXd g;
+      std::vector<Eigen::MatrixXd> dg;
+      try {
+        metric_.Evaluate(a + s * d, &g, jacobians ? &dg : nullptr);
+      } catch (const Error&) {
+        return false;
       }
-    Eigen::MatrixXd half(L_, L_);  // column k: 0.5 dA_k d
-    for (int k = 0; k < L_; ++k) {
-      const Eigen::MatrixXd dA = Q * (Q.transpose() * dg[static_cast<size_t>(k)] * Q).cwiseProduct(phi) * Q.transpose();
-      half.col(k) = 0.5 * dA * d;
-    }
-    for (int p = 0; p < 2; ++p) {
-      if (!jacobians[p]) continue;
-      Eigen::Map<Eigen::Matrix<double, -1, -1, Eigen::RowMajor>> J(jacobians[p], L_, L_);
-      J = c_ * ((p == 0 ? -A : A) + half);
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(geometry::Regularized(g, eps_));
+      const Eigen::VectorXd root = eig.eigenvalues().cwiseMax(0.0).cwiseSqrt();
+      const Eigen::MatrixXd& Q = eig.eigenvectors();
+      const Eigen::MatrixXd A = Q * root.asDiagonal() * Q.transpose();
+      Eigen::Map<Eigen::VectorXd>(residuals + row, L_) = c * A * d;
+      if (!jacobians) continue;
+      // Daleckii-Krein: dA_k = Q ((Q^T dg_k Q) o Phi) Q^T, Phi_ij = 1 / (sqrt d_i + sqrt d_j).
+      Eigen::MatrixXd phi(L_, L_);
+      for (int i = 0; i < L_; ++i)
+        for (int j = 0; j < L_; ++j) {
+          const double sum = root[i] + root[j];
+          phi(i, j) = sum > 0 ? 1.0 / sum : 0.0;
+        }
+      Eigen::MatrixXd dA_d(L_, L_);  // column k: dA_k d
+      for (int k = 0; k < L_; ++k)
+        dA_d.col(k) = Q * (Q.transpose() * dg[static_cast<size_t>(k)] * Q).cwiseProduct(phi) * Q.transpose() * d;
+      for (int p = 0; p < 2; ++p) {
+        if (!jacobians[p]) continue;
+        Eigen::Map<Eigen::Matrix<double, -1, -1, Eigen::RowMajor>> J(jacobians[p], rows, L_);
+        J.middleRows(row, L_) = c * (p == 0 ? Eigen::MatrixXd(-A + (1 - s) * dA_d) : Eigen::MatrixXd(A + s * dA_d));
+      }
     }
     return true;
   }
@@ -82,6 +90,25 @@ class SegmentCost : public ceres::CostFunction {
   const geometry::Metric& metric_;
   double c_, eps_;
   int L_;
+  internal::SegmentRule rule_;
+};
+
+// Ends the Gauss-Newton stage once it crawls (see relaxation.h).
+class StallCallback : public ceres::IterationCallback {
+ public:
+  StallCallback(int window, double decrease) : window_(window), decrease_(decrease) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    costs_.push_back(summary.cost);
+    const size_t n = costs_.size();
+    if (n <= static_cast<size_t>(window_)) return ceres::SOLVER_CONTINUE;
+    const double before = costs_[n - 1 - static_cast<size_t>(window_)];
+    return before - summary.cost < decrease_ * before ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  int window_;
+  double decrease_;
+  std::vector<double> costs_;
 };
 
 }  // namespace
@@ -99,12 +126,23 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   for (int k = 0; k < N; ++k)
     for (int i = 0; i < L; ++i) x[static_cast<size_t>(k * L + i)] = path.points(k, i);
 
+  internal::DiscreteEnergyOptions eo;
+  eo.regularization = o.regularization;
+  eo.hessian_step = o.hessian_step;
+  eo.quadrature_tolerance = o.quadrature_tolerance;
+  eo.max_depth = o.max_quadrature_depth;
+  const internal::DiscreteEnergy energy(metric, eo);
+  Eigen::MatrixXd points(N, L);
+  for (int k = 0; k < N; ++k) points.row(k) = path.points.row(k);
+  std::vector<internal::SegmentRule> rules;
+  Require(std::isfinite(energy.Energy(points, &rules)), "relax: the initial path leaves the metric's domain");
+
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   const double scale = std::sqrt(double(N - 1));
   for (int k = 0; k + 1 < N; ++k)
-    problem.AddResidualBlock(new SegmentCost(metric, scale, o.regularization), nullptr, &x[static_cast<size_t>(k * L)],
+    problem.AddResidualBlock(new SegmentCost(metric, scale, o.regularization, rules[static_cast<size_t>(k)]), nullptr, &x[static_cast<size_t>(k * L)],
                              &x[static_cast<size_t>((k + 1) * L)]);
   problem.SetParameterBlockConstant(&x[0]);
   problem.SetParameterBlockConstant(&x[static_cast<size_t>((N - 1) * L)]);
@@ -117,6 +155,7 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
 
   double initial_cost = 0;
   problem.Evaluate(ceres::Problem::EvaluateOptions(), &initial_cost, nullptr, nullptr, nullptr);
+  StallCallback stall(o.stall_window, o.stall_decrease);
   ceres::Solver::Options so;
   so.minimizer_type = ceres::TRUST_REGION;
   so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
@@ -132,8 +171,15 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
+  so.callbacks.push_back(&stall);
   ceres::Solver::Summary cs;
   ceres::Solve(so, &problem, &cs);
+
+  for (int k = 0; k < N; ++k)
+    for (int i = 0; i < L; ++i) points(k, i) = x[static_cast<size_t>(k * L + i)];
+  Eigen::MatrixXd gradient;
+  Require(std::isfinite(energy.Energy(points, &rules)), "relax: the path left the metric's domain");
+  const double e = energy.Gradient(points, rules, &gradient);
 
   SolverSummary s;
   s.solver = name();
@@ -142,28 +188,34 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   s.tolerance = o.stationarity_tolerance;
   // Ceres may also stop on a stalled step (a tiny |cost change| after a
   // rejected step); the stationarity residual is what says it is a geodesic.
-  double cost = 0;
-  std::vector<double> gradient;
-  problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, &gradient, nullptr);
-  double gmax = 0;
-  for (int k = 1, j = 0; k + 1 < N; ++k)
-    for (int i = 0; i < L; ++i, ++j) {
-      const double xi = x[static_cast<size_t>(k * L + i)], gi = gradient[static_cast<size_t>(j)];
-      const bool at_lower = std::isfinite(domain.lower[i]) && xi <= domain.lower[i] && gi > 0;
-      const bool at_upper = std::isfinite(domain.upper[i]) && xi >= domain.upper[i] && gi < 0;
-      if (!at_lower && !at_upper) gmax = std::max(gmax, std::abs(gi));
-    }
-  // Ceres's gradient is that of E_N / 2.
-  s.residual = cost > 0 ? 2 * gmax * ((to - from).norm() / (N - 1)) / (2 * cost) : 0.0;
-  s.tolerance_met = cs.termination_type == ceres::CONVERGENCE && s.residual <= o.stationarity_tolerance;
+  s.residual = energy.Stationarity(points, gradient, e);
+  std::ostringstream message;
+  message << "Ceres " << ceres::LinearSolverTypeToString(so.linear_solver_type) << ": " << cs.message << " ("
+          << s.iterations << " iterations, " << metric.evaluations() - evaluations << " metric evaluations)";
+  if (s.residual > o.stationarity_tolerance && cs.termination_type != ceres::FAILURE && o.newton_iterations > 0) {
+    const int64_t before = metric.evaluations();
+    const auto newton = energy.Minimize(&points, o.stationarity_tolerance, o.newton_iterations);
+    s.iterations += newton.iterations;
+    s.residual = newton.residual;
+    message << "; then " << newton.message << " (" << metric.evaluations() - before << " metric evaluations)";
+  }
+  s.tolerance_met = s.residual <= o.stationarity_tolerance;
   s.termination = s.tolerance_met ? TerminationType::kConverged
                                   : (cs.termination_type == ceres::FAILURE ? TerminationType::kFailure
                                                                            : TerminationType::kNoConvergence);
-  s.message = std::string("Ceres ") + ceres::LinearSolverTypeToString(so.linear_solver_type) + ": " + cs.message;
-  for (int k = 0; k < N; ++k)
-    for (int i = 0; i < L; ++i) path.points(k, i) = x[static_cast<size_t>(k * L + i)];
+  s.message = message.str();
+  path.points = points;
   path.times = geometry::StraightPath(from, to, N).times;
+  // The cubic form through the points is O(h^4) in length on a smooth
+  // metric; across a sampled wall it can overshoot into the wall, and the
+  // polyline (what E_N measured) is then the shorter curve: return the shorter.
   path.interpolation = geometry::PathInterpolation::kCubic;
+  if (s.tolerance_met) {
+    geometry::Path polyline = path;
+    polyline.interpolation = geometry::PathInterpolation::kLinear;
+    if (geometry::Length(metric, polyline, o.regularization) < geometry::Length(metric, path, o.regularization))
+      path = std::move(polyline);
+  }
   return internal::Finish(metric, std::move(path), std::move(s), evaluations, clock);
 }
 

@@ -3,6 +3,7 @@
 // The nodes on lambda_1 = lambda_2 > 0 carry the ridge (up to ~1e16), so
 // the interpolated field has a one-cell-wide wall across which g changes
 // by ~e^40: see docs/solvers.md for what each solver does with it.
+// Length numbers quoted in comments are on this field.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -66,12 +67,90 @@ TEST(GridWorldField, LatticeStencilsAgreeAndCrossTheRidgeCellOnItsAntiDiagonal) 
   EXPECT_NEAR(c[0], c[1], 1e-12);
 }
 
+// The path's length by brute force: 4000 midpoints per segment of the
+// returned curve, independent of every solver's quadrature.
+double DenseLength(const geometry::Path& p) {
+  const int per_segment = 4000;
+  double length = 0;
+  for (int k = 0; k + 1 < p.size(); ++k) {
+    const double t0 = p.times[k], t1 = p.times[k + 1];
+    for (int j = 0; j < per_segment; ++j) {
+      const double t = t0 + (j + 0.5) / per_segment * (t1 - t0);
+      const Eigen::VectorXd v = geometry::PathVelocity(p, t);
+      length += std::sqrt(v.dot(GridWorldField().G(geometry::PathPoint(p, t)) * v)) * (t1 - t0) / per_segment;
+    }
+  }
+  return length;
+}
+
+solvers::GeodesicResult Relax(const geometry::Path& start, int points = 129) {
+  solvers::GeodesicOptions o;
+  o.relaxation.points = points;
+  return solvers::MakeSolver("relax", o)->Solve(GridWorldField(), kFrom, kTo, &start);
+}
+
+TEST(GridWorldField, RelaxationFromTheLatticeRouteConvergesBelowItAndIsHonest) {
+  const auto route = Lattice(16);
+  const auto r = Relax(route.path);
+  std::printf("%s\n", r.summary.BriefReport().c_str());
+  EXPECT_TRUE(r.summary.tolerance_met);
+  EXPECT_LE(r.summary.residual, 1e-6);
+  // A local refinement of the route: shorter, by less than the lattice's
+  // metrication error can explain (a few per cent).
+  EXPECT_LT(r.summary.length, route.summary.length);
+  EXPECT_GT(r.summary.length, 0.95 * route.summary.length);
+  // No segment jumps the wall: the length holds up under brute force.
+  EXPECT_NEAR(DenseLength(r.path) / r.summary.length, 1.0, 1e-6);
+  // Nearly constant speed: E >= L^2, and close to it.
+  EXPECT_GE(r.summary.energy, r.summary.length * r.summary.length * (1 - 1e-9));
+  EXPECT_LT(r.summary.energy, 1.01 * r.summary.length * r.summary.length);
+  // It crosses at the pass, the centre of a diagonal cell.
+  const Eigen::Vector2d c = Crossing(r.path);
+  EXPECT_NEAR(c[0], 0.325, 1e-3);
+}
+
+TEST(GridWorldField, RelaxationLengthConvergesWithThePoints) {
+  const auto route = Lattice(16);
+  const double l129 = Relax(route.path, 129).summary.length, l257 = Relax(route.path, 257).summary.length,
+               l513 = Relax(route.path, 513).summary.length;
+  std::printf("relax N = 129: %.9f, 257: %.9f, 513: %.9f\n", l129, l257, l513);
+  EXPECT_LT(l257, l129);
+  EXPECT_LT(l513, l257);
+  EXPECT_LT(l257 - l513, 0.5 * (l129 - l257));
+}
+
+TEST(GridWorldField, AFinerLatticeLeadsRelaxationToALowerLocalMinimum) {
+  // Off the ridge the metric is rank one, so geodesics are not unique and
+  // the energy has many local minima; relaxation finds the one next to its
+  // start, and a finer lattice route starts it next to a lower one.
+  solvers::GeodesicOptions o;
+  o.lattice.resolution = 161;
+  o.lattice.lower = Eigen::Vector2d(-1, -1);
+  o.lattice.upper = Eigen::Vector2d(1, 1);
+  const auto fine = solvers::MakeSolver("lattice", o)->Solve(GridWorldField(), kFrom, kTo);
+  const auto from_fine = Relax(fine.path), from_coarse = Relax(Lattice(16).path);
+  std::printf("relax from the 161^2 lattice %.9f, from the field's 41^2 grid %.9f\n", from_fine.summary.length,
+              from_coarse.summary.length);
+  EXPECT_TRUE(from_fine.summary.tolerance_met);
+  EXPECT_LT(fine.summary.length, Lattice(16).summary.length);
+  EXPECT_LT(from_fine.summary.length, from_coarse.summary.length);
+}
+
+TEST(GridWorldField, AutoSkipsTheShootingPolishWhereTheMetricIsDegenerate) {
+  const auto r = solvers::MakeSolver("auto")->Solve(GridWorldField(), kFrom, kTo);
+  EXPECT_TRUE(r.summary.tolerance_met);
+  EXPECT_NE(r.summary.message.find("polish skipped"), std::string::npos) << r.summary.message;
+  ASSERT_EQ(r.summary.stages.size(), 2u);
+  EXPECT_EQ(r.summary.length, r.summary.stages[1].length);
+}
+
 TEST(GridWorldField, UnconvergedSolvesAreReportedNotReturned) {
-  // Relaxation from the lattice route does not reach its stationarity
-  // tolerance across the wall within 200 iterations: it must throw.
+  // Gauss-Newton alone (no Newton stage) crawls across the wall and does
+  // not reach its stationarity tolerance: the solve must throw.
   const auto route = Lattice(16);
   solvers::GeodesicOptions o;
-  o.relaxation.max_iterations = 200;
+  o.relaxation.max_iterations = 50;
+  o.relaxation.newton_iterations = 0;
   EXPECT_THROW(solvers::MakeSolver("relax", o)->Solve(GridWorldField(), kFrom, kTo, &route.path), Error);
   EXPECT_THROW(GridWorldField().G(Eigen::Vector2d(1.2, 0.0)), Error);
   EXPECT_THROW(solvers::MakeSolver("lattice", o)->Solve(GridWorldField(), kFrom, Eigen::Vector2d(1.5, 0.0)), Error);

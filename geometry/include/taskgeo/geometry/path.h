@@ -11,7 +11,10 @@
 // smooth curve). Along a geodesic the length is stationary, so the O(h^2)
 // tangent error of the cubic form costs only O(h^4) in L, against O(h^2)
 // for the polyline's chords.
-// Every integral is Gauss-Legendre with 4 nodes per segment.
+// Every integral is adaptive Gauss-Legendre: 4 nodes per piece, each
+// segment's pieces bisected until the halves agree with the whole to 1e-10
+// relative. A fixed rule would misjudge a segment that crosses a sampled
+// wall (SPEC 2: g changes by e^40 within one cell of the grid world).
 #include <Eigen/Dense>
 #include <string>
 
@@ -49,7 +52,7 @@ Eigen::VectorXd CumulativeLength(const Metric& metric, const Path& path, double 
 
 // The same curve at constant metric speed: the times become s / L. With
 // points > 0 the curve is resampled at that many points equally spaced in
-// metric length (each found by bisection to 1e-12 in t); points = 0 keeps
+// metric length (each found by regula falsi to 1e-12 in t or 1e-14 L); points = 0 keeps
 // the samples and only changes their times.
 Path ReparameterizeConstantSpeed(const Metric& metric, const Path& path, int points = 0, double regularization = 0);
 

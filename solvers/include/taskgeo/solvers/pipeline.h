@@ -5,6 +5,11 @@
 // geodesic, and shooting polishes that to the ODE's tolerance. If the polish
 // fails to converge, the converged relaxation is the result and the summary
 // says so; the stages' own summaries are kept in summary.stages.
+// The polish is skipped (and the summary says why) where g + eps I has a
+// condition number above polish_max_condition somewhere on the relaxed
+// path: the geodesic equation needs g^-1, and a (nearly) rank-one metric,
+// like the grid world's triangles off the ridge (SPEC 2), makes it singular
+// and its geodesics non-unique, so shooting cannot converge there.
 #include <string>
 
 #include "taskgeo/solvers/geodesic_solver.h"
@@ -16,6 +21,7 @@ namespace taskgeo::solvers {
 
 struct PipelineOptions {
   bool polish = true;  // run the shooting stage
+  double polish_max_condition = 1e12;
   bool IsValid(std::string* why) const;
 };
 

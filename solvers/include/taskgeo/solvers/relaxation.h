@@ -1,13 +1,28 @@
 #pragma once
 // Path relaxation: the path as N points lambda_0..lambda_{N-1} (endpoints
-// fixed) at times k / (N - 1), and the discrete energy
-//   E_N = sum_k r_k^T r_k,   r_k = sqrt(N - 1) A(m_k) (lambda_{k+1} - lambda_k),
-//   A = (g + eps I)^{1/2} (the symmetric square root), m_k the midpoint,
-// minimised by Ceres (Levenberg-Marquardt, sparse normal Cholesky; the
-// Jacobian is analytic: dA from the Daleckii-Krein formula applied to dg).
-// The discrete Euler-Lagrange equations are a second-order discretisation
-// of the geodesic equation at constant speed; the returned path is the
-// cubic form through the points (path.h), whose length is O(h^4) accurate.
+// fixed) at times k / (N - 1), joined by straight segments, and the
+// discrete energy of that polyline
+//   E_N = (N - 1) sum_k int_0^1 d_k^T (g(lambda_k + s d_k) + eps I) d_k ds,  d_k = lambda_{k+1} - lambda_k,
+// each integral by 2-point Gauss-Legendre on adaptively bisected pieces
+// (so no segment can "jump" a wall narrower than itself, as it can under the
+// midpoint rule: see discrete_energy.h), minimised in two stages:
+//   1. Ceres (Levenberg-Marquardt, sparse normal Cholesky) on the
+//      least-squares form r_kq = sqrt((N - 1) w_q) A(x_kq) d_k,
+//      A = (g + eps I)^{1/2}, one block per quadrature node (the Jacobian is
+//      analytic: dA from the Daleckii-Krein formula applied to dg). Robust
+//      far from the solution, and all that smooth metrics need.
+//   2. If Ceres stops short of the stationarity tolerance (its iteration
+//      limit, or a stall: the energy falling by less than stall_decrease
+//      over stall_window iterations), Newton's method on the same E_N with
+//      its exact Hessian, Levenberg-damped. Gauss-Newton drops the
+//      residuals' own curvature, which is what holds a path at a mountain
+//      pass of a ridge (the grid world's sampled wall, SPEC 2); there it
+//      crawls at trust-region ratios ~1e-6, while Newton converges in ~10
+//      steps. d^2 g are central differences of the exact dg (2L extra
+//      evaluations per node and iteration).
+// The returned path is the cubic form through the points (path.h), whose
+// length is O(h^4) accurate on a smooth metric, or the polyline where that
+// is shorter (a cubic can overshoot into a sampled wall).
 #include <string>
 
 #include "taskgeo/solvers/geodesic_solver.h"
@@ -17,20 +32,34 @@ namespace taskgeo::solvers {
 struct RelaxationOptions {
   int points = 129;               // N, endpoints included
   double regularization = 1e-14;  // eps of g + eps I (absolute)
-  // Converged when Ceres stops on its function tolerance,
-  //   |E_N(i) - E_N(i+1)| / E_N(i) <= energy_tolerance,
-  // or on its gradient tolerance,
-  //   max_k |dE_N/dlambda_k| <= gradient_tolerance * E_N,
-  // (or on its parameter tolerance, |step| <= 1e-14 (|lambda| + 1e-14)).
-  double energy_tolerance = 1e-14;
-  double gradient_tolerance = 1e-12;
-  // ... and then only if the path is stationary: moving any one point by a
-  // mean chord h = |to - from| / (N - 1) changes E_N to first order by at most
+  // Converged when the path is stationary: moving any one point by a mean
+  // chord h = |to - from| / (N - 1) changes E_N to first order by at most
   //   max_k |dE_N/dlambda_k| h / E_N <= stationarity_tolerance
   // (components pressed against a domain bound excluded). This residual is
-  // the summary's.
+  // the summary's; either stage may meet it.
   double stationarity_tolerance = 1e-6;
+  // Stage 1 stops on Ceres's function tolerance
+  //   |E_N(i) - E_N(i+1)| / E_N(i) <= energy_tolerance,
+  // its gradient tolerance max_k |dE_N/dlambda_k| <= gradient_tolerance * E_N,
+  // its parameter tolerance |step| <= 1e-14 (|lambda| + 1e-14), after
+  // max_iterations, or on a stall: E_N fell by less than stall_decrease
+  // (relative) over the last stall_window iterations.
+  double energy_tolerance = 1e-14;
+  double gradient_tolerance = 1e-12;
   int max_iterations = 500;
+  int stall_window = 5;
+  double stall_decrease = 1e-3;
+  // Stage 2: at most newton_iterations Newton steps; d^2 g by central
+  // differences of dg with step hessian_step * max(1, |lambda_i|).
+  int newton_iterations = 100;
+  double hessian_step = 1e-6;
+  // Each segment's integral: 2-point Gauss-Legendre on pieces of the
+  // segment, a piece of width w (segment = 1) bisected while its halves
+  // change it by more than quadrature_tolerance * w * (the segment's
+  // integral + the mean segment's), at most max_quadrature_depth times
+  // (chosen at the start for Ceres, at every Newton step).
+  double quadrature_tolerance = 1e-8;
+  int max_quadrature_depth = 8;
   // Initial path when none is given: the straight line.
   bool IsValid(std::string* why) const;
 };

@@ -1,0 +1,357 @@
+#include "discrete_energy.h"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "taskgeo/core/error.h"
+
+namespace taskgeo::solvers::internal {
+
+DiscreteEnergy::DiscreteEnergy(const geometry::Metric& metric, DiscreteEnergyOptions options)
+    : metric_(metric), options_(options), L_(metric.dimension()) {}
+
+std::vector<std::vector<Eigen::MatrixXd>> DiscreteEnergy::SecondDerivatives(const Eigen::VectorXd& m) const {
+  const geometry::Domain& domain = metric_.domain();
+  Eigen::MatrixXd g;
+  std::vector<Eigen::MatrixXd> dg_mid;
+  // fd[j][i] ~ d/d lambda_j of d g / d lambda_i
+  std::vector<std::vector<Eigen::MatrixXd>> fd(static_cast<size_t>(L_));
+  for (int j = 0; j < L_; ++j) {
+    const double h = options_.hessian_step * std::max(1.0, std::abs(m[j]));
+    Eigen::VectorXd plus = m, minus = m;
+    plus[j] += h;
+    minus[j] -= h;
+    const bool up = domain.Contains(plus), down = domain.Contains(minus);
+    Require(up || down, "relax: no finite-difference step for d^2 g fits in the domain");
+    if (!(up && down) && dg_mid.empty()) metric_.Evaluate(m, &g, &dg_mid);
+    std::vector<Eigen::MatrixXd> dp, dm;
+    if (up) metric_.Evaluate(plus, &g, &dp);
+    if (down) metric_.Evaluate(minus, &g, &dm);
+    const std::vector<Eigen::MatrixXd>& hi = up ? dp : dg_mid;
+    const std::vector<Eigen::MatrixXd>& lo = down ? dm : dg_mid;
+    const double width = (up ? h : 0.0) + (down ? h : 0.0);
+    for (int i = 0; i < L_; ++i)
+      fd[static_cast<size_t>(j)].push_back((hi[static_cast<size_t>(i)] - lo[static_cast<size_t>(i)]) / width);
+  }
+  std::vector<std::vector<Eigen::MatrixXd>> d2(static_cast<size_t>(L_), std::vector<Eigen::MatrixXd>(static_cast<size_t>(L_)));
+  for (size_t i = 0; i < d2.size(); ++i)
+    for (size_t j = 0; j < d2.size(); ++j) d2[i][j] = 0.5 * (fd[j][i] + fd[i][j]);
+  return d2;
+}
+
+// Per node x = a + s d, e = d^T g(x) d: in (d, x), de/dd = 2 g d,
+// de/dx_j = d^T g_j d, d2e/dd dd = 2 g, d2e/dd_i dx_j = 2 (g_j d)_i,
+// d2e/dx_i dx_j = d^T g_ij d; mapped to (a, b) by d/da = -d/dd + (1 - s) d/dx,
+// d/db = d/dd + s d/dx.
+bool DiscreteEnergy::EvaluateSegment(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const SegmentRule& rule,
+                                     int order, Segment* seg) const {
+  const geometry::Domain& domain = metric_.domain();
+  // The domain is a box: a segment with both ends inside lies inside.
+  if (!domain.Contains(a) || !domain.Contains(b)) return false;
+  const Eigen::VectorXd d = b - a;
+  seg->energy = 0;
+  if (order >= 1) seg->grad_a = seg->grad_b = Eigen::VectorXd::Zero(L_);
+  if (order >= 2) seg->h_aa = seg->h_bb = seg->h_ab = Eigen::MatrixXd::Zero(L_, L_);
+  Eigen::MatrixXd g;
+  std::vector<Eigen::MatrixXd> dg;
+  for (size_t q = 0; q < rule.s.size(); ++q) {
+    const double s = rule.s[q], w = rule.w[q];
+    const Eigen::VectorXd x = a + s * d;
+    std::vector<std::vector<Eigen::MatrixXd>> d2g;
+    try {
+      metric_.Evaluate(x, &g, order >= 1 ? &dg : nullptr);
+      if (order >= 2) d2g = SecondDerivatives(x);
+    } catch (const Error&) {
+      return false;
+    }
+    g = geometry::Regularized(g, options_.regularization);
+    const Eigen::VectorXd gd = g * d;
+    seg->energy += w * d.dot(gd);
+    if (order < 1) continue;
+    Eigen::VectorXd grad_x(L_);
+    Eigen::MatrixXd dx(L_, L_);  // dx(i, j) = d2e / dd_i dx_j
+    for (int j = 0; j < L_; ++j) {
+      const Eigen::VectorXd dgj_d = dg[static_cast<size_t>(j)] * d;
+      grad_x[j] = d.dot(dgj_d);
+      dx.col(j) = 2 * dgj_d;
+    }
+    seg->grad_a += w * (-2 * gd + (1 - s) * grad_x);
+    seg->grad_b += w * (2 * gd + s * grad_x);
+    if (order < 2) continue;
+    Eigen::MatrixXd xx(L_, L_);
+    for (int i = 0; i < L_; ++i)
+      for (int j = 0; j < L_; ++j) xx(i, j) = d.dot(d2g[static_cast<size_t>(i)][static_cast<size_t>(j)] * d);
+    const Eigen::MatrixXd dd = 2 * g, dx_sym = dx + dx.transpose();
+    seg->h_aa += w * (dd - (1 - s) * dx_sym + (1 - s) * (1 - s) * xx);
+    seg->h_bb += w * (dd + s * dx_sym + s * s * xx);
+    seg->h_ab += w * (-dd - s * dx + (1 - s) * dx.transpose() + s * (1 - s) * xx);
+  }
+  return true;
+}
+
+SegmentRule DiscreteEnergy::AdaptiveRule(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double mean,
+                                         double* integral) const {
+  const Eigen::VectorXd d = b - a;
+  const double offset = 0.5 / std::sqrt(3.0);
+  auto speed2 = [&](double s) { return d.dot(geometry::Regularized(metric_.G(a + s * d), options_.regularization) * d); };
+  auto gauss = [&](double l, double r) {
+    const double m = 0.5 * (l + r), h = r - l;
+    return 0.5 * h * (speed2(m - offset * h) + speed2(m + offset * h));
+  };
+  struct Piece {
+    double l, r, whole;
+    int depth;
+  };
+  std::vector<Piece> stack = {{0.0, 1.0, gauss(0.0, 1.0), 0}};
+  const double scale = stack.front().whole + mean;
+  SegmentRule rule;
+  *integral = 0;
+  while (!stack.empty()) {
+    const Piece p = stack.back();
+    stack.pop_back();
+    const double m = 0.5 * (p.l + p.r), left = gauss(p.l, m), right = gauss(m, p.r);
+    if (p.depth >= options_.max_depth ||
+        std::abs(left + right - p.whole) <= options_.quadrature_tolerance * (p.r - p.l) * scale) {
+      const double h = p.r - p.l;
+      for (double node : {0.5 - offset, 0.5 + offset}) {
+        rule.s.push_back(p.l + node * h);
+        rule.w.push_back(0.5 * h);
+      }
+      *integral += p.whole;
+    } else {
+      stack.push_back({p.l, m, left, p.depth + 1});
+      stack.push_back({m, p.r, right, p.depth + 1});
+    }
+  }
+  return rule;
+}
+
+double DiscreteEnergy::Energy(const Eigen::MatrixXd& x, std::vector<SegmentRule>* rules) const {
+  const Eigen::Index N = x.rows();
+  const geometry::Domain& domain = metric_.domain();
+  for (Eigen::Index k = 0; k < N; ++k)
+    if (!domain.Contains(x.row(k).transpose())) return std::numeric_limits<double>::infinity();
+  // The mean segment's integral, by the midpoint rule: only a scale.
+  double mean = 0;
+  for (Eigen::Index k = 0; k + 1 < N; ++k) {
+    const Eigen::VectorXd d = (x.row(k + 1) - x.row(k)).transpose();
+    mean += d.dot(geometry::Regularized(metric_.G(0.5 * (x.row(k) + x.row(k + 1)).transpose()), options_.regularization) * d);
+  }
+  mean /= double(N - 1);
+  if (rules) rules->clear();
+  double e = 0;
+  for (Eigen::Index k = 0; k + 1 < N; ++k) {
+    double integral = 0;
+    SegmentRule rule = AdaptiveRule(x.row(k).transpose(), x.row(k + 1).transpose(), mean, &integral);
+    if (rules) rules->push_back(std::move(rule));
+    e += integral;
+  }
+  return double(N - 1) * e;
+}
+
+double DiscreteEnergy::EnergyAt(const Eigen::MatrixXd& x, const std::vector<SegmentRule>& rules) const {
+  const Eigen::Index N = x.rows();
+  double e = 0;
+  Segment s;
+  for (Eigen::Index k = 0; k + 1 < N; ++k) {
+    if (!EvaluateSegment(x.row(k).transpose(), x.row(k + 1).transpose(), rules[static_cast<size_t>(k)], 0, &s))
+      return std::numeric_limits<double>::infinity();
+    e += s.energy;
+  }
+  return double(N - 1) * e;
+}
+
+double DiscreteEnergy::Gradient(const Eigen::MatrixXd& x, const std::vector<SegmentRule>& rules,
+                                Eigen::MatrixXd* gradient) const {
+  const Eigen::Index N = x.rows();
+  const double C = double(N - 1);
+  gradient->setZero(N - 2, L_);
+  double e = 0;
+  Segment s;
+  for (Eigen::Index k = 0; k + 1 < N; ++k) {
+    Require(EvaluateSegment(x.row(k).transpose(), x.row(k + 1).transpose(), rules[static_cast<size_t>(k)], 1, &s),
+            "relax: a path segment leaves the metric's domain");
+    e += s.energy;
+    if (k >= 1) gradient->row(k - 1) += C * s.grad_a.transpose();
+    if (k + 1 <= N - 2) gradient->row(k) += C * s.grad_b.transpose();
+  }
+  return C * e;
+}
+
+double DiscreteEnergy::Stationarity(const Eigen::MatrixXd& x, const Eigen::MatrixXd& gradient, double energy) const {
+  const geometry::Domain& domain = metric_.domain();
+  const Eigen::Index N = x.rows();
+  double gmax = 0;
+  for (Eigen::Index k = 1; k + 1 < N; ++k)
+    for (int i = 0; i < L_; ++i) {
+      const double xi = x(k, i), gi = gradient(k - 1, i);
+      const bool at_lower = std::isfinite(domain.lower[i]) && xi <= domain.lower[i] && gi > 0;
+      const bool at_upper = std::isfinite(domain.upper[i]) && xi >= domain.upper[i] && gi < 0;
+      if (!at_lower && !at_upper) gmax = std::max(gmax, std::abs(gi));
+    }
+  const double h = (x.row(N - 1) - x.row(0)).norm() / double(N - 1);
+  return energy > 0 ? gmax * h / energy : 0.0;
+}
+
+namespace {
+
+constexpr double kRuleSlack = 1e-6;
+
+// The interior points' Hessian: diagonal blocks D[i] (point i + 1) and
+// couplings U[i] between points i + 1 (rows) and i + 2 (columns).
+struct BlockTridiagonal {
+  std::vector<Eigen::MatrixXd> D, U;
+
+  Eigen::MatrixXd Multiply(const Eigen::MatrixXd& v) const {
+    Eigen::MatrixXd out(v.rows(), v.cols());
+    for (Eigen::Index i = 0; i < v.rows(); ++i) {
+      Eigen::VectorXd r = D[static_cast<size_t>(i)] * v.row(i).transpose();
+      if (i > 0) r += U[static_cast<size_t>(i - 1)].transpose() * v.row(i - 1).transpose();
+      if (i + 1 < v.rows()) r += U[static_cast<size_t>(i)] * v.row(i + 1).transpose();
+      out.row(i) = r.transpose();
+    }
+    return out;
+  }
+
+  // Solves (this + mu I) x = rhs by block Cholesky; false if not positive definite.
+  bool Solve(double mu, const Eigen::MatrixXd& rhs, Eigen::MatrixXd* x) const {
+    const Eigen::Index n = rhs.rows(), L = rhs.cols();
+    const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(L, L);
+    std::vector<Eigen::LLT<Eigen::MatrixXd>> S(static_cast<size_t>(n));
+    Eigen::MatrixXd z = rhs;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      Eigen::MatrixXd Si = D[static_cast<size_t>(i)] + mu * I;
+      if (i > 0) {
+        const Eigen::MatrixXd& Ui = U[static_cast<size_t>(i - 1)];
+        const Eigen::MatrixXd W = S[static_cast<size_t>(i - 1)].solve(Ui);
+        Si -= Ui.transpose() * W;
+        z.row(i) -= (W.transpose() * z.row(i - 1).transpose()).transpose();
+      }
+      S[static_cast<size_t>(i)].compute(Si);
+      if (S[static_cast<size_t>(i)].info() != Eigen::Success) return false;
+    }
+    x->resize(n, L);
+    for (Eigen::Index i = n - 1; i >= 0; --i) {
+      Eigen::VectorXd r = z.row(i).transpose();
+      if (i + 1 < n) r -= U[static_cast<size_t>(i)] * x->row(i + 1).transpose();
+      x->row(i) = S[static_cast<size_t>(i)].solve(r).transpose();
+    }
+    return x->allFinite();
+  }
+};
+
+}  // namespace
+
+DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, double tolerance, int max_iterations) const {
+  const geometry::Domain& domain = metric_.domain();
+  const Eigen::Index N = x->rows(), n = N - 2;
+  const double C = double(N - 1);
+  NewtonReport report;
+  BlockTridiagonal H;
+  Eigen::MatrixXd gradient(n, L_), step;
+  double mu = -1, nu = 2;
+  std::vector<SegmentRule> rules;
+  Require(std::isfinite(Energy(*x, &rules)), "relax: the path leaves the metric's domain");
+  for (;;) {
+    H.D.assign(static_cast<size_t>(n), Eigen::MatrixXd::Zero(L_, L_));
+    H.U.assign(static_cast<size_t>(std::max<Eigen::Index>(n - 1, 0)), Eigen::MatrixXd::Zero(L_, L_));
+    gradient.setZero();
+    double energy = 0;
+    Segment s;
+    for (Eigen::Index k = 0; k + 1 < N; ++k) {
+      Require(EvaluateSegment(x->row(k).transpose(), x->row(k + 1).transpose(), rules[static_cast<size_t>(k)], 2, &s),
+              "relax: a path segment leaves the metric's domain");
+      energy += C * s.energy;
+      if (k >= 1) {
+        gradient.row(k - 1) += C * s.grad_a.transpose();
+        H.D[static_cast<size_t>(k - 1)] += C * s.h_aa;
+      }
+      if (k + 1 <= N - 2) {
+        gradient.row(k) += C * s.grad_b.transpose();
+        H.D[static_cast<size_t>(k)] += C * s.h_bb;
+      }
+      if (k >= 1 && k + 1 <= N - 2) H.U[static_cast<size_t>(k - 1)] = C * s.h_ab;
+    }
+    report.residual = Stationarity(*x, gradient, energy);
+    if (report.residual <= tolerance) {
+      report.converged = true;
+      break;
+    }
+    if (report.iterations >= max_iterations) {
+      report.message = "iteration limit";
+      break;
+    }
+    // A component pressed against a domain bound by its gradient stays there.
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (int c = 0; c < L_; ++c) {
+        const double xi = (*x)(i + 1, c), gi = gradient(i, c);
+        const bool pressed = (std::isfinite(domain.lower[c]) && xi <= domain.lower[c] && gi > 0) ||
+                             (std::isfinite(domain.upper[c]) && xi >= domain.upper[c] && gi < 0);
+        if (!pressed) continue;
+        gradient(i, c) = 0;
+        H.D[static_cast<size_t>(i)].row(c).setZero();
+        H.D[static_cast<size_t>(i)].col(c).setZero();
+        H.D[static_cast<size_t>(i)](c, c) = 1;
+        if (i > 0) H.U[static_cast<size_t>(i - 1)].col(c).setZero();
+        if (i + 1 < n) H.U[static_cast<size_t>(i)].row(c).setZero();
+      }
+    double largest = 0;
+    for (const auto& block : H.D) largest = std::max(largest, block.diagonal().cwiseAbs().maxCoeff());
+    if (mu < 0) mu = 1e-6 * largest;
+    bool accepted = false;
+    while (!accepted) {
+      // Damping this far above the Hessian leaves steps of gradient descent
+      // too short to matter: the iteration has stalled.
+      if (!(mu <= 1e8 * largest)) {
+        report.message = "stalled: no damped step decreases the energy";
+        break;
+      }
+      if (!H.Solve(mu, -gradient, &step)) {
+        mu *= nu;
+        nu *= 2;
+        continue;
+      }
+      Eigen::MatrixXd trial = *x;
+      trial.middleRows(1, n) += step;
+      // rho compares the model with E_N at the current rules (what the
+      // model is of). The adaptive E_N at the trial point checks them: a
+      // step that gains only by slipping a wall between the current rules'
+      // nodes (the adaptive E_N falls by less than half the frozen one) is
+      // refused; the rules are re-chosen when they are off by more than
+      // kRuleSlack relative. Adaptive rules jump by up to ~5e-7 relative
+      // as pieces split or merge under tiny moves (measured on the grid
+      // world's wall), so re-choosing them at every step would stall the
+      // iteration on that noise.
+      const double frozen = EnergyAt(trial, rules);
+      std::vector<SegmentRule> trial_rules;
+      const double trial_energy = std::isfinite(frozen) ? Energy(trial, &trial_rules) : frozen;
+      const double predicted = -((gradient.cwiseProduct(step)).sum() + 0.5 * (step.cwiseProduct(H.Multiply(step))).sum());
+      const double actual = energy - frozen;
+      // Near the minimum both decreases are rounding noise of E_N.
+      const double noise = 1e-14 * energy;
+      const double rho = predicted > noise ? actual / predicted : (actual >= -noise ? 1.0 : -1.0);
+      const double discrepancy = trial_energy - frozen;
+      const bool honest = discrepancy <= std::max(kRuleSlack * energy, 0.5 * actual);
+      if (std::isfinite(trial_energy) && rho > 0 && honest) {
+        *x = std::move(trial);
+        if (std::abs(discrepancy) > kRuleSlack * energy) rules = std::move(trial_rules);
+        mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2 * rho - 1, 3));
+        nu = 2;
+        accepted = true;
+      } else {
+        mu *= nu;
+        nu *= 2;
+      }
+    }
+    if (!accepted) break;
+    ++report.iterations;
+  }
+  std::ostringstream m;
+  m << "Newton (exact Hessian) " << report.iterations << " iterations";
+  if (!report.message.empty()) m << ", " << report.message;
+  report.message = m.str();
+  return report;
+}
+
+}  // namespace taskgeo::solvers::internal

@@ -1,0 +1,89 @@
+#pragma once
+// The relaxation's discrete energy of an N-point polyline,
+//   E_N = (N - 1) sum_k int_0^1 d_k^T (g(x_k + s d_k) + eps I) d_k ds,  d_k = x_{k+1} - x_k,
+// each integral by 2-point Gauss-Legendre on pieces bisected adaptively. Why not the midpoint
+// rule: on a sampled ridge (the grid world's one-cell wall, SPEC 2) a long
+// segment whose midpoint sits off the wall "jumps" it, and the minimiser of
+// a midpoint energy is such a cheating path (measured: a midpoint length
+// 1e-3 for a segment whose true length is 5e2). With the pieces refined
+// until they agree with their halves, E_N is the polyline's energy, an
+// upper bound of L^2 that no path can undercut. The rules are frozen for
+// a Newton step's model and re-chosen at every accepted point.
+//
+// Newton's method on E_N uses the exact Hessian (second derivatives of g
+// by central differences of the exact dg). Why not only Gauss-Newton:
+// where a path crosses a ridge at a mountain pass, the force that holds the
+// crossing at the pass is r^T d^2 r, the curvature of the residuals along
+// the ridge, which Gauss-Newton drops; its model is then wrong at every
+// step size and Levenberg-Marquardt crawls.
+#include <Eigen/Dense>
+#include <string>
+#include <vector>
+
+#include "taskgeo/geometry/metric.h"
+
+namespace taskgeo::solvers::internal {
+
+// Nodes s_q in (0, 1) and weights w_q (summing to 1) of a segment's rule.
+struct SegmentRule {
+  std::vector<double> s, w;
+};
+
+struct DiscreteEnergyOptions {
+  double regularization = 0;   // eps
+  double hessian_step = 1e-6;  // central differences of dg: h = step * max(1, |lambda_i|)
+  // A segment's rule: 2-point Gauss-Legendre on pieces of [0, 1], a piece
+  // of width w bisected while its halves change its integral by more than
+  // quadrature_tolerance * w * (the segment's integral + the mean segment's),
+  // at most max_depth times.
+  double quadrature_tolerance = 1e-8;
+  int max_depth = 8;
+};
+
+// The points are the rows of x; rows 0 and N - 1 (the endpoints) are fixed.
+class DiscreteEnergy {
+ public:
+  DiscreteEnergy(const geometry::Metric& metric, DiscreteEnergyOptions options);
+
+  // E_N with each segment's rule chosen adaptively (returned in rules);
+  // +infinity when a point lies outside the domain.
+  double Energy(const Eigen::MatrixXd& x, std::vector<SegmentRule>* rules = nullptr) const;
+  // E_N with the given rules.
+  double EnergyAt(const Eigen::MatrixXd& x, const std::vector<SegmentRule>& rules) const;
+  // E_N and dE_N/dx_k for the interior points (row k - 1 of gradient).
+  double Gradient(const Eigen::MatrixXd& x, const std::vector<SegmentRule>& rules, Eigen::MatrixXd* gradient) const;
+  // The stationarity residual of relaxation.h: max_k |dE_N/dx_k| h / E_N,
+  // h = |x_{N-1} - x_0| / (N - 1), components pressed against a domain
+  // bound excluded.
+  double Stationarity(const Eigen::MatrixXd& x, const Eigen::MatrixXd& gradient, double energy) const;
+
+  struct NewtonReport {
+    int iterations = 0;
+    double residual = 0;  // Stationarity at the returned points
+    bool converged = false;
+    std::string message;
+  };
+  // Levenberg-damped Newton, (H + mu I) dx = -grad, from x (overwritten by
+  // the last accepted points) until Stationarity <= tolerance.
+  NewtonReport Minimize(Eigen::MatrixXd* x, double tolerance, int max_iterations) const;
+
+ private:
+  struct Segment {
+    double energy;
+    Eigen::VectorXd grad_a, grad_b;    // d e / d x_k, d e / d x_{k+1}
+    Eigen::MatrixXd h_aa, h_bb, h_ab;  // second derivatives (h_ab: rows x_k, columns x_{k+1})
+  };
+  // order 0: energy; 1: + gradient; 2: + Hessian, of int_0^1 d^T g d ds by `rule`.
+  bool EvaluateSegment(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const SegmentRule& rule, int order,
+                       Segment* s) const;
+  // The adaptive rule of segment a -> b and its integral.
+  SegmentRule AdaptiveRule(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double mean, double* integral) const;
+  // The metric's d^2 g / d lambda_i d lambda_j at m.
+  std::vector<std::vector<Eigen::MatrixXd>> SecondDerivatives(const Eigen::VectorXd& m) const;
+
+  const geometry::Metric& metric_;
+  DiscreteEnergyOptions options_;
+  int L_;
+};
+
+}  // namespace taskgeo::solvers::internal
