@@ -49,13 +49,20 @@ Metric::Metric(Domain domain) : domain_(std::move(domain)) {
     Require(domain_.lower[k] < domain_.upper[k], "metric: empty domain " + domain_.ToString());
 }
 
-void Metric::Evaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const {
-  Require(g != nullptr, "metric: Evaluate needs an output matrix");
-  Require(lambda.size() == dimension(), "metric " + name() + ": lambda has " + std::to_string(lambda.size()) +
-                                            " entries, the metric has dimension " + std::to_string(dimension()));
+// Messages are built only on failure (Require builds its message first):
+// these checks run once per evaluation, millions of times in a lattice solve.
+void Metric::CheckAndCount(const Eigen::VectorXd& lambda) const {
+  if (lambda.size() != dimension())
+    throw Error("metric " + name() + ": lambda has " + std::to_string(lambda.size()) +
+                " entries, the metric has dimension " + std::to_string(dimension()));
   if (!domain_.Contains(lambda))
     throw Error("metric " + name() + ": lambda = " + Format(lambda) + " lies outside the domain " + domain_.ToString());
   evaluations_.fetch_add(1, std::memory_order_relaxed);
+}
+
+void Metric::Evaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const {
+  if (!g) throw Error("metric: Evaluate needs an output matrix");
+  CheckAndCount(lambda);
   const int L = dimension();
   g->resize(L, L);
   if (dg) dg->assign(static_cast<size_t>(L), Eigen::MatrixXd::Zero(L, L));
@@ -70,6 +77,23 @@ Eigen::MatrixXd Metric::G(const Eigen::VectorXd& lambda) const {
   Eigen::MatrixXd g;
   Evaluate(lambda, &g);
   return g;
+}
+
+double Metric::SquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const {
+  if (velocity.size() != dimension())
+    throw Error("metric " + name() + ": the velocity has " + std::to_string(velocity.size()) +
+                " entries, the metric has dimension " + std::to_string(dimension()));
+  CheckAndCount(lambda);
+  const double s = DoSquaredSpeed(lambda, velocity);
+  if (!std::isfinite(s)) throw Error("metric " + name() + ": non-finite squared speed at lambda = " + Format(lambda));
+  return s;
+}
+
+double Metric::DoSquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const {
+  const int L = dimension();
+  Eigen::MatrixXd g(L, L);
+  DoEvaluate(lambda, &g, nullptr);
+  return velocity.dot(g * velocity);
 }
 
 Eigen::MatrixXd Regularized(const Eigen::MatrixXd& g, double eps) {

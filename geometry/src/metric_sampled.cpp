@@ -150,8 +150,7 @@ std::shared_ptr<SampledMetric> SampledMetric::Load(const std::string& npy_path, 
   return FromField(LoadMetricField(npy_path), options, npy_path);
 }
 
-void SampledMetric::DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g,
-                               std::vector<Eigen::MatrixXd>* dg) const {
+void SampledMetric::Interpolate(const Eigen::VectorXd& lambda, double S[3], double (*dS)[3]) const {
   const auto& ax = grid_.axes[0];
   const auto& ay = grid_.axes[1];
   const size_t ny = ay.size();
@@ -167,55 +166,89 @@ void SampledMetric::DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g
   const double Kv[2] = {v * (1 - v) * (1 - v), v * v * (v - 1)};
   const double dHv[2] = {6 * v * (v - 1), 6 * v * (1 - v)};
   const double dKv[2] = {(1 - v) * (1 - 3 * v), v * (3 * v - 2)};
-  double S[3] = {0, 0, 0}, Sx[3] = {0, 0, 0}, Sy[3] = {0, 0, 0};
+  for (int c = 0; c < 3; ++c) S[c] = 0;
+  if (dS)
+    for (int c = 0; c < 3; ++c) dS[0][c] = dS[1][c] = 0;
   for (int a = 0; a < 2; ++a)
     for (int b = 0; b < 2; ++b) {
       const Node& n = nodes_[(i + static_cast<size_t>(a)) * ny + j + static_cast<size_t>(b)];
       for (int c = 0; c < 3; ++c) {
         const double f = n.s[c], fx = hx * n.sx[c], fy = hy * n.sy[c], fxy = hx * hy * n.sxy[c];
         S[c] += f * Hu[a] * Hv[b] + fx * Ku[a] * Hv[b] + fy * Hu[a] * Kv[b] + fxy * Ku[a] * Kv[b];
-        Sx[c] += (f * dHu[a] * Hv[b] + fx * dKu[a] * Hv[b] + fy * dHu[a] * Kv[b] + fxy * dKu[a] * Kv[b]) / hx;
-        Sy[c] += (f * Hu[a] * dHv[b] + fx * Ku[a] * dHv[b] + fy * Hu[a] * dKv[b] + fxy * Ku[a] * dKv[b]) / hy;
+        if (!dS) continue;
+        dS[0][c] += (f * dHu[a] * Hv[b] + fx * dKu[a] * Hv[b] + fy * dHu[a] * Kv[b] + fxy * dKu[a] * Kv[b]) / hx;
+        dS[1][c] += (f * Hu[a] * dHv[b] + fx * Ku[a] * dHv[b] + fy * Hu[a] * dKv[b] + fxy * Ku[a] * dKv[b]) / hy;
       }
     }
-  // S = a I + B, B = [[p, q], [q, -p]], r = |B|: exp S = e^a (cosh r I + sinhc(r) B).
-  const double a = 0.5 * (S[0] + S[2]), p = 0.5 * (S[0] - S[2]), q = S[1];
-  const double r = std::hypot(p, q);
-  const double ea = std::exp(a);
-  // Eigen form e^{a+r} v v^T + e^{a-r} w w^T: each entry a sum of terms of
-  // one sign, so the small eigenvalue survives even when r is large.
+}
+
+namespace {
+
+// S = a I + B, B = [[p, q], [q, -p]], r = |B|: exp S = e^a (cosh r I + sinhc(r) B).
+// (S is a logarithm, its entries 1e3 at most: p^2 + q^2 cannot overflow, so
+// r needs no std::hypot, which cost a tenth of a lattice solve.)
+struct LogSplit {
+  double a, p, q, r;
+  explicit LogSplit(const double S[3])
+      : a(0.5 * (S[0] + S[2])), p(0.5 * (S[0] - S[2])), q(S[1]), r(std::sqrt(p * p + q * q)) {}
+};
+
+// exp S in the eigen form e^{a+r} v v^T + e^{a-r} w w^T: each entry a sum of
+// terms of one sign, so the small eigenvalue survives even when r is large.
+Eigen::Matrix2d Exp(const LogSplit& s) {
   double cc, ss, cs;  // cos^2, sin^2, cos sin of the half angle of (p, q)
-  if (r == 0) {
+  if (s.r == 0) {
     cc = ss = 0.5;
     cs = 0;
-  } else if (p >= 0) {
-    cc = 0.5 * (1 + p / r);
-    ss = q * q / (2 * r * (r + p));
-    cs = q / (2 * r);
+  } else if (s.p >= 0) {
+    cc = 0.5 * (1 + s.p / s.r);
+    ss = s.q * s.q / (2 * s.r * (s.r + s.p));
+    cs = s.q / (2 * s.r);
   } else {
-    ss = 0.5 * (1 - p / r);
-    cc = q * q / (2 * r * (r - p));
-    cs = q / (2 * r);
+    ss = 0.5 * (1 - s.p / s.r);
+    cc = s.q * s.q / (2 * s.r * (s.r - s.p));
+    cs = s.q / (2 * s.r);
   }
-  const double big = ea * std::exp(r), small = ea * std::exp(-r);
-  (*g)(0, 0) = big * cc + small * ss;
-  (*g)(1, 1) = big * ss + small * cc;
-  (*g)(0, 1) = (*g)(1, 0) = (big - small) * cs;
+  const double big = std::exp(s.a + s.r), small = std::exp(s.a - s.r);
+  Eigen::Matrix2d g;
+  g(0, 0) = big * cc + small * ss;
+  g(1, 1) = big * ss + small * cc;
+  g(0, 1) = g(1, 0) = (big - small) * cs;
+  return g;
+}
+
+}  // namespace
+
+void SampledMetric::DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g,
+                               std::vector<Eigen::MatrixXd>* dg) const {
+  double S[3], dS[2][3];
+  Interpolate(lambda, S, dg ? dS : nullptr);
+  const LogSplit s(S);
+  const Eigen::Matrix2d G = Exp(s);
+  *g = G;
   if (!dg) return;
-  const double sinhc = r < 1e-4 ? 1 + r * r / 6 : std::sinh(r) / r;
+  const double ea = std::exp(s.a);
+  const double sinhc = s.r < 1e-4 ? 1 + s.r * s.r / 6 : std::sinh(s.r) / s.r;
   // (cosh r - sinhc r) / r^2, -> 1/3 at r = 0.
-  const double f2 = r < 1e-3 ? 1.0 / 3 + r * r / 30 : (std::cosh(r) - sinhc) / (r * r);
-  const Eigen::Matrix2d G = *g;
+  const double f2 = s.r < 1e-3 ? 1.0 / 3 + s.r * s.r / 30 : (std::cosh(s.r) - sinhc) / (s.r * s.r);
+  Eigen::Matrix2d B;
+  B << s.p, s.q, s.q, -s.p;
   for (int k = 0; k < 2; ++k) {
-    const double* dS = k == 0 ? Sx : Sy;
-    const double da = 0.5 * (dS[0] + dS[2]), dp = 0.5 * (dS[0] - dS[2]), dq = dS[1];
-    const double rdr = p * dp + q * dq;  // r dr
-    Eigen::Matrix2d B, dB;
-    B << p, q, q, -p;
+    const double da = 0.5 * (dS[k][0] + dS[k][2]), dp = 0.5 * (dS[k][0] - dS[k][2]), dq = dS[k][1];
+    const double rdr = s.p * dp + s.q * dq;  // r dr
+    Eigen::Matrix2d dB;
     dB << dp, dq, dq, -dp;
     (*dg)[static_cast<size_t>(k)] =
         da * G + ea * (sinhc * rdr * Eigen::Matrix2d::Identity() + f2 * rdr * B + sinhc * dB);
   }
+}
+
+double SampledMetric::DoSquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const {
+  double S[3];
+  Interpolate(lambda, S, nullptr);
+  const Eigen::Matrix2d g = Exp(LogSplit(S));
+  const Eigen::Vector2d v = velocity;
+  return v.dot(g * v);
 }
 
 std::vector<Eigen::MatrixXd> SampleNodes(const Metric& metric, const GridAxes& grid) {

@@ -67,24 +67,31 @@ TEST(SampledMetric, ReproducesNodesAndItsDerivativesMatchDifferences) {
   EXPECT_THROW(s.G(Eigen::Vector2d(0.0, 0.1)), Error);
 }
 
-TEST(SampledMetric, StaysPositiveDefiniteAcrossTwentyOrdersOfMagnitude) {
-  // Random rotations with eigenvalues from 1e-40 to 1e9 (a rank-one node
-  // included): what the grid world's field looks like near its ridge.
-  const int n = 9;
+// n x n nodes 0..n-1 on each axis, random rotations with eigenvalues from
+// 1e-40 to 1e9 (and node rank_one_node rank one, if >= 0): what the grid
+// world's field looks like near its ridge.
+const int kWideNodes = 9;
+geometry::SampledMetric WideField(std::mt19937& rng, int rank_one_node) {
+  const int n = kWideNodes;
   std::vector<double> axis(n);
   for (int i = 0; i < n; ++i) axis[static_cast<size_t>(i)] = double(i);
   const geometry::GridAxes grid{{axis, axis}};
-  std::mt19937 rng(3);
   std::uniform_real_distribution<double> angle(0, M_PI), exponent(-40, 9);
   std::vector<Eigen::MatrixXd> nodes;
   for (int i = 0; i < n * n; ++i) {
     const double a = angle(rng);
     Eigen::Matrix2d R;
     R << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
-    const Eigen::Vector2d values(std::pow(10.0, exponent(rng)), i == 40 ? 0.0 : std::pow(10.0, exponent(rng)));
+    const Eigen::Vector2d values(std::pow(10.0, exponent(rng)), i == rank_one_node ? 0.0 : std::pow(10.0, exponent(rng)));
     nodes.push_back(R * values.asDiagonal() * R.transpose());
   }
-  const geometry::SampledMetric s(grid, nodes);
+  return geometry::SampledMetric(grid, nodes);
+}
+
+TEST(SampledMetric, StaysPositiveDefiniteAcrossTwentyOrdersOfMagnitude) {
+  const int n = kWideNodes;
+  std::mt19937 rng(3);
+  const geometry::SampledMetric s = WideField(rng, 40);
   EXPECT_GE(s.floored_nodes(), 1);
   std::uniform_real_distribution<double> u(0, n - 1);
   for (int k = 0; k < 2000; ++k) {
@@ -96,6 +103,29 @@ TEST(SampledMetric, StaysPositiveDefiniteAcrossTwentyOrdersOfMagnitude) {
     EXPECT_GT(g(0, 0), 0);
     EXPECT_GT(g(1, 1), 0);
   }
+}
+
+TEST(SampledMetric, SquaredSpeedIsTheQuadraticFormOfG) {
+  // The fast path (from S alone) against v^T g v through Evaluate, on a
+  // field whose eigenvalues span 1e-40 to 1e9, and on a closed form (the
+  // default implementation); each call is one counted evaluation.
+  std::mt19937 rng(5);
+  const geometry::SampledMetric s = WideField(rng, -1);
+  std::uniform_real_distribution<double> u(0, kWideNodes - 1), w(-1, 1);
+  const auto poincare = geometry::PoincareHalfPlane();
+  for (int k = 0; k < 1000; ++k) {
+    const Eigen::VectorXd x = Eigen::Vector2d(u(rng), u(rng)), v = Eigen::Vector2d(w(rng), w(rng));
+    const Eigen::MatrixXd g = s.G(x);
+    const int64_t before = s.evaluations();
+    const double fast = s.SquaredSpeed(x, v);
+    EXPECT_EQ(s.evaluations(), before + 1);
+    // Relative to |g| |v|^2: v^T g v itself cancels where v lies along the small eigenvector.
+    EXPECT_LE(std::abs(fast - v.dot(g * v)), 1e-13 * g.norm() * v.squaredNorm()) << x.transpose();
+    const Eigen::VectorXd y = Eigen::Vector2d(x[0], 0.1 + x[1]);
+    EXPECT_EQ(poincare->SquaredSpeed(y, v), v.dot(poincare->G(y) * v));
+  }
+  EXPECT_THROW(s.SquaredSpeed(Eigen::Vector2d(-0.5, 1.0), Eigen::Vector2d(1.0, 0.0)), Error);
+  EXPECT_THROW(s.SquaredSpeed(Eigen::Vector2d(0.5, 1.0), Eigen::Vector3d(1.0, 0.0, 0.0)), Error);
 }
 
 }  // namespace

@@ -7,6 +7,9 @@
 
 #include "taskgeo/core/error.h"
 #include "taskgeo/geometry/metric.h"
+#include "taskgeo/geometry/metric_field.h"
+#include "taskgeo/geometry/metric_sampled.h"
+#include "taskgeo/mdp/builders.h"
 #include "taskgeo/solvers/registry.h"
 
 namespace {
@@ -47,6 +50,44 @@ TEST(Lattice, SphereWithinItsStencilError) {
   const double e = LatticeError(*m, a, b, geometry::SphereDistance(a, b), 32, 101);
   EXPECT_GT(e, -1e-9);
   EXPECT_LT(e, 1.3e-2);  // 32 neighbours: <= 1/cos(9.2 deg) - 1 in the worst direction
+}
+
+// Lengths the lattice gave before its edge weights became lazy (every edge
+// weighed up front, on a compressed-sparse-row graph, through Metric::G):
+// the search must settle the same route at the same length, since every
+// edge it uses gets the same adaptive quadrature.
+TEST(Lattice, LazyWeightsKeepTheEagerLengthsOnTheGridWorldField) {
+  geometry::MetricFieldOptions fo;
+  fo.progress = false;
+  fo.threads = 2;
+  const auto field = geometry::SampledMetric::FromField(
+      geometry::SampleMetricField(mdp::GridWorld(), geometry::GridAxes::Uniform(2, -1.0, 1.0, 41), fo));
+  for (int stencil : {8, 16, 32}) {
+    solvers::LatticeOptions o;
+    o.axes = field->grid().axes;
+    o.stencil = stencil;
+    const auto r = solvers::LatticeSolver(o).Solve(*field, Eigen::Vector2d(0.0, 0.8), Eigen::Vector2d(0.8, 0.0));
+    std::printf("grid world 41 x 41, %2d neighbours: length %.17g, %lld metric evaluations\n", stencil,
+                r.summary.length, static_cast<long long>(r.summary.metric_evaluations));
+    EXPECT_NEAR(r.summary.length, 0.40708474515130255, 1e-9 * 0.407);
+    EXPECT_EQ(r.path.size(), 64);
+    // Eager: 502k, 580k and 861k evaluations; the wall edges beyond the target are never weighed.
+    EXPECT_LT(r.summary.metric_evaluations, (stencil == 32 ? 350000 : 120000));
+  }
+}
+
+TEST(Lattice, LazyWeightsKeepTheEagerLengthsOnClosedForms) {
+  solvers::LatticeOptions o;
+  o.resolution = 41;
+  const auto poincare = solvers::LatticeSolver(o).Solve(*geometry::PoincareHalfPlane(), Eigen::Vector2d(-1.0, 0.5),
+                                                        Eigen::Vector2d(1.2, 1.5));
+  EXPECT_NEAR(poincare.summary.length, 2.308799343506283, 1e-9 * 2.31);
+  EXPECT_EQ(poincare.path.size(), 20);
+  o.stencil = 32;
+  const auto sphere =
+      solvers::LatticeSolver(o).Solve(*geometry::UnitSphere(), Eigen::Vector2d(0.6, -0.4), Eigen::Vector2d(2.3, 1.9));
+  EXPECT_NEAR(sphere.summary.length, 2.5577382947391047, 1e-9 * 2.56);
+  EXPECT_EQ(sphere.path.size(), 17);
 }
 
 TEST(Lattice, StencilsHaveTheirSizes) {

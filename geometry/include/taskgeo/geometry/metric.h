@@ -52,6 +52,10 @@ class Metric {
   // when it lies outside the domain or when g or dg is not finite.
   void Evaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg = nullptr) const;
   Eigen::MatrixXd G(const Eigen::VectorXd& lambda) const;
+  // v^T g(lambda) v, the squared speed of the velocity v at lambda: all a
+  // length integrand needs. One evaluation, checked like Evaluate; a
+  // metric may compute it without forming g (SampledMetric does).
+  double SquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const;
 
   // Calls of Evaluate so far (thread-safe): the solvers' cost measure.
   int64_t evaluations() const { return evaluations_.load(std::memory_order_relaxed); }
@@ -61,8 +65,12 @@ class Metric {
   // lambda is finite and inside the domain; g is to be filled, and dg (when
   // not null) sized to dimension() matrices.
   virtual void DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const = 0;
+  // lambda as for DoEvaluate, velocity of size dimension(). Default: from DoEvaluate's g.
+  virtual double DoSquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const;
 
  private:
+  // Throws unless lambda has the right size and lies in the domain; counts an evaluation.
+  void CheckAndCount(const Eigen::VectorXd& lambda) const;
   Domain domain_;
   mutable std::atomic<int64_t> evaluations_{0};
 };

@@ -61,11 +61,17 @@ class SampledMetric : public Metric {
 
  protected:
   void DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const override;
+  // From the interpolated S alone, without Evaluate's dynamic matrices: the
+  // lattice's edge quadrature calls it millions of times.
+  double DoSquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const override;
 
  private:
   struct Node {
     double s[3], sx[3], sy[3], sxy[3];  // S_00, S_01, S_11 and their derivatives
   };
+  // S(lambda) (components S_00, S_01, S_11) and, when dS is not null,
+  // dS[k] = d S / d lambda_k.
+  void Interpolate(const Eigen::VectorXd& lambda, double S[3], double (*dS)[3]) const;
   GridAxes grid_;
   std::vector<Node> nodes_;
   std::string name_;

@@ -6,7 +6,10 @@
 // (adaptive Simpson to a relative edge_tolerance; the end values are cached
 // per grid node, so a smooth edge costs 3 metric evaluations, while an edge
 // through the one-cell-wide wall of a sampled ridge, where g changes by
-// e^40 within a cell, gets as many as it needs).
+// e^40 within a cell, gets as many as it needs). Edges are weighed lazily:
+// only those out of the vertices Dijkstra settles before it reaches the
+// target, each once, with the integrand from Metric::SquaredSpeed (which
+// SampledMetric computes without forming g as a dynamic matrix).
 // Stencils: 4 neighbours (the paper's moves), 8 (+ diagonals), 16 (+ knight
 // moves (1, 2)), 32 (+ (1, 3), (2, 3)). A lattice path can only turn
 // between stencil directions, so its length overestimates the geodesic
