@@ -23,6 +23,8 @@ bool RelaxationOptions::IsValid(std::string* why) const {
   if (max_iterations < 1 || newton_iterations < 0) return fail("relax: max_iterations must be >= 1, newton_iterations >= 0");
   if (stall_window < 1 || !(stall_decrease >= 0)) return fail("relax: stall_window must be >= 1, stall_decrease >= 0");
   if (!(hessian_step > 0)) return fail("relax: hessian_step must be positive");
+  if (!(quadrature_tolerance > 0) || max_quadrature_depth < 0)
+    return fail("relax: quadrature_tolerance must be > 0, max_quadrature_depth >= 0");
   return true;
 }
 
@@ -93,21 +95,29 @@ class SegmentCost : public ceres::CostFunction {
   internal::SegmentRule rule_;
 };
 
-// Ends the Gauss-Newton stage once it crawls (see relaxation.h).
+// Ends the Gauss-Newton stage once it crawls (see relaxation.h): E_N fell
+// by less than `decrease` (relative) over the last `window` iterations
+// while the path is still far from stationary (a stationarity estimate
+// from Ceres's max-norm gradient above `far`), which tells a crawl from the
+// small steps of a converging iteration.
 class StallCallback : public ceres::IterationCallback {
  public:
-  StallCallback(int window, double decrease) : window_(window), decrease_(decrease) {}
+  StallCallback(int window, double decrease, double chord, double far)
+      : window_(window), decrease_(decrease), chord_(chord), far_(far) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
     costs_.push_back(summary.cost);
     const size_t n = costs_.size();
-    if (n <= static_cast<size_t>(window_)) return ceres::SOLVER_CONTINUE;
+    if (n <= static_cast<size_t>(window_) || !(summary.cost > 0)) return ceres::SOLVER_CONTINUE;
+    // Ceres's cost is E_N / 2 and its gradient that of E_N / 2.
+    const double stationarity = summary.gradient_max_norm * chord_ / summary.cost;
     const double before = costs_[n - 1 - static_cast<size_t>(window_)];
-    return before - summary.cost < decrease_ * before ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
+    return before - summary.cost < decrease_ * before && stationarity > far_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
+                                                                              : ceres::SOLVER_CONTINUE;
   }
 
  private:
   int window_;
-  double decrease_;
+  double decrease_, chord_, far_;
   std::vector<double> costs_;
 };
 
@@ -155,7 +165,7 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
 
   double initial_cost = 0;
   problem.Evaluate(ceres::Problem::EvaluateOptions(), &initial_cost, nullptr, nullptr, nullptr);
-  StallCallback stall(o.stall_window, o.stall_decrease);
+  StallCallback stall(o.stall_window, o.stall_decrease, (to - from).norm() / (N - 1), 100 * o.stationarity_tolerance);
   ceres::Solver::Options so;
   so.minimizer_type = ceres::TRUST_REGION;
   so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;

@@ -293,12 +293,12 @@ GeodesicResult ShootingSolver::Solve(const geometry::Metric& metric, const Eigen
 
   Eigen::VectorXd u(n);
   {
-    geometry::Path start;
-    if (initial) {
-      start = geometry::ReparameterizeConstantSpeed(metric, *initial, 0, o.regularization);
-    } else {
-      start = geometry::StraightPath(from, to, 2, geometry::PathInterpolation::kLinear);
-    }
+    // Velocities at constant metric speed, as a geodesic has them: the
+    // straight line at uniform Euclidean speed is far from that on a
+    // curved metric, and multiple shooting's Newton iteration starts from
+    // its velocities at every segment.
+    const geometry::Path start = geometry::ReparameterizeConstantSpeed(
+        metric, initial ? *initial : geometry::StraightPath(from, to, 65), 0, o.regularization);
     u.head(L) = geometry::PathVelocity(start, 0.0);
     for (int j = 1; j < M; ++j) {
       u.segment(L + 2 * L * (j - 1), L) = geometry::PathPoint(start, double(j) / M);

@@ -51,4 +51,17 @@ TEST_P(PreciseSolvers, LengthMatchesTheClosedFormDistance) {
 
 INSTANTIATE_TEST_SUITE_P(Solvers, PreciseSolvers, ::testing::Values("shooting", "relax", "spectral", "auto"));
 
+TEST(MultipleShooting, EverySegmentCountMatchesTheClosedFormDistance) {
+  for (const Case& c : Cases())
+    for (int segments : {2, 4, 8}) {
+      SCOPED_TRACE(std::string(c.name) + ", " + std::to_string(segments) + " segments");
+      solvers::GeodesicOptions o;
+      o.shooting.segments = segments;
+      const solvers::GeodesicResult r = solvers::MakeSolver("shooting", o)->Solve(*c.metric, c.from, c.to);
+      EXPECT_TRUE(r.summary.tolerance_met);
+      EXPECT_NEAR(r.summary.length / c.distance, 1.0, 1e-9);
+      EXPECT_LE(r.summary.residual, r.summary.tolerance);
+    }
+}
+
 }  // namespace

@@ -13,7 +13,7 @@
 //      far from the solution, and all that smooth metrics need.
 //   2. If Ceres stops short of the stationarity tolerance (its iteration
 //      limit, or a stall: the energy falling by less than stall_decrease
-//      over stall_window iterations), Newton's method on the same E_N with
+//      over stall_window iterations far from stationarity), Newton's method on the same E_N with
 //      its exact Hessian, Levenberg-damped. Gauss-Newton drops the
 //      residuals' own curvature, which is what holds a path at a mountain
 //      pass of a ridge (the grid world's sampled wall, SPEC 2); there it
@@ -43,7 +43,8 @@ struct RelaxationOptions {
   // its gradient tolerance max_k |dE_N/dlambda_k| <= gradient_tolerance * E_N,
   // its parameter tolerance |step| <= 1e-14 (|lambda| + 1e-14), after
   // max_iterations, or on a stall: E_N fell by less than stall_decrease
-  // (relative) over the last stall_window iterations.
+  // (relative) over the last stall_window iterations while the
+  // stationarity residual is still above 100 stationarity_tolerance.
   double energy_tolerance = 1e-14;
   double gradient_tolerance = 1e-12;
   int max_iterations = 500;
@@ -57,7 +58,8 @@ struct RelaxationOptions {
   // segment, a piece of width w (segment = 1) bisected while its halves
   // change it by more than quadrature_tolerance * w * (the segment's
   // integral + the mean segment's), at most max_quadrature_depth times
-  // (chosen at the start for Ceres, at every Newton step).
+  // (chosen once for Ceres; for Newton, again whenever the rules in use are
+  // off by more than 1e-6 of E_N at an accepted point).
   double quadrature_tolerance = 1e-8;
   int max_quadrature_depth = 8;
   // Initial path when none is given: the straight line.

@@ -5,15 +5,17 @@
 // problem lambda(1) = to solved by SUNDIALS KINSOL (Newton with line
 // search; its Jacobian from CVODES forward sensitivities dy(t)/dy(t_j)).
 // Multiple shooting (segments > 1) splits [0, 1] into equal segments whose
-// initial states are unknowns too, tied by continuity. NOT YET VALIDATED:
-// on the half-plane test pair its Newton iteration diverges (it throws,
-// as an unconverged solve must); use segments = 1 until that is fixed.
+// initial states are unknowns too, tied by continuity: each integration is
+// shorter, so a long or stiff path's sensitivities stay bounded.
 // The sensitivity equations s' = (df/dy) s use the exact dv'/dv = -2 Gamma v
 // and a central difference of v' along s_lambda (the metric interface has
 // no second derivatives): they steer Newton only; the boundary residual,
 // hence convergence, is computed from the ODE itself.
-// Start: the initial path's points and velocities at t_j (at constant metric
-// speed), else the straight line.
+// Start: the initial path's points and velocities at t_j, else the straight
+// line's, both at constant metric speed (a geodesic's speed is constant; a
+// uniform Euclidean speed on a curved metric gives every segment a wrong
+// start velocity, and multiple shooting's first Newton step then left the
+// half-plane).
 #include <string>
 
 #include "taskgeo/solvers/geodesic_solver.h"
