@@ -139,7 +139,7 @@ double SegmentIntegral(const Metric& metric, const Segments& seg, int k, double 
   Eigen::VectorXd x, v;
   auto integrand = [&](double u) {
     seg.At(k, u, &x, &v);
-    const double e = std::max(0.0, v.dot(Regularized(metric.G(x), regularization) * v));
+    const double e = std::max(0.0, metric.SquaredSpeed(x, v) + regularization * v.squaredNorm());
     return squared ? e : std::sqrt(e);
   };
   return AdaptiveGauss(integrand, u0, u1) * h;

@@ -11,28 +11,27 @@ namespace taskgeo::solvers::internal {
 DiscreteEnergy::DiscreteEnergy(const geometry::Metric& metric, DiscreteEnergyOptions options)
     : metric_(metric), options_(options), L_(metric.dimension()) {}
 
-std::vector<std::vector<Eigen::MatrixXd>> DiscreteEnergy::SecondDerivatives(const Eigen::VectorXd& m) const {
+std::vector<std::vector<Eigen::MatrixXd>> DiscreteEnergy::SecondDerivatives(const Eigen::VectorXd& m,
+                                                                           const std::vector<Eigen::MatrixXd>& dg) const {
   const geometry::Domain& domain = metric_.domain();
   Eigen::MatrixXd g;
-  std::vector<Eigen::MatrixXd> dg_mid;
-  // fd[j][i] ~ d/d lambda_j of d g / d lambda_i
+  // fd[j][i] ~ d/d lambda_j of d g / d lambda_i: one-sided, so one more
+  // evaluation per direction (the Hessian only steers Newton; the
+  // gradient, hence convergence, is exact).
   std::vector<std::vector<Eigen::MatrixXd>> fd(static_cast<size_t>(L_));
   for (int j = 0; j < L_; ++j) {
-    const double h = options_.hessian_step * std::max(1.0, std::abs(m[j]));
-    Eigen::VectorXd plus = m, minus = m;
-    plus[j] += h;
-    minus[j] -= h;
-    const bool up = domain.Contains(plus), down = domain.Contains(minus);
-    Require(up || down, "relax: no finite-difference step for d^2 g fits in the domain");
-    if (!(up && down) && dg_mid.empty()) metric_.Evaluate(m, &g, &dg_mid);
-    std::vector<Eigen::MatrixXd> dp, dm;
-    if (up) metric_.Evaluate(plus, &g, &dp);
-    if (down) metric_.Evaluate(minus, &g, &dm);
-    const std::vector<Eigen::MatrixXd>& hi = up ? dp : dg_mid;
-    const std::vector<Eigen::MatrixXd>& lo = down ? dm : dg_mid;
-    const double width = (up ? h : 0.0) + (down ? h : 0.0);
+    double h = options_.hessian_step * std::max(1.0, std::abs(m[j]));
+    Eigen::VectorXd shifted = m;
+    shifted[j] += h;
+    if (!domain.Contains(shifted)) {
+      h = -h;
+      shifted[j] = m[j] + h;
+    }
+    Require(domain.Contains(shifted), "relax: no finite-difference step for d^2 g fits in the domain");
+    std::vector<Eigen::MatrixXd> dg_shifted;
+    metric_.Evaluate(shifted, &g, &dg_shifted);
     for (int i = 0; i < L_; ++i)
-      fd[static_cast<size_t>(j)].push_back((hi[static_cast<size_t>(i)] - lo[static_cast<size_t>(i)]) / width);
+      fd[static_cast<size_t>(j)].push_back((dg_shifted[static_cast<size_t>(i)] - dg[static_cast<size_t>(i)]) / h);
   }
   std::vector<std::vector<Eigen::MatrixXd>> d2(static_cast<size_t>(L_), std::vector<Eigen::MatrixXd>(static_cast<size_t>(L_)));
   for (size_t i = 0; i < d2.size(); ++i)
@@ -58,17 +57,24 @@ bool DiscreteEnergy::EvaluateSegment(const Eigen::VectorXd& a, const Eigen::Vect
   for (size_t q = 0; q < rule.s.size(); ++q) {
     const double s = rule.s[q], w = rule.w[q];
     const Eigen::VectorXd x = a + s * d;
+    if (order == 0) {
+      try {
+        seg->energy += w * (metric_.SquaredSpeed(x, d) + options_.regularization * d.squaredNorm());
+      } catch (const Error&) {
+        return false;
+      }
+      continue;
+    }
     std::vector<std::vector<Eigen::MatrixXd>> d2g;
     try {
-      metric_.Evaluate(x, &g, order >= 1 ? &dg : nullptr);
-      if (order >= 2) d2g = SecondDerivatives(x);
+      metric_.Evaluate(x, &g, &dg);
+      if (order >= 2) d2g = SecondDerivatives(x, dg);
     } catch (const Error&) {
       return false;
     }
     g = geometry::Regularized(g, options_.regularization);
     const Eigen::VectorXd gd = g * d;
     seg->energy += w * d.dot(gd);
-    if (order < 1) continue;
     Eigen::VectorXd grad_x(L_);
     Eigen::MatrixXd dx(L_, L_);  // dx(i, j) = d2e / dd_i dx_j
     for (int j = 0; j < L_; ++j) {
@@ -94,7 +100,8 @@ SegmentRule DiscreteEnergy::AdaptiveRule(const Eigen::VectorXd& a, const Eigen::
                                          double* integral) const {
   const Eigen::VectorXd d = b - a;
   const double offset = 0.5 / std::sqrt(3.0);
-  auto speed2 = [&](double s) { return d.dot(geometry::Regularized(metric_.G(a + s * d), options_.regularization) * d); };
+  const double eps_d2 = options_.regularization * d.squaredNorm();
+  auto speed2 = [&](double s) { return metric_.SquaredSpeed(a + s * d, d) + eps_d2; };
   auto gauss = [&](double l, double r) {
     const double m = 0.5 * (l + r), h = r - l;
     return 0.5 * h * (speed2(m - offset * h) + speed2(m + offset * h));
@@ -136,7 +143,7 @@ double DiscreteEnergy::Energy(const Eigen::MatrixXd& x, std::vector<SegmentRule>
   double mean = 0;
   for (Eigen::Index k = 0; k + 1 < N; ++k) {
     const Eigen::VectorXd d = (x.row(k + 1) - x.row(k)).transpose();
-    mean += d.dot(geometry::Regularized(metric_.G(0.5 * (x.row(k) + x.row(k + 1)).transpose()), options_.regularization) * d);
+    mean += metric_.SquaredSpeed(0.5 * (x.row(k) + x.row(k + 1)).transpose(), d) + options_.regularization * d.squaredNorm();
   }
   mean /= double(N - 1);
   if (rules) rules->clear();
@@ -252,7 +259,8 @@ DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, double
   Eigen::MatrixXd gradient(n, L_), step;
   double mu = -1, nu = 2;
   std::vector<SegmentRule> rules;
-  Require(std::isfinite(Energy(*x, &rules)), "relax: the path leaves the metric's domain");
+  double adaptive_energy = Energy(*x, &rules);
+  Require(std::isfinite(adaptive_energy), "relax: the path leaves the metric's domain");
   for (;;) {
     H.D.assign(static_cast<size_t>(n), Eigen::MatrixXd::Zero(L_, L_));
     H.U.assign(static_cast<size_t>(std::max<Eigen::Index>(n - 1, 0)), Eigen::MatrixXd::Zero(L_, L_));
@@ -315,14 +323,15 @@ DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, double
       Eigen::MatrixXd trial = *x;
       trial.middleRows(1, n) += step;
       // rho compares the model with E_N at the current rules (what the
-      // model is of). The adaptive E_N at the trial point checks them: a
-      // step that gains only by slipping a wall between the current rules'
-      // nodes (the adaptive E_N falls by less than half the frozen one) is
-      // refused; the rules are re-chosen when they are off by more than
-      // kRuleSlack relative. Adaptive rules jump by up to ~5e-7 relative
-      // as pieces split or merge under tiny moves (measured on the grid
-      // world's wall), so re-choosing them at every step would stall the
-      // iteration on that noise.
+      // model is of). The adaptive E_N checks them: a step that gains only
+      // by slipping a wall between the current rules' nodes (the adaptive
+      // E_N falls by less than half as much as the frozen one, beyond
+      // kRuleSlack) is refused, and the rules are re-chosen at an accepted
+      // point where they are off by more than kRuleSlack relative. Adaptive
+      // rules jump by up to ~1e-6 relative as pieces split or merge under
+      // tiny moves (measured on the grid world's wall), so re-choosing them
+      // at every step, or comparing adaptive values across points, would
+      // stall the iteration on that noise.
       const double frozen = EnergyAt(trial, rules);
       std::vector<SegmentRule> trial_rules;
       const double trial_energy = std::isfinite(frozen) ? Energy(trial, &trial_rules) : frozen;
@@ -332,10 +341,11 @@ DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, double
       const double noise = 1e-14 * energy;
       const double rho = predicted > noise ? actual / predicted : (actual >= -noise ? 1.0 : -1.0);
       const double discrepancy = trial_energy - frozen;
-      const bool honest = discrepancy <= std::max(kRuleSlack * energy, 0.5 * actual);
+      const bool honest = adaptive_energy - trial_energy >= 0.5 * actual - kRuleSlack * energy;
       if (std::isfinite(trial_energy) && rho > 0 && honest) {
         *x = std::move(trial);
         if (std::abs(discrepancy) > kRuleSlack * energy) rules = std::move(trial_rules);
+        adaptive_energy = trial_energy;
         mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2 * rho - 1, 3));
         nu = 2;
         accepted = true;

@@ -11,7 +11,7 @@
 // a Newton step's model and re-chosen at every accepted point.
 //
 // Newton's method on E_N uses the exact Hessian (second derivatives of g
-// by central differences of the exact dg). Why not only Gauss-Newton:
+// by forward differences of the exact dg). Why not only Gauss-Newton:
 // where a path crosses a ridge at a mountain pass, the force that holds the
 // crossing at the pass is r^T d^2 r, the curvature of the residuals along
 // the ridge, which Gauss-Newton drops; its model is then wrong at every
@@ -31,7 +31,7 @@ struct SegmentRule {
 
 struct DiscreteEnergyOptions {
   double regularization = 0;   // eps
-  double hessian_step = 1e-6;  // central differences of dg: h = step * max(1, |lambda_i|)
+  double hessian_step = 1e-7;  // forward differences of dg: h = step * max(1, |lambda_i|)
   // A segment's rule: 2-point Gauss-Legendre on pieces of [0, 1], a piece
   // of width w bisected while its halves change its integral by more than
   // quadrature_tolerance * w * (the segment's integral + the mean segment's),
@@ -78,8 +78,9 @@ class DiscreteEnergy {
                        Segment* s) const;
   // The adaptive rule of segment a -> b and its integral.
   SegmentRule AdaptiveRule(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double mean, double* integral) const;
-  // The metric's d^2 g / d lambda_i d lambda_j at m.
-  std::vector<std::vector<Eigen::MatrixXd>> SecondDerivatives(const Eigen::VectorXd& m) const;
+  // The metric's d^2 g / d lambda_i d lambda_j at m, given dg there.
+  std::vector<std::vector<Eigen::MatrixXd>> SecondDerivatives(const Eigen::VectorXd& m,
+                                                              const std::vector<Eigen::MatrixXd>& dg) const;
 
   const geometry::Metric& metric_;
   DiscreteEnergyOptions options_;

@@ -18,7 +18,7 @@
 //      residuals' own curvature, which is what holds a path at a mountain
 //      pass of a ridge (the grid world's sampled wall, SPEC 2); there it
 //      crawls at trust-region ratios ~1e-6, while Newton converges in ~10
-//      steps. d^2 g are central differences of the exact dg (2L extra
+//      steps. d^2 g are forward differences of the exact dg (L extra
 //      evaluations per node and iteration).
 // The returned path is the cubic form through the points (path.h), whose
 // length is O(h^4) accurate on a smooth metric, or the polyline where that
@@ -48,12 +48,12 @@ struct RelaxationOptions {
   double energy_tolerance = 1e-14;
   double gradient_tolerance = 1e-12;
   int max_iterations = 500;
-  int stall_window = 5;
+  int stall_window = 3;
   double stall_decrease = 1e-3;
-  // Stage 2: at most newton_iterations Newton steps; d^2 g by central
+  // Stage 2: at most newton_iterations Newton steps; d^2 g by forward
   // differences of dg with step hessian_step * max(1, |lambda_i|).
   int newton_iterations = 100;
-  double hessian_step = 1e-6;
+  double hessian_step = 1e-7;
   // Each segment's integral: 2-point Gauss-Legendre on pieces of the
   // segment, a piece of width w (segment = 1) bisected while its halves
   // change it by more than quadrature_tolerance * w * (the segment's
