@@ -2,8 +2,10 @@
 // per second with one gradient step (batch 256, 256-256 MLPs) per env step,
 // and where the time goes: simulation (env.Step), acting (the policy's
 // sample), replay (store + sample a batch), the update, the scheduler (MEW,
-// FFT over the last 5000 rewards). Run on 1 and 2 threads; prints the BLAS
-// that sgemm_ resolved to. Each figure is the median over blocks.
+// FFT over the last 5000 rewards), and inside the update the critic target,
+// the critic step, the actor step and the Polyak average. Run on 1 and 2
+// threads; prints the BLAS that sgemm_ resolved to (and an OPENBLAS_CORETYPE
+// that forced its kernels). Each figure is the median over blocks.
 //
 //   bench_asac_throughput [--blocks 5] [--steps 100] [--threads 1,2] [--mode mew]
 #include <time.h>
@@ -58,14 +60,26 @@ double Median(std::vector<double> v) {
 int main(int argc, char** argv) {
   int blocks = 5, steps = 100;
   std::string threads_text = "1,2", mode = "mew";
-  for (int i = 1; i + 1 < argc; i += 2) {
+  const char* usage =
+      "usage: bench_asac_throughput [--blocks 5] [--steps 100] [--threads 1,2] [--mode mew]\n"
+      "  Humanoid env steps/s with one update per step, and the time split; each thread count n > 1 runs\n"
+      "  twice (libtorch and BLAS on n threads, then the BLAS alone). OPENBLAS_CORETYPE picks OpenBLAS's kernels.\n";
+  for (int i = 1; i < argc; i += 2) {
     const std::string key = argv[i];
+    if (key == "--help" || key == "-h") {
+      std::printf("%s", usage);
+      return 0;
+    }
+    if (i + 1 == argc) {
+      std::fprintf(stderr, "bench_asac_throughput: option '%s' needs a value\n%s", key.c_str(), usage);
+      return 2;
+    }
     if (key == "--blocks") blocks = static_cast<int>(ParseFinite(argv[i + 1], "--blocks"));
     else if (key == "--steps") steps = static_cast<int>(ParseFinite(argv[i + 1], "--steps"));
     else if (key == "--threads") threads_text = argv[i + 1];
     else if (key == "--mode") mode = argv[i + 1];
     else {
-      std::fprintf(stderr, "bench_asac_throughput: unknown option '%s'\n", key.c_str());
+      std::fprintf(stderr, "bench_asac_throughput: unknown option '%s'\n%s", key.c_str(), usage);
       return 2;
     }
   }
@@ -109,11 +123,12 @@ int main(int argc, char** argv) {
     to.target_entropy = -act_dim;
     auto scheduler = rl::MakeTemperatureScheduler(to);
     ReplayBatch batch;
-    std::vector<double> rate, cpu_rate, sim, act, rep, upd, sch;
+    std::vector<double> rate, cpu_rate, sim, act, rep, upd, sch, target, critic, actor, polyak;
     for (int b = -1; b < blocks; ++b) {  // block -1 warms caches and allocators
       double t_sim = 0, t_act = 0, t_rep = 0, t_upd = 0, t_sch = 0;
       const auto start = Clock::now();
       const double cpu_start = ProcessCpuSeconds();
+      const UpdateTimes parts = agent.times();
       for (int s = 0; s < steps; ++s) {
         auto t0 = Clock::now();
         agent.Act(obs.data(), false, action.data());
@@ -151,6 +166,11 @@ int main(int argc, char** argv) {
       rep.push_back(1e3 * t_rep / steps);
       upd.push_back(1e3 * t_upd / steps);
       sch.push_back(1e3 * t_sch / steps);
+      const UpdateTimes& now = agent.times();
+      target.push_back(1e3 * (now.target - parts.target) / steps);
+      critic.push_back(1e3 * (now.critic - parts.critic) / steps);
+      actor.push_back(1e3 * (now.actor - parts.actor) / steps);
+      polyak.push_back(1e3 * (now.polyak - parts.polyak) / steps);
     }
     const double per_step = 1e3 / Median(rate);
     const double outside = Median(sim) + Median(act) + Median(rep) + Median(sch);
@@ -160,6 +180,8 @@ int main(int argc, char** argv) {
         "(the rate with the cores to itself, for 1 thread)\n",
         t, blas_only ? " (BLAS only)" : "", Median(rate), blocks, steps, per_step, Median(sim), Median(act), Median(rep),
         Median(upd), Median(sch), 100.0 * outside / per_step, Median(cpu_rate));
+    std::printf("  update %.2f ms = critic target %.2f + critic step %.2f + actor step %.2f + Polyak %.3f ms\n",
+                Median(upd), Median(target), Median(critic), Median(actor), Median(polyak));
   }
   std::printf("targets (issue 3): >= 60 env steps/s end to end; outside the update < 10%% of the step\n");
   return 0;

@@ -1,7 +1,7 @@
 # taskgeo::asac: a small MuJoCo environment layer (any MJCF, the Humanoid-v5
 # task, the project's pendulum and cart-pole), average-reward SAC on libtorch,
 # training with checkpoint/resume and sweeps. libtorch appears only in
-# losses.h and the agent's sources; MuJoCo only in env.cpp.
+# losses.h, networks.h and the agent's sources; MuJoCo only in env.cpp.
 find_package(Torch REQUIRED)
 find_package(mujoco REQUIRED)
 # taskgeo_asac is static, so even its private dependencies are linked by the
@@ -50,6 +50,7 @@ taskgeo_add_layer(asac
     ${CMAKE_CURRENT_SOURCE_DIR}/src/env.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/replay.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/agent.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/networks.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/train.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/sweep.cpp
   PUBLIC_DEPS taskgeo::core ${TORCH_LIBRARIES}

@@ -1,6 +1,6 @@
-// ASAC / SAC losses and targets on hand-computed batches, the reward-rate
-// update, the squashed Gaussian's density, and the agent's determinism and
-// exact checkpoint round trip. The only test file that includes libtorch.
+// ASAC / SAC losses and targets on hand-computed batches, their gradients
+// against autograd, the reward-rate update, the squashed Gaussian's density
+// and gradient, and the agent's determinism and exact checkpoint round trip.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,10 +9,12 @@
 #include "taskgeo/asac/agent.h"
 #include "taskgeo/asac/losses.h"
 #include "taskgeo/core/error.h"
+#include "random_batch.h"
 
 namespace {
 
 using namespace taskgeo::asac;
+using taskgeo::asac::test_support::RandomBatch;
 
 torch::Tensor T(std::vector<float> v) { return torch::tensor(v); }
 
@@ -70,17 +72,36 @@ TEST(SquashedGaussian, LogDensityIncludesTanhJacobian) {
   EXPECT_NEAR(s.log_pi[0].item<double>(), 2 * one, 2e-5);
 }
 
-ReplayBatch RandomBatch(int64_t size, int obs_dim, int act_dim, uint64_t seed, float reward) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<float> n(0.0f, 1.0f);
-  ReplayBatch b;
-  b.size = size;
-  for (int64_t i = 0; i < size * obs_dim; ++i) b.obs.push_back(n(rng));
-  for (int64_t i = 0; i < size * obs_dim; ++i) b.next_obs.push_back(n(rng));
-  for (int64_t i = 0; i < size * act_dim; ++i) b.action.push_back(std::tanh(n(rng)));
-  b.reward.assign(static_cast<size_t>(size), reward);
-  b.done.assign(static_cast<size_t>(size), 0.0f);
-  return b;
+TEST(LossGradients, CriticLossGradIsAutograds) {
+  const torch::Tensor q1 = torch::randn({6}).requires_grad_(true), q2 = torch::randn({6}).requires_grad_(true);
+  const torch::Tensor y = torch::randn({6});
+  CriticLoss(q1, q2, y).backward();
+  const torch::Tensor d = CriticLossGrad(q1.detach(), q2.detach(), y);
+  EXPECT_TRUE(torch::allclose(d[0], q1.grad(), 1e-6, 1e-7));
+  EXPECT_TRUE(torch::allclose(d[1], q2.grad(), 1e-6, 1e-7));
+}
+
+TEST(LossGradients, ActorLossGradIsAutogradsTiesIncluded) {
+  const torch::Tensor log_pi = T({-1, 2, 0.5f, 3}).requires_grad_(true);
+  const torch::Tensor q1 = T({1, 3, 2, -1}).requires_grad_(true), q2 = T({2, 0, 2, -4}).requires_grad_(true);
+  ActorLoss(log_pi, q1, q2, 0.3).backward();
+  const ActorLossGrads d = ActorLossGrad(log_pi.detach(), q1.detach(), q2.detach(), 0.3);
+  EXPECT_TRUE(torch::allclose(d.log_pi, log_pi.grad(), 1e-6, 1e-8));
+  EXPECT_TRUE(torch::allclose(d.q[0], q1.grad(), 1e-6, 1e-8));
+  EXPECT_TRUE(torch::allclose(d.q[1], q2.grad(), 1e-6, 1e-8));
+  ExpectValues(d.q[0], {-0.25, 0, -0.125, 0});  // entry 2 is a tie
+}
+
+TEST(SquashedGaussian, BackwardIsAutogradsThroughTheSample) {
+  torch::manual_seed(4);
+  const torch::Tensor mean = (3 * torch::randn({5, 3})).requires_grad_(true);
+  const torch::Tensor log_std = torch::randn({5, 3}).requires_grad_(true);
+  const torch::Tensor noise = torch::randn({5, 3}), d_action = torch::randn({5, 3}), d_log_pi = torch::randn({5});
+  const SquashedSample s = SquashedGaussian(mean, log_std, noise);
+  ((s.action * d_action).sum() + (s.log_pi * d_log_pi).sum()).backward();
+  const SquashedGrads g = SquashedGaussianBackward(s.action.detach(), log_std.detach(), noise, d_action, d_log_pi);
+  EXPECT_TRUE(torch::allclose(g.mean, mean.grad(), 1e-5, 1e-6));
+  EXPECT_TRUE(torch::allclose(g.log_std, log_std.grad(), 1e-5, 1e-6));
 }
 
 AgentOptions Small() {

@@ -1,13 +1,13 @@
-// ASAC / SAC on libtorch. The twin critics live in one set of stacked
-// tensors (first layer one [in, 2h] product, deeper layers batched products)
-// so that an update issues half the operator calls of two separate networks;
-// the actor's loss reads the critics through detached weights, so its
-// backward pass computes no critic weight gradients it would throw away.
+// ASAC / SAC on libtorch without autograd: the networks are ParallelMlp
+// objects over flat parameter tensors (networks.h), the twin critics one of
+// them (first layer one [in, 2h] product, deeper layers one product per
+// twin), and every gradient is written out (losses.h, networks.h). The
+// actor's loss reads the critics after their step and back-propagates into
+// the action only, so it computes no critic weight gradients.
 #include <dlfcn.h>
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Parallel.h>
-#include <torch/optim/adam.h>
 #include <torch/serialize.h>
 #include <torch/types.h>
 #include <torch/utils.h>
@@ -20,6 +20,7 @@
 
 #include "taskgeo/asac/agent.h"
 #include "taskgeo/asac/losses.h"
+#include "taskgeo/asac/networks.h"
 #include "taskgeo/core/error.h"
 
 namespace taskgeo::asac {
@@ -68,9 +69,20 @@ double UpdateRho(double rho, const torch::Tensor& target_q1_sa, const torch::Ten
   return rho - step * residual;
 }
 
+torch::Tensor CriticLossGrad(const torch::Tensor& q1, const torch::Tensor& q2, const torch::Tensor& y) {
+  return torch::stack({q1 - y, q2 - y}) / static_cast<double>(y.numel());
+}
+
 torch::Tensor ActorLoss(const torch::Tensor& log_pi, const torch::Tensor& q1, const torch::Tensor& q2,
                         double alpha) {
   return (alpha * log_pi - torch::min(q1, q2)).mean();
+}
+
+ActorLossGrads ActorLossGrad(const torch::Tensor& log_pi, const torch::Tensor& q1, const torch::Tensor& q2,
+                             double alpha) {
+  const double n = static_cast<double>(log_pi.numel());
+  const torch::Tensor share = torch::where(q1 == q2, 0.5, (q1 < q2).to(torch::kFloat32));
+  return {torch::full_like(log_pi, alpha / n), torch::stack({share, 1.0 - share}) * (-1.0 / n)};
 }
 
 SquashedSample SquashedGaussian(const torch::Tensor& mean, const torch::Tensor& log_std, const torch::Tensor& noise) {
@@ -79,6 +91,14 @@ SquashedSample SquashedGaussian(const torch::Tensor& mean, const torch::Tensor& 
   const torch::Tensor gaussian = (-0.5 * noise.pow(2) - log_std - half_log_2pi).sum(-1);
   const torch::Tensor jacobian = (2.0 * (std::log(2.0) - u - torch::softplus(-2.0 * u))).sum(-1);
   return {torch::tanh(u), gaussian - jacobian};
+}
+
+SquashedGrads SquashedGaussianBackward(const torch::Tensor& action, const torch::Tensor& log_std,
+                                       const torch::Tensor& noise, const torch::Tensor& d_action,
+                                       const torch::Tensor& d_log_pi) {
+  const torch::Tensor d_lp = d_log_pi.unsqueeze(-1);
+  const torch::Tensor du = d_action * (1.0 - action * action) + 2.0 * d_lp * action;
+  return {du, du * log_std.exp() * noise - d_lp};
 }
 
 void SetComputeThreads(int threads) {
@@ -108,6 +128,10 @@ std::string DescribeBlas() {
     using GetConfig = char* (*)();
     if (auto config = reinterpret_cast<GetConfig>(::dlsym(RTLD_DEFAULT, "openblas_get_config")))
       kind += std::string(" (") + config() + ")";
+    // The configuration names the kernel set OpenBLAS chose for the CPU, or
+    // the one OPENBLAS_CORETYPE forced: "Haswell" (AVX2) on an AVX-512 CPU
+    // halves the sgemm rate.
+    if (const char* forced = std::getenv("OPENBLAS_CORETYPE")) kind += std::string(", forced by OPENBLAS_CORETYPE=") + forced;
   } else if (file.find("atlas") != std::string::npos || file.find("f77blas") != std::string::npos) {
     kind = "ATLAS";
   } else if (file.find("/blas/") != std::string::npos) {
@@ -121,102 +145,89 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-// PyTorch's nn.Linear initialisation: U(-1/sqrt(fan_in), 1/sqrt(fan_in)).
-torch::Tensor Uniform(at::IntArrayRef shape, int64_t fan_in) {
-  const double bound = 1.0 / std::sqrt(static_cast<double>(fan_in));
-  return torch::empty(shape).uniform_(-bound, bound).requires_grad_(true);
-}
-
-std::vector<torch::Tensor> Detached(const std::vector<torch::Tensor>& params) {
-  std::vector<torch::Tensor> out;
-  out.reserve(params.size());
-  for (const auto& p : params) out.push_back(p.detach());
-  return out;
-}
-
 torch::Tensor Blob(const std::vector<float>& data, int64_t rows, int64_t cols) {
   return torch::from_blob(const_cast<float*>(data.data()), {rows, cols}, torch::kFloat32);
 }
 
+std::vector<int64_t> Widths(const std::vector<int>& hidden) { return {hidden.begin(), hidden.end()}; }
+
 }  // namespace
 
 struct Agent::Impl {
+  Impl(int obs, int act, const AgentOptions& o)
+      : options(o),
+        obs_dim(obs),
+        act_dim(act),
+        actor_net(obs, Widths(o.hidden), 2 * act, 1),
+        critic_net(obs + act, Widths(o.hidden), 1, 2),
+        actor(torch::empty({actor_net.num_params()})),
+        critic(torch::empty({critic_net.num_params()})),
+        actor_grad(torch::empty_like(actor)),
+        critic_grad(torch::empty_like(critic)),
+        actor_adam(actor_net.num_params(), o.learning_rate),
+        critic_adam(critic_net.num_params(), o.learning_rate) {
+    actor_net.Initialise(actor);
+    critic_net.Initialise(critic);
+    target = critic.clone();
+  }
+
+  // A policy sample and what its backward pass needs.
+  struct Sampled {
+    torch::Tensor raw_log_std, log_std, noise;
+    SquashedSample sample;
+  };
+
   AgentOptions options;
-  int obs_dim = 0, act_dim = 0;
-  std::vector<torch::Tensor> actor;     // W0, b0, W1, b1, ...; W as [in, out]
-  std::vector<torch::Tensor> critic;    // W0 [in, 2 h0], b0 [2 h0], then W [2, in, out], b [2, 1, out]
-  std::vector<torch::Tensor> target;    // same shapes as critic, no grad
-  std::unique_ptr<torch::optim::Adam> actor_opt, critic_opt;
+  int obs_dim, act_dim;
+  ParallelMlp actor_net, critic_net;  // obs -> [mean, log std]; [obs, action] -> [Q1, Q2]
+  torch::Tensor actor, critic, target;  // flat parameters; target: the critics' Polyak average
+  torch::Tensor actor_grad, critic_grad;
+  FlatAdam actor_adam, critic_adam;
+  // Critic inputs [obs, action]: the target's 2B rows ((s', a') then (s, a),
+  // the critic step reading the second half) and the actor step's (s, pi(s)).
+  torch::Tensor target_in, policy_in, d_action;
   double rho = 0;
   int64_t updates = 0;
   UpdateTimes times;
 
-  void Build() {
-    std::vector<int64_t> widths{obs_dim};
-    for (int h : options.hidden) widths.push_back(h);
-    widths.push_back(2 * act_dim);
-    for (size_t l = 0; l + 1 < widths.size(); ++l) {
-      actor.push_back(Uniform({widths[l], widths[l + 1]}, widths[l]));
-      actor.push_back(Uniform({widths[l + 1]}, widths[l]));
-    }
-    std::vector<int64_t> cw{obs_dim + act_dim};
-    for (int h : options.hidden) cw.push_back(h);
-    cw.push_back(1);
-    critic.push_back(Uniform({cw[0], 2 * cw[1]}, cw[0]));
-    critic.push_back(Uniform({2 * cw[1]}, cw[0]));
-    for (size_t l = 1; l + 1 < cw.size(); ++l) {
-      critic.push_back(Uniform({2, cw[l], cw[l + 1]}, cw[l]));
-      critic.push_back(Uniform({2, 1, cw[l + 1]}, cw[l]));
-    }
-    for (const auto& p : critic) target.push_back(p.detach().clone());
-    const auto adam = torch::optim::AdamOptions(options.learning_rate);
-    actor_opt = std::make_unique<torch::optim::Adam>(actor, adam);
-    critic_opt = std::make_unique<torch::optim::Adam>(critic, adam);
+  // The actor's head for obs [N, obs_dim] (this overwrites actor_net's buffers).
+  std::pair<torch::Tensor, torch::Tensor> Head(const torch::Tensor& obs) {
+    const torch::Tensor out = actor_net.Forward(actor, obs)[0];
+    return {out.narrow(1, 0, act_dim), out.narrow(1, act_dim, act_dim)};
   }
 
-  // [B, 2A] -> mean, clamped log std.
-  std::pair<torch::Tensor, torch::Tensor> Policy(const torch::Tensor& obs) const {
-    torch::Tensor x = obs;
-    const size_t layers = actor.size() / 2;
-    for (size_t l = 0; l < layers; ++l) {
-      x = torch::addmm(actor[2 * l + 1], x, actor[2 * l]);
-      if (l + 1 < layers) x = torch::relu(x);
-    }
-    return {x.narrow(1, 0, act_dim), x.narrow(1, act_dim, act_dim).clamp(options.log_std_min, options.log_std_max)};
+  Sampled Sample(const torch::Tensor& obs) {
+    auto [mean, raw_log_std] = Head(obs);
+    Sampled s;
+    s.raw_log_std = raw_log_std;
+    s.log_std = raw_log_std.clamp(options.log_std_min, options.log_std_max);
+    s.noise = torch::randn_like(mean);
+    s.sample = SquashedGaussian(mean, s.log_std, s.noise);
+    return s;
   }
 
-  // Both critics at once: [2, B].
-  static torch::Tensor Critics(const std::vector<torch::Tensor>& p, const torch::Tensor& obs,
-                               const torch::Tensor& action) {
-    const int64_t batch = obs.size(0);
-    torch::Tensor x = torch::relu(torch::addmm(p[1], torch::cat({obs, action}, 1), p[0]));
-    x = x.view({batch, 2, -1}).transpose(0, 1);
-    const size_t layers = p.size() / 2;
-    for (size_t l = 1; l < layers; ++l) {
-      x = torch::baddbmm(p[2 * l + 1], x, p[2 * l]);
-      if (l + 1 < layers) x = torch::relu(x);
-    }
-    return x.squeeze(-1);
+  void Reserve(int64_t batch) {
+    if (target_in.defined() && target_in.size(0) == 2 * batch) return;
+    target_in = torch::empty({2 * batch, obs_dim + act_dim});
+    policy_in = torch::empty({batch, obs_dim + act_dim});
+    d_action = torch::empty({batch, act_dim});
   }
 
-  SquashedSample Sample(const torch::Tensor& obs) const {
-    auto [mean, log_std] = Policy(obs);
-    return SquashedGaussian(mean, log_std, torch::randn_like(mean));
+  static void Fill(const torch::Tensor& rows, const torch::Tensor& obs, const torch::Tensor& action) {
+    rows.narrow(1, 0, obs.size(1)).copy_(obs);
+    rows.narrow(1, obs.size(1), action.size(1)).copy_(action);
   }
 };
 
-Agent::Agent(int obs_dim, int act_dim, const AgentOptions& options, uint64_t seed) : impl_(std::make_unique<Impl>()) {
+Agent::Agent(int obs_dim, int act_dim, const AgentOptions& options, uint64_t seed) {
   std::string why;
   if (!options.IsValid(&why)) throw Error("agent options: " + why);
   Require(obs_dim > 0 && act_dim > 0, "agent dimensions " + std::to_string(obs_dim) + "x" +
                                           std::to_string(act_dim) + " are not positive");
   SetComputeThreads(options.threads);
   torch::manual_seed(seed);
-  impl_->options = options;
-  impl_->obs_dim = obs_dim;
-  impl_->act_dim = act_dim;
+  impl_ = std::make_unique<Impl>(obs_dim, act_dim, options);
   impl_->rho = options.variant == Variant::kAverageReward ? options.rho0 : 0.0;
-  impl_->Build();
 }
 
 Agent::~Agent() = default;
@@ -229,16 +240,9 @@ int64_t Agent::updates() const { return impl_->updates; }
 const UpdateTimes& Agent::times() const { return impl_->times; }
 
 void Agent::Act(const float* obs, bool deterministic, float* action) {
-  torch::NoGradGuard no_grad;
-  const Impl& s = *impl_;
+  Impl& s = *impl_;
   const torch::Tensor x = torch::from_blob(const_cast<float*>(obs), {1, s.obs_dim}, torch::kFloat32);
-  torch::Tensor a;
-  if (deterministic) {
-    a = torch::tanh(s.Policy(x).first);
-  } else {
-    a = s.Sample(x).action;
-  }
-  a = a.contiguous();
+  const torch::Tensor a = (deterministic ? torch::tanh(s.Head(x).first) : s.Sample(x).sample.action).contiguous();
   const float* p = a.data_ptr<float>();
   for (int i = 0; i < s.act_dim; ++i) action[i] = p[i];
 }
@@ -255,56 +259,63 @@ UpdateReport Agent::Update(const ReplayBatch& batch, double alpha) {
   const torch::Tensor obs = Blob(batch.obs, B, s.obs_dim), next_obs = Blob(batch.next_obs, B, s.obs_dim);
   const torch::Tensor action = Blob(batch.action, B, s.act_dim);
   const torch::Tensor reward = Blob(batch.reward, B, 1).view({B}), done = Blob(batch.done, B, 1).view({B});
+  s.Reserve(B);
+  const torch::Tensor next_sa = s.target_in.narrow(0, 0, B), sa = s.target_in.narrow(0, B, B);
+  Impl::Fill(sa, obs, action);
   s.times.batch_to_tensor += Since(t);
 
   t = Clock::now();
   torch::Tensor y;
   double rho = s.rho;
   {
-    torch::NoGradGuard no_grad;
-    const SquashedSample next = s.Sample(next_obs);
+    const Impl::Sampled next = s.Sample(next_obs);
+    Impl::Fill(next_sa, next_obs, next.sample.action);
     if (average) {
       // Qbar at (s', a') and at (s, a) in one pass of the target critics.
-      const torch::Tensor q = Impl::Critics(s.target, torch::cat({next_obs, obs}), torch::cat({next.action, action}));
+      const torch::Tensor q = s.critic_net.Forward(s.target, s.target_in).squeeze(-1);
       const torch::Tensor qn = q.narrow(1, 0, B), qsa = q.narrow(1, B, B);
-      y = CriticTarget(reward, done, qn[0], qn[1], next.log_pi, alpha, true, s.rho, 1.0);
+      y = CriticTarget(reward, done, qn[0], qn[1], next.sample.log_pi, alpha, true, s.rho, 1.0);
       rho = UpdateRho(s.rho, qsa[0], qsa[1], y, s.options.rho_step);
     } else {
-      const torch::Tensor q = Impl::Critics(s.target, next_obs, next.action);
-      y = CriticTarget(reward, done, q[0], q[1], next.log_pi, alpha, false, 0.0, s.options.gamma);
+      const torch::Tensor q = s.critic_net.Forward(s.target, next_sa).squeeze(-1);
+      y = CriticTarget(reward, done, q[0], q[1], next.sample.log_pi, alpha, false, 0.0, s.options.gamma);
     }
   }
   s.times.target += Since(t);
 
   t = Clock::now();
-  const torch::Tensor q = Impl::Critics(s.critic, obs, action);
-  const torch::Tensor critic_loss = CriticLoss(q[0], q[1], y);
-  s.critic_opt->zero_grad();
-  critic_loss.backward();
-  s.critic_opt->step();
-  s.rho = rho;
+  {
+    const torch::Tensor q = s.critic_net.Forward(s.critic, sa).squeeze(-1);
+    report.critic_loss = CriticLoss(q[0], q[1], y).item<double>();
+    s.critic_net.Backward(s.critic, CriticLossGrad(q[0], q[1], y).unsqueeze(-1), s.critic_grad, {}, 0);
+    s.critic_adam.Step(s.critic, s.critic_grad);
+    s.rho = rho;
+  }
   s.times.critic += Since(t);
 
   t = Clock::now();
-  const SquashedSample pi = s.Sample(obs);
-  const torch::Tensor q_pi = Impl::Critics(Detached(s.critic), obs, pi.action);
-  const torch::Tensor actor_loss = ActorLoss(pi.log_pi, q_pi[0], q_pi[1], alpha);
-  s.actor_opt->zero_grad();
-  actor_loss.backward();
-  s.actor_opt->step();
+  {
+    const Impl::Sampled pi = s.Sample(obs);
+    Impl::Fill(s.policy_in, obs, pi.sample.action);
+    const torch::Tensor q = s.critic_net.Forward(s.critic, s.policy_in).squeeze(-1);
+    report.actor_loss = ActorLoss(pi.sample.log_pi, q[0], q[1], alpha).item<double>();
+    report.mean_log_pi = pi.sample.log_pi.mean().item<double>();
+    report.q_mean = torch::min(q[0], q[1]).mean().item<double>();
+    const ActorLossGrads d = ActorLossGrad(pi.sample.log_pi, q[0], q[1], alpha);
+    s.critic_net.Backward(s.critic, d.q.unsqueeze(-1), {}, s.d_action, s.obs_dim);
+    const SquashedGrads g = SquashedGaussianBackward(pi.sample.action, pi.log_std, pi.noise, s.d_action, d.log_pi);
+    // The clamp of log std passes gradient only inside its bounds (autograd's clamp).
+    const torch::Tensor outside = (pi.raw_log_std < s.options.log_std_min) | (pi.raw_log_std > s.options.log_std_max);
+    const torch::Tensor d_head = torch::cat({g.mean, g.log_std.masked_fill(outside, 0.0)}, 1).unsqueeze(0);
+    s.actor_net.Backward(s.actor, d_head, s.actor_grad, {}, 0);
+    s.actor_adam.Step(s.actor, s.actor_grad);
+  }
   s.times.actor += Since(t);
 
   t = Clock::now();
-  {
-    torch::NoGradGuard no_grad;
-    for (size_t i = 0; i < s.critic.size(); ++i) s.target[i].mul_(1.0 - s.options.tau).add_(s.critic[i], s.options.tau);
-  }
+  s.target.mul_(1.0 - s.options.tau).add_(s.critic, s.options.tau);
   s.times.polyak += Since(t);
   ++s.updates;
-  report.critic_loss = critic_loss.item<double>();
-  report.actor_loss = actor_loss.item<double>();
-  report.mean_log_pi = pi.log_pi.mean().item<double>();
-  report.q_mean = torch::min(q_pi[0], q_pi[1]).mean().item<double>();
   report.rho = s.rho;
   return report;
 }
@@ -312,17 +323,15 @@ UpdateReport Agent::Update(const ReplayBatch& batch, double alpha) {
 std::string Agent::Save() const {
   const Impl& s = *impl_;
   torch::serialize::OutputArchive archive;
-  auto put = [&](const std::string& prefix, const std::vector<torch::Tensor>& params) {
-    for (size_t i = 0; i < params.size(); ++i) archive.write(prefix + std::to_string(i), params[i].detach());
-  };
-  put("actor.", s.actor);
-  put("critic.", s.critic);
-  put("target.", s.target);
-  torch::serialize::OutputArchive actor_opt, critic_opt;
-  s.actor_opt->save(actor_opt);
-  s.critic_opt->save(critic_opt);
-  archive.write("actor_opt", actor_opt);
-  archive.write("critic_opt", critic_opt);
+  archive.write("actor", s.actor);
+  archive.write("critic", s.critic);
+  archive.write("target", s.target);
+  for (const auto& [name, adam] : {std::pair<std::string, const FlatAdam*>{"actor_adam", &s.actor_adam},
+                                   std::pair<std::string, const FlatAdam*>{"critic_adam", &s.critic_adam}}) {
+    archive.write(name + ".exp_avg", adam->exp_avg);
+    archive.write(name + ".exp_avg_sq", adam->exp_avg_sq);
+    archive.write(name + ".steps", torch::tensor({adam->steps}, torch::kInt64));
+  }
   archive.write("rho", torch::tensor({s.rho}, torch::kFloat64));
   archive.write("updates", torch::tensor({s.updates}, torch::kInt64));
   at::Generator gen = at::detail::getDefaultCPUGenerator();
@@ -341,24 +350,29 @@ void Agent::Load(const std::string& bytes) {
   std::istringstream in(bytes);
   try {
     archive.load_from(in);
-    auto get = [&](const std::string& prefix, std::vector<torch::Tensor>& params) {
-      for (size_t i = 0; i < params.size(); ++i) {
-        torch::Tensor t;
-        archive.read(prefix + std::to_string(i), t);
-        Require(t.sizes() == params[i].sizes(), "checkpoint tensor " + prefix + std::to_string(i) +
-                                                    " has another shape than the network");
-        torch::NoGradGuard no_grad;
-        params[i].copy_(t);
-      }
+    // Checkpoints before the flat parameter layout hold one tensor per layer
+    // and torch::optim::Adam's state.
+    torch::Tensor probe;
+    Require(archive.try_read("actor", probe), "the agent checkpoint has the per-layer layout of an older taskgeo");
+    // A fresh tensor per read: read() into a defined tensor re-points it (set_).
+    auto get = [&](const std::string& name, const torch::Tensor& dst) {
+      torch::Tensor t;
+      archive.read(name, t);
+      Require(t.sizes() == dst.sizes() && t.scalar_type() == dst.scalar_type(),
+              "checkpoint tensor " + name + " does not match the agent's networks");
+      dst.copy_(t);
     };
-    get("actor.", s.actor);
-    get("critic.", s.critic);
-    get("target.", s.target);
-    torch::serialize::InputArchive actor_opt, critic_opt;
-    archive.read("actor_opt", actor_opt);
-    archive.read("critic_opt", critic_opt);
-    s.actor_opt->load(actor_opt);
-    s.critic_opt->load(critic_opt);
+    get("actor", s.actor);
+    get("critic", s.critic);
+    get("target", s.target);
+    for (const auto& [name, adam] : {std::pair<std::string, FlatAdam*>{"actor_adam", &s.actor_adam},
+                                     std::pair<std::string, FlatAdam*>{"critic_adam", &s.critic_adam}}) {
+      get(name + ".exp_avg", adam->exp_avg);
+      get(name + ".exp_avg_sq", adam->exp_avg_sq);
+      torch::Tensor steps;
+      archive.read(name + ".steps", steps);
+      adam->steps = steps.item<int64_t>();
+    }
     torch::Tensor rho, updates, rng;
     archive.read("rho", rho);
     archive.read("updates", updates);

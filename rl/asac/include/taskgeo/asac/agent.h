@@ -84,7 +84,8 @@ void SetComputeThreads(int threads);
 // parallel, libtorch's element-wise OpenMP regions left serial.
 void SetBlasThreads(int threads);
 // Which BLAS the process resolved sgemm_ to: library path, and OpenBLAS's
-// configuration string when it is OpenBLAS.
+// configuration string (with its kernel set) when it is OpenBLAS, and an
+// OPENBLAS_CORETYPE that forced the kernels.
 std::string DescribeBlas();
 
 }  // namespace taskgeo::asac
