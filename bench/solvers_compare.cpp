@@ -38,13 +38,13 @@ double Median(std::vector<double> v) {
 
 Row Run(const std::string& problem, const geometry::Metric& m, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
         double reference, const std::string& solver, const std::string& setting, const solvers::GeodesicOptions& o,
-        int repeats) {
+        int repeats, const geometry::Path* initial = nullptr) {
   Row row{problem, solver, setting, "converged"};
   row.reference = reference;
   std::vector<double> ms;
   try {
     for (int r = 0; r < repeats; ++r) {
-      const auto result = solvers::MakeSolver(solver, o)->Solve(m, a, b);
+      const auto result = solvers::MakeSolver(solver, o)->Solve(m, a, b, initial);
       ms.push_back(result.summary.wall_ms);
       row.length = result.summary.length;
       row.evaluations = result.summary.metric_evaluations;
@@ -114,8 +114,11 @@ int main(int argc, char** argv) {
     rows.push_back(Run(c.name, *c.metric, c.a, c.b, c.distance, "auto", "default", {}, repeats));
   }
 
-  // The grid world's sampled field: no closed form; the reference is the
-  // 32-neighbour lattice on the field's own grid.
+  // The grid world's sampled field: no closed form. Off the ridge the
+  // metric is rank one, geodesics are not unique and relaxation finds the
+  // local minimum next to its start (docs/solvers.md); the reference is the
+  // one next to the 16-neighbour lattice route on the field's own grid,
+  // relaxed with 1025 points.
   std::shared_ptr<geometry::SampledMetric> field;
   if (!field_path.empty()) {
     field = geometry::SampledMetric::Load(field_path);
@@ -127,24 +130,40 @@ int main(int argc, char** argv) {
         mdp::GridWorld(), geometry::GridAxes::Uniform(2, -1.0, 1.0, quick ? 41 : 101), fo));
   }
   const Eigen::Vector2d g0(0.0, 0.8), g1(0.8, 0.0);
-  const std::string fname = "gridworld-" + std::to_string(field->grid().axes[0].size());
-  solvers::GeodesicOptions ref;
-  ref.lattice.axes = field->grid().axes;
-  ref.lattice.stencil = 32;
-  const Row reference = Run(fname, *field, g0, g1, 0, "lattice", "32-nbr field grid", ref, 1);
+  const int field_nodes = static_cast<int>(field->grid().axes[0].size());
+  const std::string fname = "gridworld-" + std::to_string(field_nodes);
+  solvers::GeodesicOptions on_grid;
+  on_grid.lattice.axes = field->grid().axes;
+  const auto route = solvers::MakeSolver("lattice", on_grid)->Solve(*field, g0, g1);
+  solvers::GeodesicOptions tight = on_grid;
+  tight.relaxation.points = 1025;
+  const Row reference = Run(fname, *field, g0, g1, 0, "relax", "N=1025 from the lattice route", tight, 1, &route.path);
+  rows.push_back(reference);
   for (int st : {4, 8, 16, 32}) {
-    solvers::GeodesicOptions o;
-    o.lattice.axes = field->grid().axes;
+    solvers::GeodesicOptions o = on_grid;
     o.lattice.stencil = st;
     rows.push_back(Run(fname, *field, g0, g1, reference.length, "lattice", std::to_string(st) + "-nbr field grid", o, repeats));
   }
-  {
-    solvers::GeodesicOptions o;
-    o.lattice.axes = field->grid().axes;
-    rows.push_back(Run(fname, *field, g0, g1, reference.length, "auto", "default", o, 1));
-    rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax", "straight start", o, 1));
-    rows.push_back(Run(fname, *field, g0, g1, reference.length, "spectral", "straight start", o, 1));
+  for (int n : {65, 129, 257, 513}) {
+    solvers::GeodesicOptions o = on_grid;
+    o.relaxation.points = n;
+    rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax", "N=" + std::to_string(n) + " from the lattice route",
+                       o, repeats, &route.path));
   }
+  rows.push_back(Run(fname, *field, g0, g1, reference.length, "auto", "field grid", on_grid, repeats));
+  for (int refine : {2, 4}) {
+    // A finer lattice than the field's: its route leads relaxation to a lower local minimum.
+    solvers::GeodesicOptions o;
+    o.lattice.resolution = refine * (field_nodes - 1) + 1;
+    o.lattice.lower = Eigen::Vector2d(field->grid().axes[0].front(), field->grid().axes[1].front());
+    o.lattice.upper = Eigen::Vector2d(field->grid().axes[0].back(), field->grid().axes[1].back());
+    const std::string res = std::to_string(o.lattice.resolution) + "^2";
+    rows.push_back(Run(fname, *field, g0, g1, reference.length, "lattice", "16-nbr " + res, o, 1));
+    rows.push_back(Run(fname, *field, g0, g1, reference.length, "auto", "lattice " + res, o, 1));
+  }
+  rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax", "straight start", on_grid, 1));
+  rows.push_back(Run(fname, *field, g0, g1, reference.length, "spectral", "straight start", on_grid, 1));
+  rows.push_back(Run(fname, *field, g0, g1, reference.length, "shooting", "straight start", on_grid, 1));
 
   std::printf("| problem | solver | setting | status | length | rel. error | median ms | metric evals |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
@@ -160,7 +179,7 @@ int main(int argc, char** argv) {
         << "," << r.error << "," << r.ms << "," << r.evaluations << "\n";
   }
   WriteFileAtomically(out, csv.str());
-  std::printf("\nwrote %s (%d repeats per row, medians; reference: closed forms, or the 32-neighbour lattice for the grid world)\n",
+  std::printf("\nwrote %s (%d repeats per row, medians; reference: closed forms, or for the grid world relax N=1025 from the lattice route)\n",
               out.c_str(), repeats);
   return 0;
 }
