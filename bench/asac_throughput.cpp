@@ -62,8 +62,8 @@ int main(int argc, char** argv) {
   std::string threads_text = "1,2", mode = "mew";
   const char* usage =
       "usage: bench_asac_throughput [--blocks 5] [--steps 100] [--threads 1,2] [--mode mew]\n"
-      "  Humanoid env steps/s with one update per step, and the time split; each thread count n > 1 runs\n"
-      "  twice (libtorch and BLAS on n threads, then the BLAS alone). OPENBLAS_CORETYPE picks OpenBLAS's kernels.\n";
+      "  Humanoid env steps/s with one update per step, and the time split, for each thread count (the\n"
+      "  agent's --threads: OpenBLAS's threads). OPENBLAS_CORETYPE picks OpenBLAS's kernels.\n";
   for (int i = 1; i < argc; i += 2) {
     const std::string key = argv[i];
     if (key == "--help" || key == "-h") {
@@ -106,18 +106,11 @@ int main(int argc, char** argv) {
     obs.swap(next);
   }
 
-  // Each thread count n > 1 runs twice: n threads for libtorch and the BLAS,
-  // then n for the BLAS only (libtorch's element-wise OpenMP regions serial).
-  std::vector<std::pair<int, bool>> configs;
-  for (double t : ParseVector(threads_text, "--threads")) {
-    configs.push_back({static_cast<int>(t), false});
-    if (t > 1) configs.push_back({static_cast<int>(t), true});
-  }
-  for (const auto& [t, blas_only] : configs) {
+  for (double threads : ParseVector(threads_text, "--threads")) {
+    const int t = static_cast<int>(threads);
     AgentOptions ao;
-    ao.threads = blas_only ? 1 : t;
+    ao.threads = t;
     Agent agent(obs_dim, act_dim, ao, 1);
-    if (blas_only) SetBlasThreads(t);
     rl::TemperatureOptions to;
     to.mode = mode;
     to.target_entropy = -act_dim;
@@ -175,10 +168,10 @@ int main(int argc, char** argv) {
     const double per_step = 1e3 / Median(rate);
     const double outside = Median(sim) + Median(act) + Median(rep) + Median(sch);
     std::printf(
-        "threads %d%s: %.1f env steps/s (median of %d blocks of %d); per step %.2f ms = simulation %.3f + acting %.3f "
+        "threads %d: %.1f env steps/s (median of %d blocks of %d); per step %.2f ms = simulation %.3f + acting %.3f "
         "+ replay %.3f + update %.2f + scheduler %.3f ms; outside the update %.1f%%; steps per CPU second %.1f "
         "(the rate with the cores to itself, for 1 thread)\n",
-        t, blas_only ? " (BLAS only)" : "", Median(rate), blocks, steps, per_step, Median(sim), Median(act), Median(rep),
+        t, Median(rate), blocks, steps, per_step, Median(sim), Median(act), Median(rep),
         Median(upd), Median(sch), 100.0 * outside / per_step, Median(cpu_rate));
     std::printf("  update %.2f ms = critic target %.2f + critic step %.2f + actor step %.2f + Polyak %.3f ms\n",
                 Median(upd), Median(target), Median(critic), Median(actor), Median(polyak));

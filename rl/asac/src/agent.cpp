@@ -103,7 +103,7 @@ SquashedGrads SquashedGaussianBackward(const torch::Tensor& action, const torch:
 
 void SetComputeThreads(int threads) {
   Require(threads >= 1, "thread count " + std::to_string(threads) + " is below 1");
-  at::set_num_threads(threads);
+  at::set_num_threads(1);
   SetBlasThreads(threads);
 }
 

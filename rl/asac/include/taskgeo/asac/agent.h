@@ -29,7 +29,7 @@ struct AgentOptions {
   double rho_step = 0.1;               // ASAC: SGD step of rho on mean(Qbar(s,a) - y)
   double rho0 = 0;                     // ASAC: initial reward-rate estimate
   double log_std_min = -20, log_std_max = 2;  // clamp of the policy's log std (SAC's)
-  int threads = 1;  // intra-op threads of libtorch and of the BLAS; 1 makes runs reproducible
+  int threads = 1;  // the BLAS's threads (SetComputeThreads); 1 makes runs reproducible
 
   bool IsValid(std::string* why) const;
 };
@@ -78,10 +78,14 @@ class Agent {
   std::unique_ptr<Impl> impl_;
 };
 
-// Sets libtorch's intra-op threads and, when the BLAS is OpenBLAS, its threads.
+// The agent's compute threads: `threads` for the matrix products (OpenBLAS),
+// one for libtorch's own (element-wise) operations. Those are a small part
+// of an update, and libtorch's OpenMP threads beside OpenBLAS's
+// oversubscribe the cores: on 2 cores, 2 threads for both made the update
+// 2.3 to 3.5 times slower than 1, 2 for OpenBLAS alone 1.25 times faster
+// (docs/asac.md).
 void SetComputeThreads(int threads);
-// OpenBLAS's threads alone (no-op for another BLAS): matrix products in
-// parallel, libtorch's element-wise OpenMP regions left serial.
+// OpenBLAS's threads (no-op for another BLAS).
 void SetBlasThreads(int threads);
 // Which BLAS the process resolved sgemm_ to: library path, and OpenBLAS's
 // configuration string (with its kernel set) when it is OpenBLAS, and an
