@@ -65,7 +65,11 @@ void Metric::Evaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::ve
   CheckAndCount(lambda);
   const int L = dimension();
   g->resize(L, L);
-  if (dg) dg->assign(static_cast<size_t>(L), Eigen::MatrixXd::Zero(L, L));
+  if (dg) {
+    // Reuses the caller's matrices: solvers call this in their inner loops.
+    dg->resize(static_cast<size_t>(L));
+    for (auto& d : *dg) d.setZero(L, L);
+  }
   DoEvaluate(lambda, g, dg);
   bool finite = g->allFinite();
   if (dg)

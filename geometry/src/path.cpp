@@ -102,47 +102,66 @@ constexpr double kWeights[4] = {0.1739274225687269, 0.3260725774312731, 0.326072
 constexpr double kRelativeTolerance = 1e-10;
 constexpr int kMaxDepth = 30;
 
-// int_lo^hi f by 4-point Gauss-Legendre, bisected until the halves agree
-// with the whole to kRelativeTolerance (of the running total).
 template <class F>
-double AdaptiveGauss(const F& f, double lo, double hi) {
-  auto rule = [&](double l, double r) {
-    double sum = 0;
-    for (int q = 0; q < 4; ++q) sum += kWeights[q] * f(l + (r - l) * kNodes[q]);
-    return sum * (r - l);
-  };
-  struct Piece {
+double GaussRule(const F& f, double l, double r) {
+  double sum = 0;
+  for (int q = 0; q < 4; ++q) sum += kWeights[q] * f(l + (r - l) * kNodes[q]);
+  return sum * (r - l);
+}
+
+struct Piece {
+  double l, r, integral;
+};
+
+// [lo, hi] cut into pieces, left to right, each bisected until its halves'
+// 4-point Gauss-Legendre sums agree with its own to kRelativeTolerance (of
+// the running total); a piece's integral is its halves' sum.
+template <class F>
+std::vector<Piece> AdaptivePieces(const F& f, double lo, double hi) {
+  struct Pending {
     double l, r, whole;
     int depth;
   };
-  std::vector<Piece> stack = {{lo, hi, rule(lo, hi), 0}};
+  std::vector<Pending> stack = {{lo, hi, GaussRule(f, lo, hi), 0}};
+  std::vector<Piece> pieces;
   double total = 0;
   while (!stack.empty()) {
-    const Piece p = stack.back();
+    const Pending p = stack.back();
     stack.pop_back();
-    const double m = 0.5 * (p.l + p.r), left = rule(p.l, m), right = rule(m, p.r);
+    const double m = 0.5 * (p.l + p.r), left = GaussRule(f, p.l, m), right = GaussRule(f, m, p.r);
     const double scale = std::abs(total) + std::abs(left + right);
     if (p.depth >= kMaxDepth || std::abs(left + right - p.whole) <= kRelativeTolerance * scale) {
+      pieces.push_back({p.l, p.r, left + right});
       total += left + right;
     } else {
-      stack.push_back({p.l, m, left, p.depth + 1});
       stack.push_back({m, p.r, right, p.depth + 1});
+      stack.push_back({p.l, m, left, p.depth + 1});
     }
   }
-  return total;
+  return pieces;
 }
 
-// int over segment k, local u in [u0, u1], of speed (length) or speed^2 (energy), in t.
-double SegmentIntegral(const Metric& metric, const Segments& seg, int k, double regularization, bool squared,
-                       double u0 = 0, double u1 = 1) {
-  const double h = seg.path.times[k + 1] - seg.path.times[k];
-  Eigen::VectorXd x, v;
-  auto integrand = [&](double u) {
+// Segment k's speed (length) or speed^2 (energy) as a function of local u, in t.
+struct SegmentIntegrand {
+  const Metric& metric;
+  const Segments& seg;
+  int k;
+  double regularization;
+  bool squared;
+  double operator()(double u) const {
+    Eigen::VectorXd x, v;
     seg.At(k, u, &x, &v);
+    const double h = seg.path.times[k + 1] - seg.path.times[k];
     const double e = std::max(0.0, metric.SquaredSpeed(x, v) + regularization * v.squaredNorm());
-    return squared ? e : std::sqrt(e);
-  };
-  return AdaptiveGauss(integrand, u0, u1) * h;
+    return (squared ? e : std::sqrt(e)) * h;
+  }
+};
+
+double SegmentIntegral(const Metric& metric, const Segments& seg, int k, double regularization, bool squared) {
+  double total = 0;
+  for (const Piece& p : AdaptivePieces(SegmentIntegrand{metric, seg, k, regularization, squared}, 0.0, 1.0))
+    total += p.integral;
+  return total;
 }
 
 }  // namespace
@@ -230,18 +249,26 @@ Path ReparameterizeConstantSpeed(const Metric& metric, const Path& path, int poi
   out.interpolation = path.interpolation;
   out.points.resize(points, path.dimension());
   out.times.resize(points);
+  // Each segment's adaptive pieces, once: a target length falls in one
+  // piece, where the 4-point rule on [piece start, u] is as good as the
+  // piece's own (it passed the adaptive test), so u is found by regula
+  // falsi on that rule alone.
+  std::vector<std::vector<Piece>> pieces(static_cast<size_t>(path.size() - 1));
   Eigen::VectorXd x;
   for (int j = 0; j < points; ++j) {
     const double target = L * j / (points - 1);
     out.times[j] = double(j) / (points - 1);
     int k = static_cast<int>(std::upper_bound(s.data(), s.data() + s.size(), target) - s.data()) - 1;
     k = std::clamp(k, 0, path.size() - 2);
-    // The local u with length need within segment k: the length is
-    // monotone in u: regula falsi on [0, 1].
-    const double need = target - s[k], full = s[k + 1] - s[k];
-    const double u = IllinoisRoot(
-        [&](double v) { return SegmentIntegral(metric, seg, k, regularization, false, 0, v) - need; }, 0.0, 1.0, -need,
-        full - need, 1e-14 * L, 0.0, 1e-12);
+    const SegmentIntegrand speed{metric, seg, k, regularization, false};
+    auto& segment_pieces = pieces[static_cast<size_t>(k)];
+    if (segment_pieces.empty()) segment_pieces = AdaptivePieces(speed, 0.0, 1.0);
+    double need = target - s[k];
+    size_t i = 0;
+    while (i + 1 < segment_pieces.size() && need > segment_pieces[i].integral) need -= segment_pieces[i++].integral;
+    const Piece& p = segment_pieces[i];
+    const double u = IllinoisRoot([&](double v) { return GaussRule(speed, p.l, v) - need; }, p.l, p.r, -need,
+                                  p.integral - need, 1e-14 * L, 0.0, 1e-12);
     seg.At(k, u, &x, nullptr);
     out.points.row(j) = x.transpose();
   }

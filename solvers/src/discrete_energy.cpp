@@ -11,32 +11,31 @@ namespace taskgeo::solvers::internal {
 DiscreteEnergy::DiscreteEnergy(const geometry::Metric& metric, DiscreteEnergyOptions options)
     : metric_(metric), options_(options), L_(metric.dimension()) {}
 
-std::vector<std::vector<Eigen::MatrixXd>> DiscreteEnergy::SecondDerivatives(const Eigen::VectorXd& m,
-                                                                           const std::vector<Eigen::MatrixXd>& dg) const {
+void DiscreteEnergy::SecondDerivatives(const Eigen::VectorXd& m, const std::vector<Eigen::MatrixXd>& dg,
+                                       Scratch* scratch) const {
   const geometry::Domain& domain = metric_.domain();
-  Eigen::MatrixXd g;
-  // fd[j][i] ~ d/d lambda_j of d g / d lambda_i: one-sided, so one more
-  // evaluation per direction (the Hessian only steers Newton; the
-  // gradient, hence convergence, is exact).
-  std::vector<std::vector<Eigen::MatrixXd>> fd(static_cast<size_t>(L_));
+  auto& d2g = scratch->d2g;
+  d2g.resize(static_cast<size_t>(L_));
+  for (auto& row : d2g) row.resize(static_cast<size_t>(L_));
+  // d2g[i][j] = d/d lambda_j of d g / d lambda_i, one-sided, so one more
+  // evaluation per direction (the Hessian only steers Newton; the gradient,
+  // hence convergence, is exact); then symmetrised.
   for (int j = 0; j < L_; ++j) {
     double h = options_.hessian_step * std::max(1.0, std::abs(m[j]));
-    Eigen::VectorXd shifted = m;
-    shifted[j] += h;
-    if (!domain.Contains(shifted)) {
+    scratch->shifted = m;
+    scratch->shifted[j] += h;
+    if (!domain.Contains(scratch->shifted)) {
       h = -h;
-      shifted[j] = m[j] + h;
+      scratch->shifted[j] = m[j] + h;
     }
-    Require(domain.Contains(shifted), "relax: no finite-difference step for d^2 g fits in the domain");
-    std::vector<Eigen::MatrixXd> dg_shifted;
-    metric_.Evaluate(shifted, &g, &dg_shifted);
+    Require(domain.Contains(scratch->shifted), "relax: no finite-difference step for d^2 g fits in the domain");
+    metric_.Evaluate(scratch->shifted, &scratch->g_shifted, &scratch->dg_shifted);
     for (int i = 0; i < L_; ++i)
-      fd[static_cast<size_t>(j)].push_back((dg_shifted[static_cast<size_t>(i)] - dg[static_cast<size_t>(i)]) / h);
+      d2g[static_cast<size_t>(i)][static_cast<size_t>(j)] =
+          (scratch->dg_shifted[static_cast<size_t>(i)] - dg[static_cast<size_t>(i)]) / h;
   }
-  std::vector<std::vector<Eigen::MatrixXd>> d2(static_cast<size_t>(L_), std::vector<Eigen::MatrixXd>(static_cast<size_t>(L_)));
-  for (size_t i = 0; i < d2.size(); ++i)
-    for (size_t j = 0; j < d2.size(); ++j) d2[i][j] = 0.5 * (fd[j][i] + fd[i][j]);
-  return d2;
+  for (size_t i = 0; i < d2g.size(); ++i)
+    for (size_t j = i + 1; j < d2g.size(); ++j) d2g[i][j] = d2g[j][i] = 0.5 * (d2g[i][j] + d2g[j][i]);
 }
 
 // Per node x = a + s d, e = d^T g(x) d: in (d, x), de/dd = 2 g d,
@@ -52,27 +51,29 @@ bool DiscreteEnergy::EvaluateSegment(const Eigen::VectorXd& a, const Eigen::Vect
   seg->energy = 0;
   if (order >= 1) seg->grad_a = seg->grad_b = Eigen::VectorXd::Zero(L_);
   if (order >= 2) seg->h_aa = seg->h_bb = seg->h_ab = Eigen::MatrixXd::Zero(L_, L_);
-  Eigen::MatrixXd g;
-  std::vector<Eigen::MatrixXd> dg;
+  Scratch scratch;
+  Eigen::MatrixXd& g = scratch.g;
+  std::vector<Eigen::MatrixXd>& dg = scratch.dg;
+  Eigen::VectorXd& x = scratch.x;
+  const double eps_d2 = options_.regularization * d.squaredNorm();
   for (size_t q = 0; q < rule.s.size(); ++q) {
     const double s = rule.s[q], w = rule.w[q];
-    const Eigen::VectorXd x = a + s * d;
+    x = a + s * d;
     if (order == 0) {
       try {
-        seg->energy += w * (metric_.SquaredSpeed(x, d) + options_.regularization * d.squaredNorm());
+        seg->energy += w * (metric_.SquaredSpeed(x, d) + eps_d2);
       } catch (const Error&) {
         return false;
       }
       continue;
     }
-    std::vector<std::vector<Eigen::MatrixXd>> d2g;
     try {
       metric_.Evaluate(x, &g, &dg);
-      if (order >= 2) d2g = SecondDerivatives(x, dg);
+      if (order >= 2) SecondDerivatives(x, dg, &scratch);
     } catch (const Error&) {
       return false;
     }
-    g = geometry::Regularized(g, options_.regularization);
+    g.diagonal().array() += options_.regularization;
     const Eigen::VectorXd gd = g * d;
     seg->energy += w * d.dot(gd);
     Eigen::VectorXd grad_x(L_);
@@ -87,7 +88,7 @@ bool DiscreteEnergy::EvaluateSegment(const Eigen::VectorXd& a, const Eigen::Vect
     if (order < 2) continue;
     Eigen::MatrixXd xx(L_, L_);
     for (int i = 0; i < L_; ++i)
-      for (int j = 0; j < L_; ++j) xx(i, j) = d.dot(d2g[static_cast<size_t>(i)][static_cast<size_t>(j)] * d);
+      for (int j = 0; j < L_; ++j) xx(i, j) = d.dot(scratch.d2g[static_cast<size_t>(i)][static_cast<size_t>(j)] * d);
     const Eigen::MatrixXd dd = 2 * g, dx_sym = dx + dx.transpose();
     seg->h_aa += w * (dd - (1 - s) * dx_sym + (1 - s) * (1 - s) * xx);
     seg->h_bb += w * (dd + s * dx_sym + s * s * xx);
@@ -101,7 +102,11 @@ SegmentRule DiscreteEnergy::AdaptiveRule(const Eigen::VectorXd& a, const Eigen::
   const Eigen::VectorXd d = b - a;
   const double offset = 0.5 / std::sqrt(3.0);
   const double eps_d2 = options_.regularization * d.squaredNorm();
-  auto speed2 = [&](double s) { return metric_.SquaredSpeed(a + s * d, d) + eps_d2; };
+  Eigen::VectorXd x(L_);
+  auto speed2 = [&](double s) {
+    x = a + s * d;
+    return metric_.SquaredSpeed(x, d) + eps_d2;
+  };
   auto gauss = [&](double l, double r) {
     const double m = 0.5 * (l + r), h = r - l;
     return 0.5 * h * (speed2(m - offset * h) + speed2(m + offset * h));
@@ -333,20 +338,22 @@ DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, double
       // at every step, or comparing adaptive values across points, would
       // stall the iteration on that noise.
       const double frozen = EnergyAt(trial, rules);
-      std::vector<SegmentRule> trial_rules;
-      const double trial_energy = std::isfinite(frozen) ? Energy(trial, &trial_rules) : frozen;
       const double predicted = -((gradient.cwiseProduct(step)).sum() + 0.5 * (step.cwiseProduct(H.Multiply(step))).sum());
       const double actual = energy - frozen;
       // Near the minimum both decreases are rounding noise of E_N.
       const double noise = 1e-14 * energy;
       const double rho = predicted > noise ? actual / predicted : (actual >= -noise ? 1.0 : -1.0);
+      // The adaptive E_N only for a step the model accepts.
+      std::vector<SegmentRule> trial_rules;
+      const double trial_energy =
+          std::isfinite(frozen) && rho > 0 ? Energy(trial, &trial_rules) : std::numeric_limits<double>::infinity();
       const double discrepancy = trial_energy - frozen;
       const bool honest = adaptive_energy - trial_energy >= 0.5 * actual - kRuleSlack * energy;
       if (std::isfinite(trial_energy) && rho > 0 && honest) {
         *x = std::move(trial);
         if (std::abs(discrepancy) > kRuleSlack * energy) rules = std::move(trial_rules);
         adaptive_energy = trial_energy;
-        mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2 * rho - 1, 3));
+        mu *= std::max(0.1, 1.0 - std::pow(2 * rho - 1, 3));
         nu = 2;
         accepted = true;
       } else {

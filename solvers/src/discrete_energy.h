@@ -78,9 +78,15 @@ class DiscreteEnergy {
                        Segment* s) const;
   // The adaptive rule of segment a -> b and its integral.
   SegmentRule AdaptiveRule(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double mean, double* integral) const;
-  // The metric's d^2 g / d lambda_i d lambda_j at m, given dg there.
-  std::vector<std::vector<Eigen::MatrixXd>> SecondDerivatives(const Eigen::VectorXd& m,
-                                                              const std::vector<Eigen::MatrixXd>& dg) const;
+  // Buffers reused across a segment's nodes (these loops are the solve's cost).
+  struct Scratch {
+    Eigen::VectorXd x, shifted;
+    Eigen::MatrixXd g, g_shifted;
+    std::vector<Eigen::MatrixXd> dg, dg_shifted;
+    std::vector<std::vector<Eigen::MatrixXd>> d2g;
+  };
+  // scratch->d2g[i][j] = d^2 g / d lambda_i d lambda_j at m, given dg there.
+  void SecondDerivatives(const Eigen::VectorXd& m, const std::vector<Eigen::MatrixXd>& dg, Scratch* scratch) const;
 
   const geometry::Metric& metric_;
   DiscreteEnergyOptions options_;

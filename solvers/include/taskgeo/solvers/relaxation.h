@@ -48,7 +48,7 @@ struct RelaxationOptions {
   double energy_tolerance = 1e-14;
   double gradient_tolerance = 1e-12;
   int max_iterations = 500;
-  int stall_window = 3;
+  int stall_window = 1;
   double stall_decrease = 1e-3;
   // Stage 2: at most newton_iterations Newton steps; d^2 g by forward
   // differences of dg with step hessian_step * max(1, |lambda_i|).
