@@ -46,7 +46,7 @@ struct TrainCli {
     app.add_option("--lr", o.agent.learning_rate, "Adam step of actor and critics")->capture_default_str();
     app.add_option("--tau", o.agent.tau, "Polyak factor")->capture_default_str();
     app.add_option("--rho-step", o.agent.rho_step, "ASAC: SGD step of the reward rate")->capture_default_str();
-    app.add_option("--threads", o.agent.threads, "libtorch/BLAS threads (1: reproducible)")->capture_default_str();
+    app.add_option("--threads", o.agent.threads, "OpenBLAS threads for the matrix products; libtorch's own ops stay on 1 (1: reproducible)")->capture_default_str();
     app.add_option("--steps", o.steps, "environment steps")->capture_default_str();
     app.add_option("--seed", o.seed, "seed of everything random")->capture_default_str();
     app.add_option("--warmup", o.warmup, "random-action steps before learning")->capture_default_str();
