@@ -288,8 +288,16 @@ DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, double
     }
     report.residual = Stationarity(*x, gradient, energy);
     if (report.residual <= tolerance) {
-      report.converged = true;
-      break;
+      // Converged on the rules in use: accepted only if they are still
+      // good here (steps too small to check skipped the adaptive E_N).
+      std::vector<SegmentRule> fresh;
+      adaptive_energy = Energy(*x, &fresh);
+      if (std::abs(adaptive_energy - energy) <= kRuleSlack * energy) {
+        report.converged = true;
+        break;
+      }
+      rules = std::move(fresh);
+      continue;
     }
     if (report.iterations >= max_iterations) {
       report.message = "iteration limit";
@@ -343,15 +351,18 @@ DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, double
       // Near the minimum both decreases are rounding noise of E_N.
       const double noise = 1e-14 * energy;
       const double rho = predicted > noise ? actual / predicted : (actual >= -noise ? 1.0 : -1.0);
-      // The adaptive E_N only for a step the model accepts.
+      // The adaptive E_N only for a step the model accepts, and big enough
+      // to slip a wall past the rules (a step that gains less than
+      // kRuleSlack E_N cannot gain by it more than the rules' slack).
       std::vector<SegmentRule> trial_rules;
-      const double trial_energy =
-          std::isfinite(frozen) && rho > 0 ? Energy(trial, &trial_rules) : std::numeric_limits<double>::infinity();
+      const bool check = predicted > kRuleSlack * energy;
+      double trial_energy = std::numeric_limits<double>::infinity();
+      if (std::isfinite(frozen) && rho > 0) trial_energy = check ? Energy(trial, &trial_rules) : adaptive_energy - actual;
       const double discrepancy = trial_energy - frozen;
       const bool honest = adaptive_energy - trial_energy >= 0.5 * actual - kRuleSlack * energy;
       if (std::isfinite(trial_energy) && rho > 0 && honest) {
         *x = std::move(trial);
-        if (std::abs(discrepancy) > kRuleSlack * energy) rules = std::move(trial_rules);
+        if (check && std::abs(discrepancy) > kRuleSlack * energy) rules = std::move(trial_rules);
         adaptive_energy = trial_energy;
         mu *= std::max(0.1, 1.0 - std::pow(2 * rho - 1, 3));
         nu = 2;
