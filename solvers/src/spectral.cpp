@@ -190,7 +190,7 @@ GeodesicResult SpectralSolver::Solve(const geometry::Metric& metric, const Eigen
   s.solver = name();
   s.regularization = o.regularization;
   s.iterations = opt.get_numevals();
-  s.tolerance = o.energy_tolerance;
+  s.tolerance = o.gradient_tolerance;
   s.residual = std::isfinite(energy) && energy > 0 ? obj.last_gradient_norm / energy : INFINITY;
   const bool stopped_on_tolerance =
       result == nlopt::SUCCESS || result == nlopt::FTOL_REACHED || result == nlopt::XTOL_REACHED;

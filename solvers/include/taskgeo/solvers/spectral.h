@@ -21,8 +21,11 @@ struct SpectralOptions {
   //   |E_i - E_{i+1}| <= energy_tolerance |E_i|,
   // on x_tol_rel = 1e-12 or on round-off) at a stationary point:
   //   max |dE/dc| <= gradient_tolerance * E   (the summary's residual).
+  // 1e-7: the energy is quadratic there, so it is within ~1e-14 of the
+  // minimum; a tighter bound hits the rounding of E itself (warped flat,
+  // 16 terms: the length exact to 7e-15 at a relative gradient of 1.2e-8).
   double energy_tolerance = 1e-15;
-  double gradient_tolerance = 1e-8;
+  double gradient_tolerance = 1e-7;
   int max_evaluations = 20000;    // objective evaluations
   int output_points = 129;
   double regularization = 1e-14;  // eps of g + eps I (absolute)
