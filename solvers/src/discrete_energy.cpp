@@ -376,7 +376,7 @@ DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, double
     ++report.iterations;
   }
   std::ostringstream m;
-  m << "Newton (exact Hessian) " << report.iterations << " iterations";
+  m << "Newton (full Hessian) " << report.iterations << " iterations";
   if (!report.message.empty()) m << ", " << report.message;
   report.message = m.str();
   return report;

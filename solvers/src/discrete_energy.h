@@ -8,9 +8,10 @@
 // 1e-3 for a segment whose true length is 5e2). With the pieces refined
 // until they agree with their halves, E_N is the polyline's energy, an
 // upper bound of L^2 that no path can undercut. The rules are frozen for
-// a Newton step's model and re-chosen at every accepted point.
+// a Newton step's model and re-chosen where they drift from the adaptive
+// E_N by more than 1e-6 of it (Minimize).
 //
-// Newton's method on E_N uses the exact Hessian (second derivatives of g
+// Newton's method on E_N uses the full Hessian (second derivatives of g
 // by forward differences of the exact dg). Why not only Gauss-Newton:
 // where a path crosses a ridge at a mountain pass, the force that holds the
 // crossing at the pass is r^T d^2 r, the curvature of the residuals along

@@ -14,7 +14,7 @@
 //   2. If Ceres stops short of the stationarity tolerance (its iteration
 //      limit, or a stall: the energy falling by less than stall_decrease
 //      over stall_window iterations far from stationarity), Newton's method on the same E_N with
-//      its exact Hessian, Levenberg-damped. Gauss-Newton drops the
+//      its full Hessian, Levenberg-damped. Gauss-Newton drops the
 //      residuals' own curvature, which is what holds a path at a mountain
 //      pass of a ridge (the grid world's sampled wall, SPEC 2); there it
 //      crawls at trust-region ratios ~1e-6, while Newton converges in ~10
