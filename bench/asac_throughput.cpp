@@ -23,6 +23,7 @@
 #include "taskgeo/asac/agent.h"
 #include "taskgeo/asac/env.h"
 #include "taskgeo/asac/replay.h"
+#include "taskgeo/core/blas.h"
 #include "taskgeo/core/parse.h"
 #include "taskgeo/rl/temperature.h"
 

@@ -1,3 +1,4 @@
 taskgeo_add_layer(core
-  SOURCES src/error.cpp src/files.cpp src/npy.cpp src/progress.cpp src/parse.cpp
-  PUBLIC_DEPS Eigen3::Eigen)
+  SOURCES src/blas.cpp src/error.cpp src/files.cpp src/npy.cpp src/progress.cpp src/parse.cpp
+  PUBLIC_DEPS Eigen3::Eigen
+  PRIVATE_DEPS ${CMAKE_DL_LIBS})

@@ -93,6 +93,56 @@ double Metric::SquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd
   return s;
 }
 
+void Metric::EvaluateSecond(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
+                            std::vector<std::vector<Eigen::MatrixXd>>* d2g) const {
+  if (!g || !dg || !d2g) throw Error("metric: EvaluateSecond needs g, dg and d2g outputs");
+  CheckAndCount(lambda);
+  const int L = dimension();
+  g->resize(L, L);
+  dg->resize(static_cast<size_t>(L));
+  for (auto& d : *dg) d.setZero(L, L);
+  d2g->resize(static_cast<size_t>(L));
+  for (auto& row : *d2g) {
+    row.resize(static_cast<size_t>(L));
+    for (auto& d : row) d.setZero(L, L);
+  }
+  DoEvaluateSecond(lambda, g, dg, d2g);
+  bool finite = g->allFinite();
+  for (const auto& d : *dg) finite = finite && d.allFinite();
+  for (const auto& row : *d2g)
+    for (const auto& d : row) finite = finite && d.allFinite();
+  if (!finite) throw Error("metric " + name() + ": non-finite metric or derivatives at lambda = " + Format(lambda));
+}
+
+void Metric::DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
+                              std::vector<std::vector<Eigen::MatrixXd>>* d2g) const {
+  DoEvaluate(lambda, g, dg);
+  const int L = dimension();
+  // Per-thread buffers: solvers call this once per quadrature node.
+  thread_local Eigen::VectorXd shifted;
+  thread_local Eigen::MatrixXd g_shifted;
+  thread_local std::vector<Eigen::MatrixXd> dg_shifted;
+  // (*d2g)[i][j] = d/d lambda_j of dg_i, then symmetrised.
+  for (int j = 0; j < L; ++j) {
+    double h = 1e-7 * std::max(1.0, std::abs(lambda[j]));
+    shifted = lambda;
+    shifted[j] += h;
+    if (!domain_.Contains(shifted)) {
+      h = -h;
+      shifted[j] = lambda[j] + h;
+    }
+    if (!domain_.Contains(shifted))
+      throw Error("metric " + name() + ": no finite-difference step for d^2 g fits in the domain");
+    Evaluate(shifted, &g_shifted, &dg_shifted);
+    for (int i = 0; i < L; ++i)
+      (*d2g)[static_cast<size_t>(i)][static_cast<size_t>(j)] =
+          (dg_shifted[static_cast<size_t>(i)] - (*dg)[static_cast<size_t>(i)]) / h;
+  }
+  for (size_t i = 0; i < d2g->size(); ++i)
+    for (size_t j = i + 1; j < d2g->size(); ++j)
+      (*d2g)[i][j] = (*d2g)[j][i] = 0.5 * ((*d2g)[i][j] + (*d2g)[j][i]);
+}
+
 double Metric::DoSquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const {
   const int L = dimension();
   Eigen::MatrixXd g(L, L);

@@ -11,33 +11,6 @@ namespace taskgeo::solvers::internal {
 DiscreteEnergy::DiscreteEnergy(const geometry::Metric& metric, DiscreteEnergyOptions options)
     : metric_(metric), options_(options), L_(metric.dimension()) {}
 
-void DiscreteEnergy::SecondDerivatives(const Eigen::VectorXd& m, const std::vector<Eigen::MatrixXd>& dg,
-                                       Scratch* scratch) const {
-  const geometry::Domain& domain = metric_.domain();
-  auto& d2g = scratch->d2g;
-  d2g.resize(static_cast<size_t>(L_));
-  for (auto& row : d2g) row.resize(static_cast<size_t>(L_));
-  // d2g[i][j] = d/d lambda_j of d g / d lambda_i, one-sided, so one more
-  // evaluation per direction (the Hessian only steers Newton; the gradient,
-  // hence convergence, is exact); then symmetrised.
-  for (int j = 0; j < L_; ++j) {
-    double h = options_.hessian_step * std::max(1.0, std::abs(m[j]));
-    scratch->shifted = m;
-    scratch->shifted[j] += h;
-    if (!domain.Contains(scratch->shifted)) {
-      h = -h;
-      scratch->shifted[j] = m[j] + h;
-    }
-    Require(domain.Contains(scratch->shifted), "relax: no finite-difference step for d^2 g fits in the domain");
-    metric_.Evaluate(scratch->shifted, &scratch->g_shifted, &scratch->dg_shifted);
-    for (int i = 0; i < L_; ++i)
-      d2g[static_cast<size_t>(i)][static_cast<size_t>(j)] =
-          (scratch->dg_shifted[static_cast<size_t>(i)] - dg[static_cast<size_t>(i)]) / h;
-  }
-  for (size_t i = 0; i < d2g.size(); ++i)
-    for (size_t j = i + 1; j < d2g.size(); ++j) d2g[i][j] = d2g[j][i] = 0.5 * (d2g[i][j] + d2g[j][i]);
-}
-
 // Per node x = a + s d, e = d^T g(x) d: in (d, x), de/dd = 2 g d,
 // de/dx_j = d^T g_j d, d2e/dd dd = 2 g, d2e/dd_i dx_j = 2 (g_j d)_i,
 // d2e/dx_i dx_j = d^T g_ij d; mapped to (a, b) by d/da = -d/dd + (1 - s) d/dx,
@@ -68,8 +41,11 @@ bool DiscreteEnergy::EvaluateSegment(const Eigen::VectorXd& a, const Eigen::Vect
       continue;
     }
     try {
-      metric_.Evaluate(x, &g, &dg);
-      if (order >= 2) SecondDerivatives(x, dg, &scratch);
+      if (order >= 2) {
+        metric_.EvaluateSecond(x, &g, &dg, &scratch.d2g);
+      } else {
+        metric_.Evaluate(x, &g, &dg);
+      }
     } catch (const Error&) {
       return false;
     }

@@ -12,7 +12,8 @@
 // E_N by more than 1e-6 of it (Minimize).
 //
 // Newton's method on E_N uses the full Hessian (second derivatives of g
-// by forward differences of the exact dg). Why not only Gauss-Newton:
+// from Metric::EvaluateSecond: closed form for a sampled field, else
+// differences of the exact dg). Why not only Gauss-Newton:
 // where a path crosses a ridge at a mountain pass, the force that holds the
 // crossing at the pass is r^T d^2 r, the curvature of the residuals along
 // the ridge, which Gauss-Newton drops; its model is then wrong at every
@@ -31,8 +32,7 @@ struct SegmentRule {
 };
 
 struct DiscreteEnergyOptions {
-  double regularization = 0;   // eps
-  double hessian_step = 1e-7;  // forward differences of dg: h = step * max(1, |lambda_i|)
+  double regularization = 0;  // eps
   // A segment's rule: 2-point Gauss-Legendre on pieces of [0, 1], a piece
   // of width w bisected while its halves change its integral by more than
   // quadrature_tolerance * w * (the segment's integral + the mean segment's),
@@ -81,13 +81,11 @@ class DiscreteEnergy {
   SegmentRule AdaptiveRule(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double mean, double* integral) const;
   // Buffers reused across a segment's nodes (these loops are the solve's cost).
   struct Scratch {
-    Eigen::VectorXd x, shifted;
-    Eigen::MatrixXd g, g_shifted;
-    std::vector<Eigen::MatrixXd> dg, dg_shifted;
+    Eigen::VectorXd x;
+    Eigen::MatrixXd g;
+    std::vector<Eigen::MatrixXd> dg;
     std::vector<std::vector<Eigen::MatrixXd>> d2g;
   };
-  // scratch->d2g[i][j] = d^2 g / d lambda_i d lambda_j at m, given dg there.
-  void SecondDerivatives(const Eigen::VectorXd& m, const std::vector<Eigen::MatrixXd>& dg, Scratch* scratch) const;
 
   const geometry::Metric& metric_;
   DiscreteEnergyOptions options_;

@@ -7,6 +7,7 @@
 
 #include "common.h"
 #include "discrete_energy.h"
+#include "taskgeo/core/blas.h"
 #include "taskgeo/core/error.h"
 
 namespace taskgeo::solvers {
@@ -22,7 +23,6 @@ bool RelaxationOptions::IsValid(std::string* why) const {
     return fail("relax: tolerances must be positive");
   if (max_iterations < 1 || newton_iterations < 0) return fail("relax: max_iterations must be >= 1, newton_iterations >= 0");
   if (stall_window < 1 || !(stall_decrease >= 0)) return fail("relax: stall_window must be >= 1, stall_decrease >= 0");
-  if (!(hessian_step > 0)) return fail("relax: hessian_step must be positive");
   if (!(quadrature_tolerance > 0) || max_quadrature_depth < 0)
     return fail("relax: quadrature_tolerance must be > 0, max_quadrature_depth >= 0");
   return true;
@@ -138,7 +138,6 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
 
   internal::DiscreteEnergyOptions eo;
   eo.regularization = o.regularization;
-  eo.hessian_step = o.hessian_step;
   eo.quadrature_tolerance = o.quadrature_tolerance;
   eo.max_depth = o.max_quadrature_depth;
   const internal::DiscreteEnergy energy(metric, eo);
@@ -183,7 +182,14 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   so.minimizer_progress_to_stdout = false;
   so.callbacks.push_back(&stall);
   ceres::Solver::Summary cs;
-  ceres::Solve(so, &problem, &cs);
+  {
+    // The normal equations are banded and tiny (2N unknowns): OpenBLAS's
+    // thread pool, which SuiteSparse reaches through libblas, only spins
+    // against the solve (grid world, 41 x 41: 66 ms on its default 2
+    // threads, 45 ms on 1).
+    const ScopedBlasThreads single(1);
+    ceres::Solve(so, &problem, &cs);
+  }
 
   for (int k = 0; k < N; ++k)
     for (int i = 0; i < L; ++i) points(k, i) = x[static_cast<size_t>(k * L + i)];

@@ -129,3 +129,63 @@ TEST(SampledMetric, SquaredSpeedIsTheQuadraticFormOfG) {
 }
 
 }  // namespace
+
+namespace {
+
+// The largest entry of d2g's central differences of the exact dg, against d2g.
+double SecondDerivativeError(const geometry::Metric& m, const Eigen::Vector2d& x, double* scale) {
+  Eigen::MatrixXd g;
+  std::vector<Eigen::MatrixXd> dg;
+  std::vector<std::vector<Eigen::MatrixXd>> d2g;
+  m.EvaluateSecond(x, &g, &dg, &d2g);
+  double worst = 0;
+  *scale = 0;
+  for (int j = 0; j < 2; ++j) {
+    const double h = 1e-5;
+    Eigen::Vector2d p = x, q = x;
+    p[j] += h;
+    q[j] -= h;
+    Eigen::MatrixXd gp, gq;
+    std::vector<Eigen::MatrixXd> dp, dq;
+    m.Evaluate(p, &gp, &dp);
+    m.Evaluate(q, &gq, &dq);
+    for (int i = 0; i < 2; ++i) {
+      const Eigen::MatrixXd fd = (dp[static_cast<size_t>(i)] - dq[static_cast<size_t>(i)]) / (2 * h);
+      worst = std::max(worst, (fd - d2g[static_cast<size_t>(i)][static_cast<size_t>(j)]).cwiseAbs().maxCoeff());
+      *scale = std::max(*scale, fd.cwiseAbs().maxCoeff());
+    }
+  }
+  return worst;
+}
+
+}  // namespace
+
+TEST(SampledMetric, SecondDerivativesAreForwardDifferencesOfDg) {
+  // Metric::EvaluateSecond's default, inside cells (the patches are C1 only:
+  // d2 g jumps across cell edges).
+  const geometry::SampledMetric s = SampledPoincare(21);
+  for (const Eigen::Vector2d& x : {Eigen::Vector2d(0.123, 0.77), Eigen::Vector2d(-1.03, 1.93), Eigen::Vector2d(0.61, 0.31)}) {
+    double scale = 0;
+    const double error = SecondDerivativeError(s, x, &scale);
+    EXPECT_LE(error, 1e-5 * scale) << x.transpose();
+  }
+  std::mt19937 rng(5);
+  const geometry::SampledMetric wide = WideField(rng, -1);
+  std::uniform_real_distribution<double> cell(0.1, 0.9);
+  std::uniform_int_distribution<int> corner(0, kWideNodes - 2);
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Vector2d x(corner(rng) + cell(rng), corner(rng) + cell(rng));
+    double scale = 0;
+    const double error = SecondDerivativeError(wide, x, &scale);
+    EXPECT_LE(error, 1e-4 * scale) << x.transpose();
+  }
+  // L + 1 evaluations.
+  const int64_t before = s.evaluations();
+  Eigen::MatrixXd g;
+  std::vector<Eigen::MatrixXd> dg;
+  std::vector<std::vector<Eigen::MatrixXd>> d2g;
+  s.EvaluateSecond(Eigen::Vector2d(0.1, 0.5), &g, &dg, &d2g);
+  EXPECT_EQ(s.evaluations() - before, 3);
+  // At the domain's edge the step goes inwards.
+  EXPECT_NO_THROW(s.EvaluateSecond(Eigen::Vector2d(1.5, 2.2), &g, &dg, &d2g));
+}

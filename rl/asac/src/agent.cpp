@@ -4,7 +4,6 @@
 // twin), and every gradient is written out (losses.h, networks.h). The
 // actor's loss reads the critics after their step and back-propagates into
 // the action only, so it computes no critic weight gradients.
-#include <dlfcn.h>
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Parallel.h>
@@ -12,7 +11,6 @@
 #include <torch/types.h>
 #include <torch/utils.h>
 
-#include <climits>
 #include <chrono>
 #include <cstdlib>
 #include <cmath>
@@ -21,6 +19,7 @@
 #include "taskgeo/asac/agent.h"
 #include "taskgeo/asac/losses.h"
 #include "taskgeo/asac/networks.h"
+#include "taskgeo/core/blas.h"
 #include "taskgeo/core/error.h"
 
 namespace taskgeo::asac {
@@ -105,39 +104,6 @@ void SetComputeThreads(int threads) {
   Require(threads >= 1, "thread count " + std::to_string(threads) + " is below 1");
   at::set_num_threads(1);
   SetBlasThreads(threads);
-}
-
-void SetBlasThreads(int threads) {
-  Require(threads >= 1, "BLAS thread count " + std::to_string(threads) + " is below 1");
-  // Debian's libtorch calls the generic libblas.so.3 and cannot tell OpenBLAS
-  // its thread count; without this OpenBLAS would use every core.
-  using SetThreads = void (*)(int);
-  if (auto set = reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(threads);
-}
-
-std::string DescribeBlas() {
-  Dl_info info{};
-  void* sgemm = ::dlsym(RTLD_DEFAULT, "sgemm_");
-  if (!sgemm || !::dladdr(sgemm, &info) || !info.dli_fname) return "unknown BLAS (no sgemm_ bound)";
-  // The file the binding came from, through the update-alternatives links.
-  char resolved[PATH_MAX];
-  const std::string file = ::realpath(info.dli_fname, resolved) ? resolved : info.dli_fname;
-  std::string kind = "unrecognised BLAS";
-  if (file.find("openblas") != std::string::npos) {
-    kind = "OpenBLAS";
-    using GetConfig = char* (*)();
-    if (auto config = reinterpret_cast<GetConfig>(::dlsym(RTLD_DEFAULT, "openblas_get_config")))
-      kind += std::string(" (") + config() + ")";
-    // The configuration names the kernel set OpenBLAS chose for the CPU, or
-    // the one OPENBLAS_CORETYPE forced: "Haswell" (AVX2) on an AVX-512 CPU
-    // halves the sgemm rate.
-    if (const char* forced = std::getenv("OPENBLAS_CORETYPE")) kind += std::string(", forced by OPENBLAS_CORETYPE=") + forced;
-  } else if (file.find("atlas") != std::string::npos || file.find("f77blas") != std::string::npos) {
-    kind = "ATLAS";
-  } else if (file.find("/blas/") != std::string::npos) {
-    kind = "reference BLAS";
-  }
-  return kind + ", sgemm_ from " + file;
 }
 
 namespace {

@@ -14,6 +14,7 @@
 #include <random>
 #include <sstream>
 
+#include "taskgeo/core/blas.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
 #include "taskgeo/core/parse.h"

@@ -56,6 +56,13 @@ class Metric {
   // length integrand needs. One evaluation, checked like Evaluate; a
   // metric may compute it without forming g (SampledMetric does).
   double SquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const;
+  // Evaluate with dg, plus (*d2g)[i][j] = d^2 g / d lambda_i d lambda_j
+  // (for Newton's method on a path energy). One evaluation where the metric
+  // has them in closed form (SampledMetric); otherwise forward differences
+  // of dg, step 1e-7 max(1, |lambda_j|) towards the inside of the domain,
+  // which cost (and count) dimension() more evaluations.
+  void EvaluateSecond(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
+                      std::vector<std::vector<Eigen::MatrixXd>>* d2g) const;
 
   // Calls of Evaluate so far (thread-safe): the solvers' cost measure.
   int64_t evaluations() const { return evaluations_.load(std::memory_order_relaxed); }
@@ -67,6 +74,9 @@ class Metric {
   virtual void DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const = 0;
   // lambda as for DoEvaluate, velocity of size dimension(). Default: from DoEvaluate's g.
   virtual double DoSquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const;
+  // lambda as for DoEvaluate; g, dg and d2g sized. Default: the differences above.
+  virtual void DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
+                                std::vector<std::vector<Eigen::MatrixXd>>* d2g) const;
 
  private:
   // Throws unless lambda has the right size and lies in the domain; counts an evaluation.

@@ -18,8 +18,8 @@
 //      residuals' own curvature, which is what holds a path at a mountain
 //      pass of a ridge (the grid world's sampled wall, SPEC 2); there it
 //      crawls at trust-region ratios ~1e-6, while Newton converges in ~10
-//      steps. d^2 g are forward differences of the exact dg (L extra
-//      evaluations per node and iteration).
+//      steps. d^2 g come from Metric::EvaluateSecond (closed form for a
+//      sampled field; else forward differences of dg, L more evaluations).
 // The returned path is the cubic form through the points (path.h), whose
 // length is O(h^4) accurate on a smooth metric, or the polyline where that
 // is shorter (a cubic can overshoot into a sampled wall).
@@ -50,10 +50,9 @@ struct RelaxationOptions {
   int max_iterations = 500;
   int stall_window = 1;
   double stall_decrease = 1e-3;
-  // Stage 2: at most newton_iterations Newton steps; d^2 g by forward
-  // differences of dg with step hessian_step * max(1, |lambda_i|).
+  // Stage 2: at most newton_iterations Newton steps (d^2 g from
+  // Metric::EvaluateSecond).
   int newton_iterations = 100;
-  double hessian_step = 1e-7;
   // Each segment's integral: 2-point Gauss-Legendre on pieces of the
   // segment, a piece of width w (segment = 1) bisected while its halves
   // change it by more than quadrature_tolerance * w * (the segment's

@@ -84,12 +84,7 @@ class Agent {
 // oversubscribe the cores: on 2 cores, 2 threads for both made the update
 // 2.3 to 3.5 times slower than 1, 2 for OpenBLAS alone 1.25 times faster
 // (docs/asac.md).
+// (The BLAS itself: taskgeo/core/blas.h.)
 void SetComputeThreads(int threads);
-// OpenBLAS's threads (no-op for another BLAS).
-void SetBlasThreads(int threads);
-// Which BLAS the process resolved sgemm_ to: library path, and OpenBLAS's
-// configuration string (with its kernel set) when it is OpenBLAS, and an
-// OPENBLAS_CORETYPE that forced the kernels.
-std::string DescribeBlas();
 
 }  // namespace taskgeo::asac
