@@ -185,8 +185,8 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   {
     // The normal equations are banded and tiny (2N unknowns): OpenBLAS's
     // thread pool, which SuiteSparse reaches through libblas, only spins
-    // against the solve (grid world, 41 x 41: 66 ms on its default 2
-    // threads, 45 ms on 1).
+    // against the solve (grid world, 41 x 41, the other core busy: 66 ms
+    // on its default 2 threads, 45 ms on 1).
     const ScopedBlasThreads single(1);
     ceres::Solve(so, &problem, &cs);
   }
