@@ -45,36 +45,25 @@ void Check(const Path& path) {
   Require(path.IsValid(&why), "path: " + why);
 }
 
-// Node tangents of the cubic form: 3-point, second-order differences on
-// the non-uniform times (one-sided at the ends).
-Eigen::MatrixXd Tangents(const Path& p) {
+// Node k's tangent of the cubic form: the derivative at t_k of the parabola
+// through samples k - 1, k, k + 1 (second order on non-uniform times;
+// one-sided at the ends, the chord for a 2-point path). Computed where
+// needed, so sampling a path is O(1) beyond locating its segment.
+Eigen::RowVectorXd Tangent(const Path& p, int k) {
   const int n = p.size();
-  Eigen::MatrixXd d(n, p.dimension());
-  if (n == 2) {
-    d.row(0) = d.row(1) = (p.points.row(1) - p.points.row(0)) / (p.times[1] - p.times[0]);
-    return d;
-  }
-  auto three = [&](int a, int b, int c, int at) {
-    // Derivative at t_at of the parabola through samples a, b, c.
-    const double ta = p.times[a], tb = p.times[b], tc = p.times[c], t = p.times[at];
-    const double wa = (2 * t - tb - tc) / ((ta - tb) * (ta - tc));
-    const double wb = (2 * t - ta - tc) / ((tb - ta) * (tb - tc));
-    const double wc = (2 * t - ta - tb) / ((tc - ta) * (tc - tb));
-    return Eigen::RowVectorXd(wa * p.points.row(a) + wb * p.points.row(b) + wc * p.points.row(c));
-  };
-  d.row(0) = three(0, 1, 2, 0);
-  for (int k = 1; k + 1 < n; ++k) d.row(k) = three(k - 1, k, k + 1, k);
-  d.row(n - 1) = three(n - 3, n - 2, n - 1, n - 1);
-  return d;
+  if (n == 2) return (p.points.row(1) - p.points.row(0)) / (p.times[1] - p.times[0]);
+  const int a = std::clamp(k - 1, 0, n - 3), b = a + 1, c = a + 2;
+  const double ta = p.times[a], tb = p.times[b], tc = p.times[c], t = p.times[k];
+  const double wa = (2 * t - tb - tc) / ((ta - tb) * (ta - tc));
+  const double wb = (2 * t - ta - tc) / ((tb - ta) * (tb - tc));
+  const double wc = (2 * t - ta - tb) / ((tc - ta) * (tc - tb));
+  return wa * p.points.row(a) + wb * p.points.row(b) + wc * p.points.row(c);
 }
 
 // Position and velocity on segment k at local u in [0, 1].
 struct Segments {
   const Path& path;
-  Eigen::MatrixXd tangents;
-  explicit Segments(const Path& p) : path(p) {
-    if (p.interpolation == PathInterpolation::kCubic) tangents = Tangents(p);
-  }
+  explicit Segments(const Path& p) : path(p) {}
   void At(int k, double u, Eigen::VectorXd* x, Eigen::VectorXd* v) const {
     const double h = path.times[k + 1] - path.times[k];
     const Eigen::VectorXd a = path.points.row(k).transpose(), b = path.points.row(k + 1).transpose();
@@ -83,7 +72,7 @@ struct Segments {
       if (v) *v = (b - a) / h;
       return;
     }
-    const Eigen::VectorXd da = tangents.row(k).transpose() * h, db = tangents.row(k + 1).transpose() * h;
+    const Eigen::VectorXd da = Tangent(path, k).transpose() * h, db = Tangent(path, k + 1).transpose() * h;
     if (x)
       *x = (1 - u * u * (3 - 2 * u)) * a + u * (1 - u) * (1 - u) * da + u * u * (3 - 2 * u) * b + u * u * (u - 1) * db;
     if (v) *v = (6 * u * (u - 1) * a + (1 - u) * (1 - 3 * u) * da + 6 * u * (1 - u) * b + u * (3 * u - 2) * db) / h;
@@ -181,21 +170,25 @@ Path StraightPath(const Eigen::VectorXd& from, const Eigen::VectorXd& to, int n,
   return p;
 }
 
-Eigen::VectorXd PathPoint(const Path& path, double t) {
+namespace {
+
+void Sample(const Path& path, double t, Eigen::VectorXd* x, Eigen::VectorXd* v) {
   Check(path);
-  const Segments seg(path);
   const int k = SegmentOf(path, t);
+  Segments(path).At(k, (t - path.times[k]) / (path.times[k + 1] - path.times[k]), x, v);
+}
+
+}  // namespace
+
+Eigen::VectorXd PathPoint(const Path& path, double t) {
   Eigen::VectorXd x;
-  seg.At(k, (t - path.times[k]) / (path.times[k + 1] - path.times[k]), &x, nullptr);
+  Sample(path, t, &x, nullptr);
   return x;
 }
 
 Eigen::VectorXd PathVelocity(const Path& path, double t) {
-  Check(path);
-  const Segments seg(path);
-  const int k = SegmentOf(path, t);
   Eigen::VectorXd v;
-  seg.At(k, (t - path.times[k]) / (path.times[k + 1] - path.times[k]), nullptr, &v);
+  Sample(path, t, nullptr, &v);
   return v;
 }
 
@@ -231,7 +224,21 @@ double ExcessWork(const Metric& metric, const Path& path, double duration, doubl
 }
 
 Path ReparameterizeConstantSpeed(const Metric& metric, const Path& path, int points, double regularization) {
-  const Eigen::VectorXd s = CumulativeLength(metric, path, regularization);
+  Check(path);
+  Require(path.dimension() == metric.dimension(), "path: dimension does not match the metric");
+  const Segments seg(path);
+  // Each segment's adaptive pieces, once: they give the cumulative length,
+  // and a target length falls in one piece, where the 4-point rule on
+  // [piece start, u] is as good as the piece's own (it passed the adaptive
+  // test), so u is found by regula falsi on that rule alone.
+  std::vector<std::vector<Piece>> pieces;
+  Eigen::VectorXd s(path.size());
+  s[0] = 0;
+  for (int k = 0; k + 1 < path.size(); ++k) {
+    pieces.push_back(AdaptivePieces(SegmentIntegrand{metric, seg, k, regularization, false}, 0.0, 1.0));
+    s[k + 1] = s[k];
+    for (const Piece& p : pieces.back()) s[k + 1] += p.integral;
+  }
   const double L = s[s.size() - 1];
   Require(L > 0, "constant-speed reparameterisation: the path has zero metric length");
   if (points == 0) {
@@ -244,16 +251,10 @@ Path ReparameterizeConstantSpeed(const Metric& metric, const Path& path, int poi
     return out;
   }
   Require(points >= 2, "constant-speed reparameterisation: needs at least 2 points");
-  const Segments seg(path);
   Path out;
   out.interpolation = path.interpolation;
   out.points.resize(points, path.dimension());
   out.times.resize(points);
-  // Each segment's adaptive pieces, once: a target length falls in one
-  // piece, where the 4-point rule on [piece start, u] is as good as the
-  // piece's own (it passed the adaptive test), so u is found by regula
-  // falsi on that rule alone.
-  std::vector<std::vector<Piece>> pieces(static_cast<size_t>(path.size() - 1));
   Eigen::VectorXd x;
   for (int j = 0; j < points; ++j) {
     const double target = L * j / (points - 1);
@@ -261,8 +262,7 @@ Path ReparameterizeConstantSpeed(const Metric& metric, const Path& path, int poi
     int k = static_cast<int>(std::upper_bound(s.data(), s.data() + s.size(), target) - s.data()) - 1;
     k = std::clamp(k, 0, path.size() - 2);
     const SegmentIntegrand speed{metric, seg, k, regularization, false};
-    auto& segment_pieces = pieces[static_cast<size_t>(k)];
-    if (segment_pieces.empty()) segment_pieces = AdaptivePieces(speed, 0.0, 1.0);
+    const auto& segment_pieces = pieces[static_cast<size_t>(k)];
     double need = target - s[k];
     size_t i = 0;
     while (i + 1 < segment_pieces.size() && need > segment_pieces[i].integral) need -= segment_pieces[i++].integral;
