@@ -150,34 +150,49 @@ double DiscreteEnergy::EnergyAt(const Eigen::MatrixXd& x, const std::vector<Segm
   return double(N - 1) * e;
 }
 
-double DiscreteEnergy::Gradient(const Eigen::MatrixXd& x, const std::vector<SegmentRule>& rules,
-                                Eigen::MatrixXd* gradient) const {
-  const Eigen::Index N = x.rows();
+double DiscreteEnergy::Assemble(const Eigen::MatrixXd& x, const std::vector<SegmentRule>& rules,
+                                Eigen::MatrixXd* gradient, std::vector<Eigen::MatrixXd>* D,
+                                std::vector<Eigen::MatrixXd>* U) const {
+  const Eigen::Index N = x.rows(), n = N - 2;
   const double C = double(N - 1);
-  gradient->setZero(N - 2, L_);
+  gradient->setZero(n, L_);
+  if (D) {
+    D->assign(static_cast<size_t>(n), Eigen::MatrixXd::Zero(L_, L_));
+    U->assign(static_cast<size_t>(std::max<Eigen::Index>(n - 1, 0)), Eigen::MatrixXd::Zero(L_, L_));
+  }
   double e = 0;
   Segment s;
   for (Eigen::Index k = 0; k + 1 < N; ++k) {
-    Require(EvaluateSegment(x.row(k).transpose(), x.row(k + 1).transpose(), rules[static_cast<size_t>(k)], 1, &s),
+    Require(EvaluateSegment(x.row(k).transpose(), x.row(k + 1).transpose(), rules[static_cast<size_t>(k)], D ? 2 : 1, &s),
             "relax: a path segment leaves the metric's domain");
     e += s.energy;
     if (k >= 1) gradient->row(k - 1) += C * s.grad_a.transpose();
-    if (k + 1 <= N - 2) gradient->row(k) += C * s.grad_b.transpose();
+    if (k + 1 <= n) gradient->row(k) += C * s.grad_b.transpose();
+    if (!D) continue;
+    if (k >= 1) (*D)[static_cast<size_t>(k - 1)] += C * s.h_aa;
+    if (k + 1 <= n) (*D)[static_cast<size_t>(k)] += C * s.h_bb;
+    if (k >= 1 && k + 1 <= n) (*U)[static_cast<size_t>(k - 1)] = C * s.h_ab;
   }
   return C * e;
 }
 
-double DiscreteEnergy::Stationarity(const Eigen::MatrixXd& x, const Eigen::MatrixXd& gradient, double energy) const {
+double DiscreteEnergy::Gradient(const Eigen::MatrixXd& x, const std::vector<SegmentRule>& rules,
+                                Eigen::MatrixXd* gradient) const {
+  return Assemble(x, rules, gradient, nullptr, nullptr);
+}
+
+bool DiscreteEnergy::Pressed(double x, double gradient, int c) const {
   const geometry::Domain& domain = metric_.domain();
+  return (std::isfinite(domain.lower[c]) && x <= domain.lower[c] && gradient > 0) ||
+         (std::isfinite(domain.upper[c]) && x >= domain.upper[c] && gradient < 0);
+}
+
+double DiscreteEnergy::Stationarity(const Eigen::MatrixXd& x, const Eigen::MatrixXd& gradient, double energy) const {
   const Eigen::Index N = x.rows();
   double gmax = 0;
   for (Eigen::Index k = 1; k + 1 < N; ++k)
-    for (int i = 0; i < L_; ++i) {
-      const double xi = x(k, i), gi = gradient(k - 1, i);
-      const bool at_lower = std::isfinite(domain.lower[i]) && xi <= domain.lower[i] && gi > 0;
-      const bool at_upper = std::isfinite(domain.upper[i]) && xi >= domain.upper[i] && gi < 0;
-      if (!at_lower && !at_upper) gmax = std::max(gmax, std::abs(gi));
-    }
+    for (int i = 0; i < L_; ++i)
+      if (!Pressed(x(k, i), gradient(k - 1, i), i)) gmax = std::max(gmax, std::abs(gradient(k - 1, i)));
   const double h = (x.row(N - 1) - x.row(0)).norm() / double(N - 1);
   return energy > 0 ? gmax * h / energy : 0.0;
 }
@@ -231,37 +246,19 @@ struct BlockTridiagonal {
 
 }  // namespace
 
-DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, double tolerance, int max_iterations) const {
-  const geometry::Domain& domain = metric_.domain();
-  const Eigen::Index N = x->rows(), n = N - 2;
-  const double C = double(N - 1);
+DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, std::vector<SegmentRule>* rules_in_out,
+                                                      double tolerance, int max_iterations) const {
+  const Eigen::Index n = x->rows() - 2;
   NewtonReport report;
   BlockTridiagonal H;
-  Eigen::MatrixXd gradient(n, L_), step;
+  Eigen::MatrixXd gradient, step;
   double mu = -1, nu = 2;
-  std::vector<SegmentRule> rules;
-  double adaptive_energy = Energy(*x, &rules);
-  Require(std::isfinite(adaptive_energy), "relax: the path leaves the metric's domain");
+  std::vector<SegmentRule>& rules = *rules_in_out;
+  // The rules come adaptive at x: E_N with them is the adaptive E_N there.
+  double adaptive_energy = NAN;
   for (;;) {
-    H.D.assign(static_cast<size_t>(n), Eigen::MatrixXd::Zero(L_, L_));
-    H.U.assign(static_cast<size_t>(std::max<Eigen::Index>(n - 1, 0)), Eigen::MatrixXd::Zero(L_, L_));
-    gradient.setZero();
-    double energy = 0;
-    Segment s;
-    for (Eigen::Index k = 0; k + 1 < N; ++k) {
-      Require(EvaluateSegment(x->row(k).transpose(), x->row(k + 1).transpose(), rules[static_cast<size_t>(k)], 2, &s),
-              "relax: a path segment leaves the metric's domain");
-      energy += C * s.energy;
-      if (k >= 1) {
-        gradient.row(k - 1) += C * s.grad_a.transpose();
-        H.D[static_cast<size_t>(k - 1)] += C * s.h_aa;
-      }
-      if (k + 1 <= N - 2) {
-        gradient.row(k) += C * s.grad_b.transpose();
-        H.D[static_cast<size_t>(k)] += C * s.h_bb;
-      }
-      if (k >= 1 && k + 1 <= N - 2) H.U[static_cast<size_t>(k - 1)] = C * s.h_ab;
-    }
+    const double energy = Assemble(*x, rules, &gradient, &H.D, &H.U);
+    if (std::isnan(adaptive_energy)) adaptive_energy = energy;
     report.residual = Stationarity(*x, gradient, energy);
     if (report.residual <= tolerance) {
       // Converged on the rules in use: accepted only if they are still
@@ -282,10 +279,7 @@ DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, double
     // A component pressed against a domain bound by its gradient stays there.
     for (Eigen::Index i = 0; i < n; ++i)
       for (int c = 0; c < L_; ++c) {
-        const double xi = (*x)(i + 1, c), gi = gradient(i, c);
-        const bool pressed = (std::isfinite(domain.lower[c]) && xi <= domain.lower[c] && gi > 0) ||
-                             (std::isfinite(domain.upper[c]) && xi >= domain.upper[c] && gi < 0);
-        if (!pressed) continue;
+        if (!Pressed((*x)(i + 1, c), gradient(i, c), c)) continue;
         gradient(i, c) = 0;
         H.D[static_cast<size_t>(i)].row(c).setZero();
         H.D[static_cast<size_t>(i)].col(c).setZero();

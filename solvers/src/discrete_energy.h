@@ -65,8 +65,10 @@ class DiscreteEnergy {
     std::string message;
   };
   // Levenberg-damped Newton, (H + mu I) dx = -grad, from x (overwritten by
-  // the last accepted points) until Stationarity <= tolerance.
-  NewtonReport Minimize(Eigen::MatrixXd* x, double tolerance, int max_iterations) const;
+  // the last accepted points) until Stationarity <= tolerance; rules: x's
+  // adaptive rules (from Energy) in, the rules in use at the end out.
+  NewtonReport Minimize(Eigen::MatrixXd* x, std::vector<SegmentRule>* rules, double tolerance,
+                        int max_iterations) const;
 
  private:
   struct Segment {
@@ -77,6 +79,13 @@ class DiscreteEnergy {
   // order 0: energy; 1: + gradient; 2: + Hessian, of int_0^1 d^T g d ds by `rule`.
   bool EvaluateSegment(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const SegmentRule& rule, int order,
                        Segment* s) const;
+  // E_N and its gradient at the given rules, and with D (and U) its
+  // Hessian's diagonal blocks D[i] (point i + 1) and couplings U[i]
+  // (rows point i + 1, columns point i + 2).
+  double Assemble(const Eigen::MatrixXd& x, const std::vector<SegmentRule>& rules, Eigen::MatrixXd* gradient,
+                  std::vector<Eigen::MatrixXd>* D, std::vector<Eigen::MatrixXd>* U) const;
+  // Component c of a point at x, with that gradient, pressed against a domain bound.
+  bool Pressed(double x, double gradient, int c) const;
   // The adaptive rule of segment a -> b and its integral.
   SegmentRule AdaptiveRule(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double mean, double* integral) const;
   // Buffers reused across a segment's nodes (these loops are the solve's cost).

@@ -210,7 +210,7 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
           << s.iterations << " iterations, " << metric.evaluations() - evaluations << " metric evaluations)";
   if (s.residual > o.stationarity_tolerance && cs.termination_type != ceres::FAILURE && o.newton_iterations > 0) {
     const int64_t before = metric.evaluations();
-    const auto newton = energy.Minimize(&points, o.stationarity_tolerance, o.newton_iterations);
+    const auto newton = energy.Minimize(&points, &rules, o.stationarity_tolerance, o.newton_iterations);
     s.iterations += newton.iterations;
     s.residual = newton.residual;
     message << "; then " << newton.message << " (" << metric.evaluations() - before << " metric evaluations)";
