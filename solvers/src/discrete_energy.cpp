@@ -256,6 +256,8 @@ DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, std::v
   std::vector<SegmentRule>& rules = *rules_in_out;
   // The rules come adaptive at x: E_N with them is the adaptive E_N there.
   double adaptive_energy = NAN;
+  double unchecked = 0;      // E_N gained by steps accepted without the adaptive check
+  bool fresh_here = false;  // the rules in use were chosen at x
   for (;;) {
     const double energy = Assemble(*x, rules, &gradient, &H.D, &H.U);
     if (std::isnan(adaptive_energy)) adaptive_energy = energy;
@@ -270,6 +272,8 @@ DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, std::v
         break;
       }
       rules = std::move(fresh);
+      unchecked = 0;
+      fresh_here = true;
       continue;
     }
     if (report.iterations >= max_iterations) {
@@ -290,7 +294,7 @@ DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, std::v
     double largest = 0;
     for (const auto& block : H.D) largest = std::max(largest, block.diagonal().cwiseAbs().maxCoeff());
     if (mu < 0) mu = 1e-6 * largest;
-    bool accepted = false;
+    bool accepted = false, refresh = false;
     while (!accepted) {
       // Damping this far above the Hessian leaves steps of gradient descent
       // too short to matter: the iteration has stalled.
@@ -322,10 +326,16 @@ DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, std::v
       const double noise = 1e-14 * energy;
       const double rho = predicted > noise ? actual / predicted : (actual >= -noise ? 1.0 : -1.0);
       // The adaptive E_N only for a step the model accepts, and big enough
-      // to slip a wall past the rules (a step that gains less than
-      // kRuleSlack E_N cannot gain by it more than the rules' slack).
+      // to slip a wall past the rules: a step that gains less than
+      // kRuleSlack E_N cannot gain by it more than the rules' slack, but
+      // such steps add up (measured on the truncated T = 2000 field: 3000
+      // unchecked steps each "gaining" 6e-8 of E_N while the adaptive E_N
+      // did not fall), so their sum is checked once it exceeds kRuleSlack E_N.
+      // A refused slip re-chooses the rules at x once before the damping
+      // grows: the Newton model is then of rules that resolve the wall where
+      // the path now crosses it.
       std::vector<SegmentRule> trial_rules;
-      const bool check = predicted > kRuleSlack * energy;
+      const bool check = predicted > kRuleSlack * energy || unchecked + actual > kRuleSlack * energy;
       double trial_energy = std::numeric_limits<double>::infinity();
       if (std::isfinite(frozen) && rho > 0) trial_energy = check ? Energy(trial, &trial_rules) : adaptive_energy - actual;
       const double discrepancy = trial_energy - frozen;
@@ -333,16 +343,25 @@ DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, std::v
       if (std::isfinite(trial_energy) && rho > 0 && honest) {
         *x = std::move(trial);
         if (check && std::abs(discrepancy) > kRuleSlack * energy) rules = std::move(trial_rules);
+        unchecked = check ? 0.0 : unchecked + actual;
         adaptive_energy = trial_energy;
         mu *= std::max(0.1, 1.0 - std::pow(2 * rho - 1, 3));
         nu = 2;
         accepted = true;
+      } else if (std::isfinite(trial_energy) && rho > 0 && !fresh_here) {
+        // The model's gain is a slip past the rules in use: re-choose them here.
+        adaptive_energy = Energy(*x, &rules);
+        unchecked = 0;
+        fresh_here = refresh = true;
+        break;
       } else {
         mu *= nu;
         nu *= 2;
       }
     }
+    if (refresh) continue;
     if (!accepted) break;
+    fresh_here = false;
     ++report.iterations;
   }
   std::ostringstream m;

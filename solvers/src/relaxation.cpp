@@ -23,6 +23,7 @@ bool RelaxationOptions::IsValid(std::string* why) const {
     return fail("relax: tolerances must be positive");
   if (max_iterations < 1 || newton_iterations < 0) return fail("relax: max_iterations must be >= 1, newton_iterations >= 0");
   if (stall_window < 1 || !(stall_decrease >= 0)) return fail("relax: stall_window must be >= 1, stall_decrease >= 0");
+  if (!(newton_handover >= 0)) return fail("relax: newton_handover must be >= 0");
   if (!(quadrature_tolerance > 0) || max_quadrature_depth < 0)
     return fail("relax: quadrature_tolerance must be > 0, max_quadrature_depth >= 0");
   return true;
@@ -95,64 +96,53 @@ class SegmentCost : public ceres::CostFunction {
   internal::SegmentRule rule_;
 };
 
-// Ends the Gauss-Newton stage once it crawls (see relaxation.h): E_N fell
-// by less than `decrease` (relative) over the last `window` iterations
-// while the path is still far from stationary (a stationarity estimate
-// from Ceres's max-norm gradient above `far`), which tells a crawl from the
-// small steps of a converging iteration.
-class StallCallback : public ceres::IterationCallback {
+// Ends the Gauss-Newton stage for Newton (see relaxation.h): once the
+// stationarity residual, estimated from Ceres's max-norm gradient, is at
+// most `near`, or once it crawls: E_N fell by less than `decrease`
+// (relative) over the last `window` iterations.
+class HandOverCallback : public ceres::IterationCallback {
  public:
-  StallCallback(int window, double decrease, double chord, double far)
-      : window_(window), decrease_(decrease), chord_(chord), far_(far) {}
+  HandOverCallback(int window, double decrease, double chord, double near)
+      : window_(window), decrease_(decrease), chord_(chord), near_(near) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
     costs_.push_back(summary.cost);
     const size_t n = costs_.size();
-    if (n <= static_cast<size_t>(window_) || !(summary.cost > 0)) return ceres::SOLVER_CONTINUE;
+    if (!(summary.cost > 0)) return ceres::SOLVER_CONTINUE;
     // Ceres's cost is E_N / 2 and its gradient that of E_N / 2.
-    const double stationarity = summary.gradient_max_norm * chord_ / summary.cost;
+    if (summary.gradient_max_norm * chord_ / summary.cost <= near_) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    if (n <= static_cast<size_t>(window_)) return ceres::SOLVER_CONTINUE;
     const double before = costs_[n - 1 - static_cast<size_t>(window_)];
-    return before - summary.cost < decrease_ * before && stationarity > far_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
-                                                                              : ceres::SOLVER_CONTINUE;
+    return before - summary.cost < decrease_ * before ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
   }
 
  private:
   int window_;
-  double decrease_, chord_, far_;
+  double decrease_, chord_, near_;
   std::vector<double> costs_;
 };
 
-}  // namespace
+// Stage 1 (relaxation.h): Ceres's Levenberg-Marquardt on the residuals of
+// the rules in use, from the points (overwritten).
+struct CeresStage {
+  int iterations = 0;
+  bool failed = false;
+  std::string message;
+};
 
-GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eigen::VectorXd& from,
-                                       const Eigen::VectorXd& to, const geometry::Path* initial) const {
-  const internal::Stopwatch clock;
-  const int64_t evaluations = metric.evaluations();
-  internal::CheckProblem(metric, from, to, initial, name());
-  const RelaxationOptions& o = options_;
-  const int N = o.points, L = metric.dimension();
-  geometry::Path path = internal::StartingPath(metric, from, to, initial, N, o.regularization);
+CeresStage RunCeres(const geometry::Metric& metric, const RelaxationOptions& o, const std::vector<internal::SegmentRule>& rules,
+                    double chord, Eigen::MatrixXd* points) {
+  const int N = static_cast<int>(points->rows()), L = metric.dimension();
   // Ceres works on contiguous parameter blocks: one per point.
   std::vector<double> x(static_cast<size_t>(N * L));
   for (int k = 0; k < N; ++k)
-    for (int i = 0; i < L; ++i) x[static_cast<size_t>(k * L + i)] = path.points(k, i);
-
-  internal::DiscreteEnergyOptions eo;
-  eo.regularization = o.regularization;
-  eo.quadrature_tolerance = o.quadrature_tolerance;
-  eo.max_depth = o.max_quadrature_depth;
-  const internal::DiscreteEnergy energy(metric, eo);
-  Eigen::MatrixXd points(N, L);
-  for (int k = 0; k < N; ++k) points.row(k) = path.points.row(k);
-  std::vector<internal::SegmentRule> rules;
-  Require(std::isfinite(energy.Energy(points, &rules)), "relax: the initial path leaves the metric's domain");
-
+    for (int i = 0; i < L; ++i) x[static_cast<size_t>(k * L + i)] = (*points)(k, i);
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   const double scale = std::sqrt(double(N - 1));
   for (int k = 0; k + 1 < N; ++k)
-    problem.AddResidualBlock(new SegmentCost(metric, scale, o.regularization, rules[static_cast<size_t>(k)]), nullptr, &x[static_cast<size_t>(k * L)],
-                             &x[static_cast<size_t>((k + 1) * L)]);
+    problem.AddResidualBlock(new SegmentCost(metric, scale, o.regularization, rules[static_cast<size_t>(k)]), nullptr,
+                             &x[static_cast<size_t>(k * L)], &x[static_cast<size_t>((k + 1) * L)]);
   problem.SetParameterBlockConstant(&x[0]);
   problem.SetParameterBlockConstant(&x[static_cast<size_t>((N - 1) * L)]);
   const geometry::Domain& domain = metric.domain();
@@ -164,7 +154,7 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
 
   double initial_cost = 0;
   problem.Evaluate(ceres::Problem::EvaluateOptions(), &initial_cost, nullptr, nullptr, nullptr);
-  StallCallback stall(o.stall_window, o.stall_decrease, (to - from).norm() / (N - 1), 100 * o.stationarity_tolerance);
+  HandOverCallback hand_over(o.stall_window, o.stall_decrease, chord, o.newton_handover);
   ceres::Solver::Options so;
   so.minimizer_type = ceres::TRUST_REGION;
   so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
@@ -180,7 +170,7 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
-  so.callbacks.push_back(&stall);
+  if (o.newton_iterations > 0) so.callbacks.push_back(&hand_over);
   ceres::Solver::Summary cs;
   {
     // The normal equations are banded and tiny (2N unknowns): OpenBLAS's
@@ -190,35 +180,75 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
     const ScopedBlasThreads single(1);
     ceres::Solve(so, &problem, &cs);
   }
-
   for (int k = 0; k < N; ++k)
-    for (int i = 0; i < L; ++i) points(k, i) = x[static_cast<size_t>(k * L + i)];
+    for (int i = 0; i < L; ++i) (*points)(k, i) = x[static_cast<size_t>(k * L + i)];
+  CeresStage stage;
+  stage.iterations = static_cast<int>(cs.iterations.size()) - 1;
+  stage.failed = cs.termination_type == ceres::FAILURE;
+  std::ostringstream message;
+  message << "Ceres " << ceres::LinearSolverTypeToString(so.linear_solver_type) << ": " << cs.message;
+  stage.message = message.str();
+  return stage;
+}
+
+}  // namespace
+
+GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eigen::VectorXd& from,
+                                       const Eigen::VectorXd& to, const geometry::Path* initial) const {
+  const internal::Stopwatch clock;
+  const int64_t evaluations = metric.evaluations();
+  internal::CheckProblem(metric, from, to, initial, name());
+  const RelaxationOptions& o = options_;
+  const int N = o.points, L = metric.dimension();
+  geometry::Path path = internal::StartingPath(metric, from, to, initial, N, o.regularization);
+
+  internal::DiscreteEnergyOptions eo;
+  eo.regularization = o.regularization;
+  eo.quadrature_tolerance = o.quadrature_tolerance;
+  eo.max_depth = o.max_quadrature_depth;
+  const internal::DiscreteEnergy energy(metric, eo);
+  Eigen::MatrixXd points(N, L);
+  for (int k = 0; k < N; ++k) points.row(k) = path.points.row(k);
+  std::vector<internal::SegmentRule> rules;
   Eigen::MatrixXd gradient;
-  Require(std::isfinite(energy.Energy(points, &rules)), "relax: the path left the metric's domain");
-  const double e = energy.Gradient(points, rules, &gradient);
+  double e = energy.Energy(points, &rules);
+  Require(std::isfinite(e), "relax: the initial path leaves the metric's domain");
+  e = energy.Gradient(points, rules, &gradient);
 
   SolverSummary s;
   s.solver = name();
   s.regularization = o.regularization;
-  s.iterations = static_cast<int>(cs.iterations.size()) - 1;
   s.tolerance = o.stationarity_tolerance;
-  // Ceres may also stop on a stalled step (a tiny |cost change| after a
-  // rejected step); the stationarity residual is what says it is a geodesic.
   s.residual = energy.Stationarity(points, gradient, e);
+  const bool newton = o.newton_iterations > 0;
   std::ostringstream message;
-  message << "Ceres " << ceres::LinearSolverTypeToString(so.linear_solver_type) << ": " << cs.message << " ("
-          << s.iterations << " iterations, " << metric.evaluations() - evaluations << " metric evaluations)";
-  if (s.residual > o.stationarity_tolerance && cs.termination_type != ceres::FAILURE && o.newton_iterations > 0) {
+  bool ceres_failed = false;
+  if (!newton || s.residual > o.newton_handover) {
     const int64_t before = metric.evaluations();
-    const auto newton = energy.Minimize(&points, &rules, o.stationarity_tolerance, o.newton_iterations);
-    s.iterations += newton.iterations;
-    s.residual = newton.residual;
-    message << "; then " << newton.message << " (" << metric.evaluations() - before << " metric evaluations)";
+    const CeresStage stage = RunCeres(metric, o, rules, (to - from).norm() / (N - 1), &points);
+    ceres_failed = stage.failed;
+    s.iterations = stage.iterations;
+    message << stage.message << " (" << stage.iterations << " iterations, " << metric.evaluations() - before
+            << " metric evaluations)";
+    e = energy.Energy(points, &rules);
+    Require(std::isfinite(e), "relax: the path left the metric's domain");
+    e = energy.Gradient(points, rules, &gradient);
+    // Ceres may also stop on a stalled step (a tiny |cost change| after a
+    // rejected step); the stationarity residual is what says it is a geodesic.
+    s.residual = energy.Stationarity(points, gradient, e);
+  } else {
+    message << "start within the Newton hand-over (stationarity " << s.residual << "): Ceres skipped";
+  }
+  if (s.residual > o.stationarity_tolerance && !ceres_failed && newton) {
+    const int64_t before = metric.evaluations();
+    const auto report = energy.Minimize(&points, &rules, o.stationarity_tolerance, o.newton_iterations);
+    s.iterations += report.iterations;
+    s.residual = report.residual;
+    message << "; then " << report.message << " (" << metric.evaluations() - before << " metric evaluations)";
   }
   s.tolerance_met = s.residual <= o.stationarity_tolerance;
   s.termination = s.tolerance_met ? TerminationType::kConverged
-                                  : (cs.termination_type == ceres::FAILURE ? TerminationType::kFailure
-                                                                           : TerminationType::kNoConvergence);
+                                  : (ceres_failed ? TerminationType::kFailure : TerminationType::kNoConvergence);
   s.message = message.str();
   path.points = points;
   path.times = geometry::StraightPath(from, to, N).times;

@@ -69,7 +69,7 @@ TEST(GridWorldField, LatticeStencilsAgreeAndCrossTheRidgeCellOnItsAntiDiagonal) 
 
 // The path's length by brute force: 4000 midpoints per segment of the
 // returned curve, independent of every solver's quadrature.
-double DenseLength(const geometry::Path& p) {
+double DenseLength(const geometry::Path& p, const geometry::Metric& metric = GridWorldField()) {
   const int per_segment = 4000;
   double length = 0;
   for (int k = 0; k + 1 < p.size(); ++k) {
@@ -77,7 +77,7 @@ double DenseLength(const geometry::Path& p) {
     for (int j = 0; j < per_segment; ++j) {
       const double t = t0 + (j + 0.5) / per_segment * (t1 - t0);
       const Eigen::VectorXd v = geometry::PathVelocity(p, t);
-      length += std::sqrt(v.dot(GridWorldField().G(geometry::PathPoint(p, t)) * v)) * (t1 - t0) / per_segment;
+      length += std::sqrt(v.dot(metric.G(geometry::PathPoint(p, t)) * v)) * (t1 - t0) / per_segment;
     }
   }
   return length;
@@ -119,6 +119,20 @@ TEST(GridWorldField, RelaxationLengthConvergesWithThePoints) {
   EXPECT_LT(l257 - l513, 0.5 * (l129 - l257));
 }
 
+TEST(GridWorldField, AWarmStartGoesStraightToNewton) {
+  // A converged path resampled to twice the points is near stationary:
+  // Levenberg-Marquardt only crawled there (its 500 iterations, 2.8 s);
+  // Newton converges in a few steps, below the coarse path's energy.
+  const auto coarse = Relax(Lattice(16).path, 129);
+  const auto fine = Relax(coarse.path, 257);
+  std::printf("%s\n", fine.summary.BriefReport().c_str());
+  EXPECT_NE(fine.summary.message.find("Ceres skipped"), std::string::npos) << fine.summary.message;
+  EXPECT_LE(fine.summary.iterations, 30);
+  EXPECT_LE(fine.summary.residual, 1e-6);
+  EXPECT_LT(fine.summary.length, coarse.summary.length);
+  EXPECT_NEAR(DenseLength(fine.path) / fine.summary.length, 1.0, 1e-6);
+}
+
 TEST(GridWorldField, AFinerLatticeLeadsRelaxationToALowerLocalMinimum) {
   // Off the ridge the metric is rank one, so geodesics are not unique and
   // the energy has many local minima; relaxation finds the one next to its
@@ -134,6 +148,32 @@ TEST(GridWorldField, AFinerLatticeLeadsRelaxationToALowerLocalMinimum) {
   EXPECT_TRUE(from_fine.summary.tolerance_met);
   EXPECT_LT(fine.summary.length, Lattice(16).summary.length);
   EXPECT_LT(from_fine.summary.length, from_coarse.summary.length);
+}
+
+TEST(GridWorldField, RelaxationConvergesOnTheTruncatedField) {
+  // The paper's T = 2000 truncation caps the ridge near T Var (~2e3 all
+  // along the diagonal): a gentle wall whose crossing point is nearly free
+  // to slide. Newton used to drift there by unchecked steps that each
+  // slipped the wall between the frozen quadrature nodes.
+  geometry::MetricFieldOptions fo;
+  fo.progress = false;
+  fo.threads = 2;
+  fo.friction.method = geometry::FrictionMethod::kTruncated;
+  fo.friction.horizon = 2000;
+  const auto field = geometry::SampledMetric::FromField(
+      geometry::SampleMetricField(mdp::GridWorld(), geometry::GridAxes::Uniform(2, -1.0, 1.0, 41), fo));
+  solvers::GeodesicOptions o;
+  o.lattice.axes = field->grid().axes;
+  const auto route = solvers::MakeSolver("lattice", o)->Solve(*field, kFrom, kTo);
+  const auto r = solvers::MakeSolver("relax", o)->Solve(*field, kFrom, kTo, &route.path);
+  const Eigen::Vector2d c = Crossing(r.path);
+  std::printf("truncated: lattice %.9f, relax %.9f crossing (%.4f, %.4f)\n%s\n", route.summary.length,
+              r.summary.length, c[0], c[1], r.summary.BriefReport().c_str());
+  EXPECT_TRUE(r.summary.tolerance_met);
+  EXPECT_LT(r.summary.length, route.summary.length);
+  EXPECT_GT(r.summary.length, 0.85 * route.summary.length);
+  EXPECT_GE(r.summary.energy, r.summary.length * r.summary.length * (1 - 1e-9));
+  EXPECT_NEAR(DenseLength(r.path, *field) / r.summary.length, 1.0, 1e-6);
 }
 
 TEST(GridWorldField, AutoSkipsTheShootingPolishWhereTheMetricIsDegenerate) {

@@ -11,10 +11,15 @@
 //      A = (g + eps I)^{1/2}, one block per quadrature node (the Jacobian is
 //      analytic: dA from the Daleckii-Krein formula applied to dg). Robust
 //      far from the solution, and all that smooth metrics need.
-//   2. If Ceres stops short of the stationarity tolerance (its iteration
-//      limit, or a stall: the energy falling by less than stall_decrease
-//      over stall_window iterations far from stationarity), Newton's method on the same E_N with
-//      its full Hessian, Levenberg-damped. Gauss-Newton drops the
+//   2. Once the path is near stationary (at the start already, or during
+//      Ceres), or if Ceres stalls (the energy falling by less than
+//      stall_decrease over stall_window iterations) or stops short of the
+//      stationarity tolerance, Newton's method on the same E_N with
+//      its full Hessian, Levenberg-damped. Near the solution Newton
+//      converges quadratically while Levenberg-Marquardt's Gauss-Newton
+//      model may only crawl (measured on the grid world: a converged
+//      129-point path resampled to 257 points took Ceres its 500 iterations,
+//      2.8 s; Newton from it converges in 15 steps, 89 ms). Gauss-Newton drops the
 //      residuals' own curvature, which is what holds a path at a mountain
 //      pass of a ridge (the grid world's sampled wall, SPEC 2); there it
 //      crawls at trust-region ratios ~1e-6, while Newton converges in ~10
@@ -42,16 +47,19 @@ struct RelaxationOptions {
   //   |E_N(i) - E_N(i+1)| / E_N(i) <= energy_tolerance,
   // its gradient tolerance max_k |dE_N/dlambda_k| <= gradient_tolerance * E_N,
   // its parameter tolerance |step| <= 1e-14 (|lambda| + 1e-14), after
-  // max_iterations, or on a stall: E_N fell by less than stall_decrease
-  // (relative) over the last stall_window iterations while the
-  // stationarity residual is still above 100 stationarity_tolerance.
+  // max_iterations, or (when Newton is enabled) on a hand-over: the
+  // stationarity residual (estimated from Ceres's max-norm gradient) is at
+  // most newton_handover, or E_N fell by less than stall_decrease
+  // (relative) over the last stall_window iterations. A start already
+  // within newton_handover skips stage 1.
   double energy_tolerance = 1e-14;
   double gradient_tolerance = 1e-12;
   int max_iterations = 500;
+  double newton_handover = 1e-4;
   int stall_window = 1;
   double stall_decrease = 1e-3;
   // Stage 2: at most newton_iterations Newton steps (d^2 g from
-  // Metric::EvaluateSecond).
+  // Metric::EvaluateSecond); 0 leaves the solve to Ceres alone.
   int newton_iterations = 100;
   // Each segment's integral: 2-point Gauss-Legendre on pieces of the
   // segment, a piece of width w (segment = 1) bisected while its halves
