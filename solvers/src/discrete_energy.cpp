@@ -16,25 +16,30 @@ DiscreteEnergy::DiscreteEnergy(const geometry::Metric& metric, DiscreteEnergyOpt
 // d2e/dx_i dx_j = d^T g_ij d; mapped to (a, b) by d/da = -d/dd + (1 - s) d/dx,
 // d/db = d/dd + s d/dx.
 bool DiscreteEnergy::EvaluateSegment(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const SegmentRule& rule,
-                                     int order, Segment* seg) const {
+                                     int order, Segment* seg, Scratch* scratch) const {
   const geometry::Domain& domain = metric_.domain();
   // The domain is a box: a segment with both ends inside lies inside.
   if (!domain.Contains(a) || !domain.Contains(b)) return false;
-  const Eigen::VectorXd d = b - a;
+  Scratch& t = *scratch;
+  t.d = b - a;
+  const Eigen::VectorXd& d = t.d;
   seg->energy = 0;
-  if (order >= 1) seg->grad_a = seg->grad_b = Eigen::VectorXd::Zero(L_);
-  if (order >= 2) seg->h_aa = seg->h_bb = seg->h_ab = Eigen::MatrixXd::Zero(L_, L_);
-  Scratch scratch;
-  Eigen::MatrixXd& g = scratch.g;
-  std::vector<Eigen::MatrixXd>& dg = scratch.dg;
-  Eigen::VectorXd& x = scratch.x;
+  if (order >= 1) {
+    seg->grad_a.setZero(L_);
+    seg->grad_b.setZero(L_);
+  }
+  if (order >= 2) {
+    seg->h_aa.setZero(L_, L_);
+    seg->h_bb.setZero(L_, L_);
+    seg->h_ab.setZero(L_, L_);
+  }
   const double eps_d2 = options_.regularization * d.squaredNorm();
   for (size_t q = 0; q < rule.s.size(); ++q) {
     const double s = rule.s[q], w = rule.w[q];
-    x = a + s * d;
+    t.x = a + s * d;
     if (order == 0) {
       try {
-        seg->energy += w * (metric_.SquaredSpeed(x, d) + eps_d2);
+        seg->energy += w * (metric_.SquaredSpeed(t.x, d) + eps_d2);
       } catch (const Error&) {
         return false;
       }
@@ -42,33 +47,32 @@ bool DiscreteEnergy::EvaluateSegment(const Eigen::VectorXd& a, const Eigen::Vect
     }
     try {
       if (order >= 2) {
-        metric_.EvaluateSecond(x, &g, &dg, &scratch.d2g);
+        metric_.EvaluateSecond(t.x, &t.g, &t.dg, &t.d2g);
       } else {
-        metric_.Evaluate(x, &g, &dg);
+        metric_.Evaluate(t.x, &t.g, &t.dg);
       }
     } catch (const Error&) {
       return false;
     }
-    g.diagonal().array() += options_.regularization;
-    const Eigen::VectorXd gd = g * d;
-    seg->energy += w * d.dot(gd);
-    Eigen::VectorXd grad_x(L_);
-    Eigen::MatrixXd dx(L_, L_);  // dx(i, j) = d2e / dd_i dx_j
+    t.g.diagonal().array() += options_.regularization;
+    t.gd.noalias() = t.g * d;
+    seg->energy += w * d.dot(t.gd);
+    t.grad_x.resize(L_);
+    t.dx.resize(L_, L_);  // dx(i, j) = d2e / dd_i dx_j
     for (int j = 0; j < L_; ++j) {
-      const Eigen::VectorXd dgj_d = dg[static_cast<size_t>(j)] * d;
-      grad_x[j] = d.dot(dgj_d);
-      dx.col(j) = 2 * dgj_d;
+      t.dx.col(j).noalias() = 2 * t.dg[static_cast<size_t>(j)] * d;
+      t.grad_x[j] = 0.5 * d.dot(t.dx.col(j));
     }
-    seg->grad_a += w * (-2 * gd + (1 - s) * grad_x);
-    seg->grad_b += w * (2 * gd + s * grad_x);
+    seg->grad_a.noalias() += w * (-2 * t.gd + (1 - s) * t.grad_x);
+    seg->grad_b.noalias() += w * (2 * t.gd + s * t.grad_x);
     if (order < 2) continue;
-    Eigen::MatrixXd xx(L_, L_);
+    t.xx.resize(L_, L_);
     for (int i = 0; i < L_; ++i)
-      for (int j = 0; j < L_; ++j) xx(i, j) = d.dot(scratch.d2g[static_cast<size_t>(i)][static_cast<size_t>(j)] * d);
-    const Eigen::MatrixXd dd = 2 * g, dx_sym = dx + dx.transpose();
-    seg->h_aa += w * (dd - (1 - s) * dx_sym + (1 - s) * (1 - s) * xx);
-    seg->h_bb += w * (dd + s * dx_sym + s * s * xx);
-    seg->h_ab += w * (-dd - s * dx + (1 - s) * dx.transpose() + s * (1 - s) * xx);
+      for (int j = 0; j < L_; ++j) t.xx(i, j) = d.dot(t.d2g[static_cast<size_t>(i)][static_cast<size_t>(j)] * d);
+    t.dx_sym = t.dx + t.dx.transpose();
+    seg->h_aa.noalias() += w * (2 * t.g - (1 - s) * t.dx_sym + (1 - s) * (1 - s) * t.xx);
+    seg->h_bb.noalias() += w * (2 * t.g + s * t.dx_sym + s * s * t.xx);
+    seg->h_ab.noalias() += w * (-2 * t.g - s * t.dx + (1 - s) * t.dx.transpose() + s * (1 - s) * t.xx);
   }
   return true;
 }
@@ -142,8 +146,9 @@ double DiscreteEnergy::EnergyAt(const Eigen::MatrixXd& x, const std::vector<Segm
   const Eigen::Index N = x.rows();
   double e = 0;
   Segment s;
+  Scratch scratch;
   for (Eigen::Index k = 0; k + 1 < N; ++k) {
-    if (!EvaluateSegment(x.row(k).transpose(), x.row(k + 1).transpose(), rules[static_cast<size_t>(k)], 0, &s))
+    if (!EvaluateSegment(x.row(k).transpose(), x.row(k + 1).transpose(), rules[static_cast<size_t>(k)], 0, &s, &scratch))
       return std::numeric_limits<double>::infinity();
     e += s.energy;
   }
@@ -162,8 +167,10 @@ double DiscreteEnergy::Assemble(const Eigen::MatrixXd& x, const std::vector<Segm
   }
   double e = 0;
   Segment s;
+  Scratch scratch;
   for (Eigen::Index k = 0; k + 1 < N; ++k) {
-    Require(EvaluateSegment(x.row(k).transpose(), x.row(k + 1).transpose(), rules[static_cast<size_t>(k)], D ? 2 : 1, &s),
+    Require(EvaluateSegment(x.row(k).transpose(), x.row(k + 1).transpose(), rules[static_cast<size_t>(k)], D ? 2 : 1, &s,
+                            &scratch),
             "relax: a path segment leaves the metric's domain");
     e += s.energy;
     if (k >= 1) gradient->row(k - 1) += C * s.grad_a.transpose();
