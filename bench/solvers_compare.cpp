@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -36,18 +37,23 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-Row Run(const std::string& problem, const geometry::Metric& m, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-        double reference, const std::string& solver, const std::string& setting, const solvers::GeodesicOptions& o,
-        int repeats, const geometry::Path* initial = nullptr) {
-  Row row{problem, solver, setting, "converged"};
+// One timed solve: its wall time, length and metric evaluations.
+struct Timing {
+  double ms = 0, length = 0;
+  long long evaluations = 0;
+};
+
+// The row of `repeats` solves by `once` (median time); a throw marks it failed.
+Row Measure(Row row, double reference, int repeats, const std::function<Timing()>& once) {
+  row.status = "converged";
   row.reference = reference;
   std::vector<double> ms;
   try {
     for (int r = 0; r < repeats; ++r) {
-      const auto result = solvers::MakeSolver(solver, o)->Solve(m, a, b, initial);
-      ms.push_back(result.summary.wall_ms);
-      row.length = result.summary.length;
-      row.evaluations = result.summary.metric_evaluations;
+      const Timing t = once();
+      ms.push_back(t.ms);
+      row.length = t.length;
+      row.evaluations = t.evaluations;
     }
     row.ms = Median(ms);
     row.error = reference > 0 ? std::abs(row.length / reference - 1) : 0;
@@ -57,6 +63,38 @@ Row Run(const std::string& problem, const geometry::Metric& m, const Eigen::Vect
     row.setting += " (" + what.substr(0, what.find(';')) + ")";
   }
   return row;
+}
+
+Row Run(const std::string& problem, const geometry::Metric& m, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+        double reference, const std::string& solver, const std::string& setting, const solvers::GeodesicOptions& o,
+        int repeats, const geometry::Path* initial = nullptr) {
+  return Measure({problem, solver, setting, ""}, reference, repeats, [&] {
+    const auto result = solvers::MakeSolver(solver, o)->Solve(m, a, b, initial);
+    return Timing{result.summary.wall_ms, result.summary.length, result.summary.metric_evaluations};
+  });
+}
+
+// Relaxation refined by doubling: N = first, 2 first - 1, ... up to last,
+// each level started from the one before (what a user refining a solve
+// does); the row's time and evaluations are the whole sequence's.
+Row RunDoubling(const std::string& problem, const geometry::Metric& m, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                double reference, int first, int last, const solvers::GeodesicOptions& base, int repeats,
+                const geometry::Path& initial) {
+  const std::string setting = "N=" + std::to_string(first) + " doubled to " + std::to_string(last) + ", warm starts";
+  return Measure({problem, "relax", setting, ""}, reference, repeats, [&] {
+    geometry::Path path = initial;
+    Timing t;
+    for (int n = first; n <= last; n = 2 * n - 1) {
+      solvers::GeodesicOptions o = base;
+      o.relaxation.points = n;
+      const auto result = solvers::MakeSolver("relax", o)->Solve(m, a, b, &path);
+      t.ms += result.summary.wall_ms;
+      t.evaluations += result.summary.metric_evaluations;
+      t.length = result.summary.length;
+      path = result.path;
+    }
+    return t;
+  });
 }
 
 }  // namespace
@@ -150,6 +188,7 @@ int main(int argc, char** argv) {
     rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax", "N=" + std::to_string(n) + " from the lattice route",
                        o, repeats, &route.path));
   }
+  rows.push_back(RunDoubling(fname, *field, g0, g1, reference.length, 129, 1025, on_grid, repeats, route.path));
   rows.push_back(Run(fname, *field, g0, g1, reference.length, "auto", "field grid", on_grid, repeats));
   for (int refine : {2, 4}) {
     // A finer lattice than the field's: its route leads relaxation to a lower local minimum.

@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "common.h"
@@ -99,17 +100,22 @@ class SegmentCost : public ceres::CostFunction {
 // Ends the Gauss-Newton stage for Newton (see relaxation.h): once the
 // stationarity residual, estimated from Ceres's max-norm gradient, is at
 // most `near`, or once it crawls: E_N fell by less than `decrease`
-// (relative) over the last `window` iterations.
+// (relative) over the last `window` iterations. With bounds Ceres reports
+// the projected gradient |x - P(x - grad)|, which saturates at the box's
+// size however large the gradient (measured: 1.4 for a straight start
+// across the grid world's wall, cost 7.7e9), so the estimate is trusted
+// only below `trusted` (1 % of the smallest finite box width).
 class HandOverCallback : public ceres::IterationCallback {
  public:
-  HandOverCallback(int window, double decrease, double chord, double near)
-      : window_(window), decrease_(decrease), chord_(chord), near_(near) {}
+  HandOverCallback(int window, double decrease, double chord, double near, double trusted)
+      : window_(window), decrease_(decrease), chord_(chord), near_(near), trusted_(trusted) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
     costs_.push_back(summary.cost);
     const size_t n = costs_.size();
     if (!(summary.cost > 0)) return ceres::SOLVER_CONTINUE;
     // Ceres's cost is E_N / 2 and its gradient that of E_N / 2.
-    if (summary.gradient_max_norm * chord_ / summary.cost <= near_) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    if (summary.gradient_max_norm < trusted_ && summary.gradient_max_norm * chord_ / summary.cost <= near_)
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
     if (n <= static_cast<size_t>(window_)) return ceres::SOLVER_CONTINUE;
     const double before = costs_[n - 1 - static_cast<size_t>(window_)];
     return before - summary.cost < decrease_ * before ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
@@ -117,7 +123,7 @@ class HandOverCallback : public ceres::IterationCallback {
 
  private:
   int window_;
-  double decrease_, chord_, near_;
+  double decrease_, chord_, near_, trusted_;
   std::vector<double> costs_;
 };
 
@@ -154,7 +160,10 @@ CeresStage RunCeres(const geometry::Metric& metric, const RelaxationOptions& o, 
 
   double initial_cost = 0;
   problem.Evaluate(ceres::Problem::EvaluateOptions(), &initial_cost, nullptr, nullptr, nullptr);
-  HandOverCallback hand_over(o.stall_window, o.stall_decrease, chord, o.newton_handover);
+  double trusted = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < L; ++i)
+    if (std::isfinite(domain.upper[i] - domain.lower[i])) trusted = std::min(trusted, 0.01 * (domain.upper[i] - domain.lower[i]));
+  HandOverCallback hand_over(o.stall_window, o.stall_decrease, chord, o.newton_handover, trusted);
   ceres::Solver::Options so;
   so.minimizer_type = ceres::TRUST_REGION;
   so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
