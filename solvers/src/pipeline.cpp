@@ -59,7 +59,9 @@ GeodesicResult PipelineSolver::Solve(const geometry::Metric& metric, const Eigen
     std::ostringstream m;
     m.precision(3);
     m << "relaxation result; shooting polish skipped: g + eps I has condition " << condition
-      << " on the path (> " << options_.polish_max_condition << "), the geodesic equation is singular there";
+      << " on the path (> " << options_.polish_max_condition
+      << "), the geodesic equation is singular there and geodesics need not be unique: this is the local"
+         " minimum next to the lattice route (a finer lattice may lead to a shorter one)";
     note = m.str();
   } else if (options_.polish) {
     try {

@@ -22,7 +22,8 @@ bool RelaxationOptions::IsValid(std::string* why) const {
   if (!(regularization >= 0) || !std::isfinite(regularization)) return fail("relax: regularization must be >= 0");
   if (!(energy_tolerance > 0) || !(gradient_tolerance > 0) || !(stationarity_tolerance > 0))
     return fail("relax: tolerances must be positive");
-  if (max_iterations < 1 || newton_iterations < 0) return fail("relax: max_iterations must be >= 1, newton_iterations >= 0");
+  if (max_iterations < 1 || newton_iterations < 0 || polish_steps < 0)
+    return fail("relax: max_iterations must be >= 1, newton_iterations and polish_steps >= 0");
   if (stall_window < 1 || !(stall_decrease >= 0)) return fail("relax: stall_window must be >= 1, stall_decrease >= 0");
   if (!(newton_handover >= 0)) return fail("relax: newton_handover must be >= 0");
   if (!(quadrature_tolerance > 0) || max_quadrature_depth < 0)
@@ -254,6 +255,25 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
     s.iterations += report.iterations;
     s.residual = report.residual;
     message << "; then " << report.message << " (" << metric.evaluations() - before << " metric evaluations)";
+    if (report.converged && o.polish_steps > 0) {
+      // The stationarity test bounds the gradient, not the length: the
+      // energy's soft modes (points sliding along the path, curvature
+      // ~1/N^2) leave a length error that grows like N^3 r^2 (warped flat,
+      // N = 129, r = 1e-6: 3.7e-7). Newton converges quadratically, so a
+      // step or two more reach rounding on a smooth metric; kept only if
+      // they lower the residual (each accepted step lowers E_N).
+      Eigen::MatrixXd polished = points;
+      std::vector<internal::SegmentRule> polished_rules = rules;
+      const int64_t at = metric.evaluations();
+      const auto polish = energy.Minimize(&polished, &polished_rules, 1e-3 * o.stationarity_tolerance, o.polish_steps);
+      if (polish.residual < s.residual) {
+        points = std::move(polished);
+        s.iterations += polish.iterations;
+        s.residual = polish.residual;
+        message << "; polished by " << polish.iterations << " more (residual " << polish.residual << ", "
+                << metric.evaluations() - at << " metric evaluations)";
+      }
+    }
   }
   s.tolerance_met = s.residual <= o.stationarity_tolerance;
   s.termination = s.tolerance_met ? TerminationType::kConverged

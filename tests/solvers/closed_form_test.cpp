@@ -51,6 +51,28 @@ TEST_P(PreciseSolvers, LengthMatchesTheClosedFormDistance) {
 
 INSTANTIATE_TEST_SUITE_P(Solvers, PreciseSolvers, ::testing::Values("shooting", "relax", "spectral", "auto"));
 
+TEST(Relaxation, ConvergesBeyondItsStationarityTolerance) {
+  // Stationarity 1e-6 alone left 3.7e-7 of length error on the flat metric
+  // at N = 129 (the soft modes of points sliding along the path); Newton's
+  // polish steps take it to rounding, and the half-plane to its O(h^4)
+  // quadrature floor.
+  for (int points : {33, 129}) {
+    solvers::GeodesicOptions o;
+    o.relaxation.points = points;
+    for (const Case& c : Cases()) {
+      SCOPED_TRACE(std::string(c.name) + ", N = " + std::to_string(points));
+      const auto r = solvers::MakeSolver("relax", o)->Solve(*c.metric, c.from, c.to);
+      const std::string name = c.name;
+      if (name == "warped-flat") {
+        EXPECT_NEAR(r.summary.length / c.distance, 1.0, 1e-12);
+      } else if (name == "poincare" && points == 129) {
+        EXPECT_NEAR(r.summary.length / c.distance, 1.0, 1e-9);
+      }
+      EXPECT_LE(r.summary.residual, 1e-3 * r.summary.tolerance) << r.summary.message;
+    }
+  }
+}
+
 TEST(MultipleShooting, EverySegmentCountMatchesTheClosedFormDistance) {
   for (const Case& c : Cases())
     for (int segments : {2, 4, 8}) {

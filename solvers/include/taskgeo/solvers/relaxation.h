@@ -59,8 +59,13 @@ struct RelaxationOptions {
   int stall_window = 1;
   double stall_decrease = 1e-3;
   // Stage 2: at most newton_iterations Newton steps (d^2 g from
-  // Metric::EvaluateSecond); 0 leaves the solve to Ceres alone.
+  // Metric::EvaluateSecond); 0 leaves the solve to Ceres alone. Once they
+  // meet the tolerance, up to polish_steps more aim at 1e-3 of it, kept if
+  // they lower the residual: the length error of a path at stationarity r
+  // can be ~N^3 r^2 (the soft modes of sliding points), so the tolerance
+  // alone would leave 3.7e-7 on a flat metric at N = 129.
   int newton_iterations = 100;
+  int polish_steps = 2;
   // Each segment's integral: 2-point Gauss-Legendre on pieces of the
   // segment, a piece of width w (segment = 1) bisected while its halves
   // change it by more than quadrature_tolerance * w * (the segment's
