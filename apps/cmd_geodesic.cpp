@@ -1,3 +1,4 @@
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -29,6 +30,8 @@ nlohmann::json SummaryJson(const solvers::SolverSummary& s) {
                       {"tolerance", s.tolerance},
                       {"regularization", s.regularization},
                       {"points", s.path_points}};
+  // The discretisation's length error where the solver estimated it (relax with --length-tolerance).
+  if (std::isfinite(s.length_error)) j["length_error"] = s.length_error;
   if (!s.stages.empty()) {
     j["stages"] = nlohmann::json::array();
     for (const auto& stage : s.stages) j["stages"].push_back(SummaryJson(stage));
@@ -50,6 +53,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
   auto segments = std::make_shared<int>(1);
   auto terms = std::make_shared<int>(24);
   auto eps = std::make_shared<double>(1e-14);
+  auto length_tolerance = std::make_shared<double>(0.0);
   auto out = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   // Not EnvOptions: its --solver names the MaxEnt method, here --solver is the geodesic's.
@@ -64,6 +68,10 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
   app.add_option("--solver", *solver, "shooting, relax, lattice, spectral or auto")->capture_default_str();
   app.add_option("--stencil", *stencil, "lattice neighbours: 4, 8, 16 or 32")->capture_default_str();
   app.add_option("--points", *points, "relax: path points; shooting, spectral: output samples")->capture_default_str();
+  app.add_option("--length-tolerance", *length_tolerance,
+                 "relax, auto: refine by doubling the points until the estimated relative length error is below "
+                 "this (0: off)")
+      ->capture_default_str();
   app.add_option("--resolution", *resolution, "lattice nodes per axis (0: a field's own grid, else 101)")
       ->capture_default_str();
   app.add_option("--segments", *segments, "shooting: multiple-shooting segments")->capture_default_str();
@@ -111,6 +119,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
       o.lattice.axes = field_axes;
     }
     o.relaxation.points = *points;
+    o.relaxation.length_tolerance = *length_tolerance;
     o.shooting.output_points = *points;
     o.shooting.segments = *segments;
     o.spectral.output_points = *points;

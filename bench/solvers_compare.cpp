@@ -10,7 +10,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
-#include <functional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -37,23 +36,18 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// One timed solve: its wall time, length and metric evaluations.
-struct Timing {
-  double ms = 0, length = 0;
-  long long evaluations = 0;
-};
-
-// The row of `repeats` solves by `once` (median time); a throw marks it failed.
-Row Measure(Row row, double reference, int repeats, const std::function<Timing()>& once) {
-  row.status = "converged";
+Row Run(const std::string& problem, const geometry::Metric& m, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+        double reference, const std::string& solver, const std::string& setting, const solvers::GeodesicOptions& o,
+        int repeats, const geometry::Path* initial = nullptr) {
+  Row row{problem, solver, setting, "converged"};
   row.reference = reference;
   std::vector<double> ms;
   try {
     for (int r = 0; r < repeats; ++r) {
-      const Timing t = once();
-      ms.push_back(t.ms);
-      row.length = t.length;
-      row.evaluations = t.evaluations;
+      const auto result = solvers::MakeSolver(solver, o)->Solve(m, a, b, initial);
+      ms.push_back(result.summary.wall_ms);
+      row.length = result.summary.length;
+      row.evaluations = result.summary.metric_evaluations;
     }
     row.ms = Median(ms);
     row.error = reference > 0 ? std::abs(row.length / reference - 1) : 0;
@@ -63,38 +57,6 @@ Row Measure(Row row, double reference, int repeats, const std::function<Timing()
     row.setting += " (" + what.substr(0, what.find(';')) + ")";
   }
   return row;
-}
-
-Row Run(const std::string& problem, const geometry::Metric& m, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-        double reference, const std::string& solver, const std::string& setting, const solvers::GeodesicOptions& o,
-        int repeats, const geometry::Path* initial = nullptr) {
-  return Measure({problem, solver, setting, ""}, reference, repeats, [&] {
-    const auto result = solvers::MakeSolver(solver, o)->Solve(m, a, b, initial);
-    return Timing{result.summary.wall_ms, result.summary.length, result.summary.metric_evaluations};
-  });
-}
-
-// Relaxation refined by doubling: N = first, 2 first - 1, ... up to last,
-// each level started from the one before (what a user refining a solve
-// does); the row's time and evaluations are the whole sequence's.
-Row RunDoubling(const std::string& problem, const geometry::Metric& m, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-                double reference, int first, int last, const solvers::GeodesicOptions& base, int repeats,
-                const geometry::Path& initial) {
-  const std::string setting = "N=" + std::to_string(first) + " doubled to " + std::to_string(last) + ", warm starts";
-  return Measure({problem, "relax", setting, ""}, reference, repeats, [&] {
-    geometry::Path path = initial;
-    Timing t;
-    for (int n = first; n <= last; n = 2 * n - 1) {
-      solvers::GeodesicOptions o = base;
-      o.relaxation.points = n;
-      const auto result = solvers::MakeSolver("relax", o)->Solve(m, a, b, &path);
-      t.ms += result.summary.wall_ms;
-      t.evaluations += result.summary.metric_evaluations;
-      t.length = result.summary.length;
-      path = result.path;
-    }
-    return t;
-  });
 }
 
 }  // namespace
@@ -156,7 +118,8 @@ int main(int argc, char** argv) {
   // metric is rank one, geodesics are not unique and relaxation finds the
   // local minimum next to its start (docs/solvers.md); the reference is the
   // one next to the 16-neighbour lattice route on the field's own grid,
-  // relaxed with 1025 points.
+  // followed by doubling from 129 points to an estimated length error of
+  // 1e-7 (relaxation.h's length_tolerance).
   std::shared_ptr<geometry::SampledMetric> field;
   if (!field_path.empty()) {
     field = geometry::SampledMetric::Load(field_path);
@@ -174,8 +137,10 @@ int main(int argc, char** argv) {
   on_grid.lattice.axes = field->grid().axes;
   const auto route = solvers::MakeSolver("lattice", on_grid)->Solve(*field, g0, g1);
   solvers::GeodesicOptions tight = on_grid;
-  tight.relaxation.points = 1025;
-  const Row reference = Run(fname, *field, g0, g1, 0, "relax", "N=1025 from the lattice route", tight, 1, &route.path);
+  tight.relaxation.length_tolerance = 1e-7;
+  tight.relaxation.max_points = 16385;
+  const Row reference =
+      Run(fname, *field, g0, g1, 0, "relax", "length tolerance 1e-7 from the lattice route", tight, 1, &route.path);
   rows.push_back(reference);
   for (int st : {4, 8, 16, 32}) {
     solvers::GeodesicOptions o = on_grid;
@@ -188,7 +153,13 @@ int main(int argc, char** argv) {
     rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax", "N=" + std::to_string(n) + " from the lattice route",
                        o, repeats, &route.path));
   }
-  rows.push_back(RunDoubling(fname, *field, g0, g1, reference.length, 129, 1025, on_grid, repeats, route.path));
+  for (double tolerance : {1e-4, 1e-5, 1e-6}) {
+    solvers::GeodesicOptions o = on_grid;
+    o.relaxation.length_tolerance = tolerance;
+    std::ostringstream setting;
+    setting << "length tolerance " << tolerance << " from the lattice route";
+    rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax", setting.str(), o, repeats, &route.path));
+  }
   rows.push_back(Run(fname, *field, g0, g1, reference.length, "auto", "field grid", on_grid, repeats));
   for (int refine : {2, 4}) {
     // A finer lattice than the field's: its route leads relaxation to a lower local minimum.
@@ -218,7 +189,7 @@ int main(int argc, char** argv) {
         << "," << r.error << "," << r.ms << "," << r.evaluations << "\n";
   }
   WriteFileAtomically(out, csv.str());
-  std::printf("\nwrote %s (%d repeats per row, medians; reference: closed forms, or for the grid world relax N=1025 from the lattice route)\n",
+  std::printf("\nwrote %s (%d repeats per row, medians; reference: closed forms, or for the grid world relax from the lattice route to length tolerance 1e-7)\n",
               out.c_str(), repeats);
   return 0;
 }

@@ -31,6 +31,7 @@ std::string SolverSummary::BriefReport() const {
   s.precision(4);
   s << wall_ms << " ms, residual " << residual << " (tolerance " << tolerance << "), eps " << regularization << ", "
     << path_points << " points";
+  if (std::isfinite(length_error)) s << ", estimated length error " << length_error;
   for (const SolverSummary& stage : stages) s << "\n  " << stage.BriefReport();
   return s.str();
 }
@@ -72,6 +73,22 @@ geometry::Path StartingPath(const geometry::Metric& metric, const Eigen::VectorX
   p.points.row(0) = from.transpose();
   p.points.row(points - 1) = to.transpose();
   return p;
+}
+
+void SummarizeStages(SolverSummary* summary) {
+  Require(!summary->stages.empty(), summary->solver + ": no stages to summarize");
+  const SolverSummary& last = summary->stages.back();
+  summary->termination = last.termination;
+  summary->residual = last.residual;
+  summary->tolerance = last.tolerance;
+  summary->tolerance_met = last.tolerance_met;
+  summary->regularization = last.regularization;
+  summary->length_error = last.length_error;
+  summary->length = last.length;
+  summary->energy = last.energy;
+  summary->path_points = last.path_points;
+  summary->iterations = 0;
+  for (const SolverSummary& stage : summary->stages) summary->iterations += stage.iterations;
 }
 
 GeodesicResult Finish(const geometry::Metric& metric, geometry::Path path, SolverSummary summary,

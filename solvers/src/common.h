@@ -26,6 +26,11 @@ void CheckProblem(const geometry::Metric& metric, const Eigen::VectorXd& from, c
 geometry::Path StartingPath(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
                             const geometry::Path* initial, int points, double regularization);
 
+// A summary made of stages (auto's, relax's refinement levels): the last
+// stage's outcome (termination, residual, tolerance, eps, length error,
+// length, energy, points) and the stages' iterations summed.
+void SummarizeStages(SolverSummary* summary);
+
 // Fills length, energy, path size, evaluations and wall time, then throws
 // taskgeo::Error with the brief report unless the solve converged.
 GeodesicResult Finish(const geometry::Metric& metric, geometry::Path path, SolverSummary summary,

@@ -73,14 +73,8 @@ GeodesicResult PipelineSolver::Solve(const geometry::Metric& metric, const Eigen
       note = std::string("relaxation result; the shooting polish did not converge: ") + e.what();
     }
   }
-  const SolverSummary& last = result.summary;
-  s.termination = last.termination;
+  internal::SummarizeStages(&s);
   s.message = note;
-  s.residual = last.residual;
-  s.tolerance = last.tolerance;
-  s.tolerance_met = last.tolerance_met;
-  s.regularization = last.regularization;
-  for (const SolverSummary& stage : s.stages) s.iterations += stage.iterations;
   return internal::Finish(metric, std::move(result.path), std::move(s), evaluations, clock);
 }
 

@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 
 #include <cmath>
+#include <iomanip>
 #include <limits>
 #include <sstream>
 
@@ -26,6 +27,8 @@ bool RelaxationOptions::IsValid(std::string* why) const {
     return fail("relax: max_iterations must be >= 1, newton_iterations and polish_steps >= 0");
   if (stall_window < 1 || !(stall_decrease >= 0)) return fail("relax: stall_window must be >= 1, stall_decrease >= 0");
   if (!(newton_handover >= 0)) return fail("relax: newton_handover must be >= 0");
+  if (!(length_tolerance >= 0) || !std::isfinite(length_tolerance)) return fail("relax: length_tolerance must be >= 0");
+  if (length_tolerance > 0 && max_points < points) return fail("relax: max_points must be >= points");
   if (!(quadrature_tolerance > 0) || max_quadrature_depth < 0)
     return fail("relax: quadrature_tolerance must be > 0, max_quadrature_depth >= 0");
   return true;
@@ -201,15 +204,12 @@ CeresStage RunCeres(const geometry::Metric& metric, const RelaxationOptions& o, 
   return stage;
 }
 
-}  // namespace
-
-GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eigen::VectorXd& from,
-                                       const Eigen::VectorXd& to, const geometry::Path* initial) const {
+// One solve with N points (relaxation.h, stages 1 and 2); throws unless it converged.
+GeodesicResult RelaxAt(const RelaxationOptions& o, const std::string& name, const geometry::Metric& metric,
+                       const Eigen::VectorXd& from, const Eigen::VectorXd& to, const geometry::Path* initial, int N) {
   const internal::Stopwatch clock;
   const int64_t evaluations = metric.evaluations();
-  internal::CheckProblem(metric, from, to, initial, name());
-  const RelaxationOptions& o = options_;
-  const int N = o.points, L = metric.dimension();
+  const int L = metric.dimension();
   geometry::Path path = internal::StartingPath(metric, from, to, initial, N, o.regularization);
 
   internal::DiscreteEnergyOptions eo;
@@ -226,7 +226,7 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   e = energy.Gradient(points, rules, &gradient);
 
   SolverSummary s;
-  s.solver = name();
+  s.solver = name;
   s.regularization = o.regularization;
   s.tolerance = o.stationarity_tolerance;
   s.residual = energy.Stationarity(points, gradient, e);
@@ -292,6 +292,55 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
       path = std::move(polyline);
   }
   return internal::Finish(metric, std::move(path), std::move(s), evaluations, clock);
+}
+
+}  // namespace
+
+GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eigen::VectorXd& from,
+                                       const Eigen::VectorXd& to, const geometry::Path* initial) const {
+  const internal::Stopwatch clock;
+  const int64_t evaluations = metric.evaluations();
+  internal::CheckProblem(metric, from, to, initial, name());
+  const RelaxationOptions& o = options_;
+  GeodesicResult result = RelaxAt(o, name(), metric, from, to, initial, o.points);
+  if (!(o.length_tolerance > 0)) return result;
+
+  // Refinement by doubling (relaxation.h): each level starts from the one
+  // before, so all of them follow one local minimum, whose length then
+  // converges at second order (grid world, 41 x 41: differences 1.1e-4,
+  // 2.6e-5, 6.9e-6, 1.7e-6 from N = 129 to 2049); cold starts at each N can
+  // land in other minima, 1e-5 apart.
+  SolverSummary s;
+  s.solver = name();
+  s.stages.push_back(result.summary);
+  double estimate = std::numeric_limits<double>::infinity();
+  while (estimate > o.length_tolerance) {
+    const int n = 2 * result.path.size() - 1;
+    if (n > o.max_points) {
+      std::ostringstream m;
+      m.precision(3);
+      m << "relax: the length tolerance " << o.length_tolerance << " was not met within max_points = " << o.max_points
+        << " (estimated error " << estimate << " at N = " << result.path.size() << ", lengths";
+      for (const SolverSummary& level : s.stages) m << " " << std::setprecision(12) << level.length;
+      m << ")";
+      throw Error(m.str());
+    }
+    GeodesicResult finer = RelaxAt(o, name(), metric, from, to, &result.path, n);
+    estimate = std::abs(result.summary.length - finer.summary.length) / (3 * finer.summary.length);
+    s.stages.push_back(finer.summary);
+    result = std::move(finer);
+  }
+  internal::SummarizeStages(&s);
+  s.length_error = estimate;
+  const SolverSummary& last = s.stages.back();
+  std::ostringstream m;
+  m.precision(3);
+  m << "refined by doubling to N = " << last.path_points << ": estimated length error " << estimate << " <= "
+    << o.length_tolerance << " (|L_N - L_(N+1)/2| / 3L_N); last level: " << last.message;
+  s.message = m.str();
+  s.metric_evaluations = metric.evaluations() - evaluations;
+  s.wall_ms = clock.ms();
+  return GeodesicResult{std::move(result.path), std::move(s)};
 }
 
 }  // namespace taskgeo::solvers

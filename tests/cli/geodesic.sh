@@ -23,6 +23,19 @@ assert rows[0] == "t,lambda_1,lambda_2,s", rows[0]
 assert len([r for r in rows[1:] if r]) == 129
 PY
 
+# Refined to a length tolerance: the estimate is reported and holds.
+"$taskgeo" geodesic --metric poincare --from -1,0.5 --to 1.2,1.5 --solver relax --points 17 --length-tolerance 1e-8 \
+  --out "$dir/r.csv" --json > "$dir/r.json" || fail "relax --length-tolerance exited non-zero"
+python3 - "$dir/r.json" <<'PY' || fail "length tolerance"
+import json, math, sys
+j = json.load(open(sys.argv[1]))
+exact = math.acosh(1 + ((1.2 + 1) ** 2 + (1.5 - 0.5) ** 2) / (2 * 0.5 * 1.5))
+assert j["converged"] is True, j
+assert j["length_error"] <= 1e-8, j["length_error"]
+assert abs(j["length"] / exact - 1) <= j["length_error"] + 1e-14, (j["length"], exact, j["length_error"])
+assert j["points"] > 17 and len(j["stages"]) >= 2, j
+PY
+
 # The lattice and the sphere through the same command.
 "$taskgeo" geodesic --metric sphere --from 0.6,-0.4 --to 2.3,1.9 --solver lattice --stencil 32 --out "$dir/s.csv" > /dev/null \
   || fail "lattice on the sphere exited non-zero"
@@ -31,6 +44,7 @@ expect_error "endpoint outside the half-plane" geodesic --metric poincare --from
 expect_error "unknown solver" geodesic --metric poincare --from 0,1 --to 1,1 --solver magic --out "$dir/x.csv"
 expect_error "unknown metric" geodesic --metric nosuchfield.npy --from 0,1 --to 1,1 --out "$dir/x.csv"
 expect_error "wrong dimension" geodesic --metric sphere --from 0,1,2 --to 1,1 --out "$dir/x.csv"
+expect_error "negative length tolerance" geodesic --metric poincare --from 0,1 --to 1,1 --solver relax --length-tolerance -1 --out "$dir/x.csv"
 expect_error "bad stencil" geodesic --metric sphere --from 1,1 --to 2,2 --solver lattice --stencil 12 --out "$dir/x.csv"
 # Single shooting from the straight line cannot reach this far, low pair
 # (the trajectory leaves the half-plane): it must fail, not report success.

@@ -73,6 +73,32 @@ TEST(Relaxation, ConvergesBeyondItsStationarityTolerance) {
   }
 }
 
+TEST(Relaxation, RefinesToALengthToleranceWithAnHonestEstimate) {
+  // The returned (cubic) length converges at fourth order here, so the
+  // second-order Richardson estimate is an upper bound of the true error.
+  for (const Case& c : Cases()) {
+    SCOPED_TRACE(c.name);
+    solvers::GeodesicOptions o;
+    o.relaxation.points = 17;
+    o.relaxation.length_tolerance = 1e-8;
+    const auto r = solvers::MakeSolver("relax", o)->Solve(*c.metric, c.from, c.to);
+    const double error = std::abs(r.summary.length / c.distance - 1);
+    std::printf("%-12s N = %d, estimated %.2e, actual %.2e\n", c.name, r.summary.path_points, r.summary.length_error, error);
+    EXPECT_TRUE(r.summary.tolerance_met);
+    EXPECT_LE(r.summary.length_error, 1e-8);
+    EXPECT_LE(error, r.summary.length_error + 1e-14);
+    EXPECT_GE(r.summary.stages.size(), 2u);
+    EXPECT_EQ(r.summary.path_points, r.path.size());
+  }
+  solvers::GeodesicOptions o;
+  o.relaxation.points = 17;
+  o.relaxation.length_tolerance = 1e-13;
+  o.relaxation.max_points = 65;
+  const std::vector<Case> cases = Cases();
+  const Case& half_plane = cases.front();
+  EXPECT_THROW(solvers::MakeSolver("relax", o)->Solve(*half_plane.metric, half_plane.from, half_plane.to), Error);
+}
+
 TEST(MultipleShooting, EverySegmentCountMatchesTheClosedFormDistance) {
   for (const Case& c : Cases())
     for (int segments : {2, 4, 8}) {

@@ -133,6 +133,21 @@ TEST(GridWorldField, AWarmStartGoesStraightToNewton) {
   EXPECT_NEAR(DenseLength(fine.path) / fine.summary.length, 1.0, 1e-6);
 }
 
+TEST(GridWorldField, RefinementByDoublingFollowsOneMinimumToItsLengthTolerance) {
+  // Warm-started levels stay in one local minimum, whose length converges
+  // at second order: the estimate at N = 1025 holds against N = 4097.
+  solvers::GeodesicOptions o;
+  o.relaxation.length_tolerance = 1e-5;
+  const auto route = Lattice(16);
+  const auto r = solvers::MakeSolver("relax", o)->Solve(GridWorldField(), kFrom, kTo, &route.path);
+  const auto finer = Relax(r.path, 4 * r.path.size() - 3);
+  std::printf("refined: N = %d, %.10f (estimated error %.2e); N = %d from it: %.10f\n", r.summary.path_points,
+              r.summary.length, r.summary.length_error, finer.summary.path_points, finer.summary.length);
+  EXPECT_LE(r.summary.length_error, 1e-5);
+  EXPECT_LE(std::abs(r.summary.length / finer.summary.length - 1), 1e-5);
+  EXPECT_GT(r.summary.length, finer.summary.length);
+}
+
 TEST(GridWorldField, AFinerLatticeLeadsRelaxationToALowerLocalMinimum) {
   // Off the ridge the metric is rank one, so geodesics are not unique and
   // the energy has many local minima; relaxation finds the one next to its

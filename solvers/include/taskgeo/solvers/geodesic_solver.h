@@ -23,6 +23,7 @@
 // GeodesicResult always holds a converged path.
 #include <Eigen/Dense>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -55,7 +56,10 @@ struct SolverSummary {
   double length = 0;               // Length(metric, path, eps)
   double energy = 0;               // Energy(metric, path, eps)
   int path_points = 0;
-  std::vector<SolverSummary> stages;  // the auto pipeline's stages, in order
+  // Estimated relative error of `length` from the discretisation (relax
+  // refined to a length_tolerance); NaN where the solver gives none.
+  double length_error = std::numeric_limits<double>::quiet_NaN();
+  std::vector<SolverSummary> stages;  // the auto pipeline's stages, or relax's refinement levels, in order
 
   std::string BriefReport() const;
 };
