@@ -255,24 +255,26 @@ GeodesicResult RelaxAt(const RelaxationOptions& o, const std::string& name, cons
     s.iterations += report.iterations;
     s.residual = report.residual;
     message << "; then " << report.message << " (" << metric.evaluations() - before << " metric evaluations)";
-    if (report.converged && o.polish_steps > 0) {
-      // The stationarity test bounds the gradient, not the length: the
-      // energy's soft modes (points sliding along the path, curvature
-      // ~1/N^2) leave a length error that grows like N^3 r^2 (warped flat,
-      // N = 129, r = 1e-6: 3.7e-7). Newton converges quadratically, so a
-      // step or two more reach rounding on a smooth metric; kept only if
-      // they lower the residual (each accepted step lowers E_N).
-      Eigen::MatrixXd polished = points;
-      std::vector<internal::SegmentRule> polished_rules = rules;
-      const int64_t at = metric.evaluations();
-      const auto polish = energy.Minimize(&polished, &polished_rules, 1e-3 * o.stationarity_tolerance, o.polish_steps);
-      if (polish.residual < s.residual) {
-        points = std::move(polished);
-        s.iterations += polish.iterations;
-        s.residual = polish.residual;
-        message << "; polished by " << polish.iterations << " more (residual " << polish.residual << ", "
-                << metric.evaluations() - at << " metric evaluations)";
-      }
+  }
+  if (newton && o.polish_steps > 0 && s.residual <= o.stationarity_tolerance) {
+    // The stationarity test bounds the gradient, not the length: the
+    // energy's soft modes (points sliding along the path, curvature
+    // ~1/N^2) leave a length error that grows like N^3 r^2 (warped flat,
+    // N = 129, r = 1e-6: 3.7e-7), and a finer resampling of a converged
+    // path can meet the tolerance without moving at all (grid world,
+    // 4097 points from 2049). Newton converges quadratically, so a step or
+    // two more reach rounding on a smooth metric; kept only if they lower
+    // the residual (each accepted step lowers E_N).
+    Eigen::MatrixXd polished = points;
+    std::vector<internal::SegmentRule> polished_rules = rules;
+    const int64_t at = metric.evaluations();
+    const auto polish = energy.Minimize(&polished, &polished_rules, 1e-3 * o.stationarity_tolerance, o.polish_steps);
+    if (polish.residual < s.residual) {
+      points = std::move(polished);
+      s.iterations += polish.iterations;
+      s.residual = polish.residual;
+      message << "; polished by " << polish.iterations << " Newton steps (residual " << polish.residual << ", "
+              << metric.evaluations() - at << " metric evaluations)";
     }
   }
   s.tolerance_met = s.residual <= o.stationarity_tolerance;
@@ -313,7 +315,10 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   SolverSummary s;
   s.solver = name();
   s.stages.push_back(result.summary);
-  double estimate = std::numeric_limits<double>::infinity();
+  // The larger of the last two levels' Richardson estimates: one alone was
+  // fooled on the 101 x 101 grid world, where N = 513 and 1025 agreed to
+  // 1.5e-6 by chance and N = 2049 then fell by 7.5e-6.
+  double estimate = std::numeric_limits<double>::infinity(), last_estimate = estimate;
   while (estimate > o.length_tolerance) {
     const int n = 2 * result.path.size() - 1;
     if (n > o.max_points) {
@@ -326,7 +331,9 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
       throw Error(m.str());
     }
     GeodesicResult finer = RelaxAt(o, name(), metric, from, to, &result.path, n);
-    estimate = std::abs(result.summary.length - finer.summary.length) / (3 * finer.summary.length);
+    const double richardson = std::abs(result.summary.length - finer.summary.length) / (3 * finer.summary.length);
+    estimate = std::max(richardson, last_estimate);
+    last_estimate = richardson;
     s.stages.push_back(finer.summary);
     result = std::move(finer);
   }
@@ -336,7 +343,7 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   std::ostringstream m;
   m.precision(3);
   m << "refined by doubling to N = " << last.path_points << ": estimated length error " << estimate << " <= "
-    << o.length_tolerance << " (|L_N - L_(N+1)/2| / 3L_N); last level: " << last.message;
+    << o.length_tolerance << " (the larger of the last two |L_N - L_(N+1)/2| / 3 L_N); last level: " << last.message;
   s.message = m.str();
   s.metric_evaluations = metric.evaluations() - evaluations;
   s.wall_ms = clock.ms();

@@ -77,10 +77,10 @@ struct RelaxationOptions {
   // Refinement to a length accuracy (0: off). The solve is repeated with
   // 2N - 1, 4N - 3, ... points, each level started from the one before
   // (so that all follow one local minimum), until the Richardson estimate
-  // of the last level's discretisation error, |L_N - L_(N+1)/2| / (3 L_N)
-  // (the length is second order in N), is at most length_tolerance; the
-  // summary's length_error holds it and its stages the levels. Not met
-  // within max_points: throws.
+  // of the discretisation error, |L_N - L_(N+1)/2| / (3 L_N) (the length
+  // is second order in N), is at most length_tolerance for the last two
+  // levels; the summary's length_error holds the larger and its stages
+  // the levels. Not met within max_points: throws.
   double length_tolerance = 0;
   int max_points = 8193;
   // Initial path when none is given: the straight line.
