@@ -17,7 +17,8 @@ def main():
         sys.exit(__doc__)
     source = sys.argv[1]
     target = sys.argv[2] if len(sys.argv) > 2 else source.rsplit(".", 1)[0] + ".png"
-    rows = [r for r in csv.DictReader(open(source)) if r["status"] == "converged"]
+    # A reference row (reference 0: it is what the others are measured against) has no error.
+    rows = [r for r in csv.DictReader(open(source)) if r["status"] == "converged" and float(r["reference"]) > 0]
     problems = sorted({r["problem"] for r in rows})
     fig, axes = plt.subplots(1, len(problems), figsize=(4.5 * len(problems), 4), squeeze=False)
     markers = {"relax": "o", "shooting": "s", "spectral": "^", "lattice": "x", "auto": "*"}
