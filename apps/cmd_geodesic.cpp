@@ -69,8 +69,8 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
   app.add_option("--stencil", *stencil, "lattice neighbours: 4, 8, 16 or 32")->capture_default_str();
   app.add_option("--points", *points, "relax: path points; shooting, spectral: output samples")->capture_default_str();
   app.add_option("--length-tolerance", *length_tolerance,
-                 "relax, auto: refine by doubling the points until the estimated relative length error is below "
-                 "this (0: off)")
+                 "relax (and auto's relax stage; a shooting polish replaces its estimate): refine by doubling the "
+                 "points until the estimated relative length error is below this (0: off)")
       ->capture_default_str();
   app.add_option("--resolution", *resolution, "lattice nodes per axis (0: a field's own grid, else 101)")
       ->capture_default_str();

@@ -119,8 +119,9 @@ int main(int argc, char** argv) {
   // local minimum next to its start (docs/solvers.md); the reference is the
   // one next to the 16-neighbour lattice route on the field's own grid,
   // followed from 129 points by doubling to 16385, each level started from
-  // the one before (what relaxation.h's length_tolerance does; its
-  // quadrature slack, 1e-6 of E_N, puts a floor of ~5e-7 under any length).
+  // the one before (what relaxation.h's length_tolerance does). Its last
+  // levels still move by ~1e-6 (flat directions, and the rules' slack of
+  // 1e-6 of E_N): a floor under every grid-world error here (docs/solvers.md).
   std::shared_ptr<geometry::SampledMetric> field;
   if (!field_path.empty()) {
     field = geometry::SampledMetric::Load(field_path);

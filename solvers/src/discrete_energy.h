@@ -12,8 +12,8 @@
 // E_N by more than 1e-6 of it (Minimize).
 //
 // Newton's method on E_N uses the full Hessian (second derivatives of g
-// from Metric::EvaluateSecond: closed form for a sampled field, else
-// differences of the exact dg). Why not only Gauss-Newton:
+// from Metric::EvaluateSecond: forward differences of the exact dg unless
+// a metric overrides it). Why not only Gauss-Newton:
 // where a path crosses a ridge at a mountain pass, the force that holds the
 // crossing at the pass is r^T d^2 r, the curvature of the residuals along
 // the ridge, which Gauss-Newton drops; its model is then wrong at every

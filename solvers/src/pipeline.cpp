@@ -61,7 +61,8 @@ GeodesicResult PipelineSolver::Solve(const geometry::Metric& metric, const Eigen
     m << "relaxation result; shooting polish skipped: g + eps I has condition " << condition
       << " on the path (> " << options_.polish_max_condition
       << "), the geodesic equation is singular there and geodesics need not be unique: this is the local"
-         " minimum next to the lattice route (a finer lattice may lead to a shorter one)";
+         " minimum next to "
+      << (route.path.size() > 0 ? "the lattice route (a finer lattice may lead to a shorter one)" : "the given start");
     note = m.str();
   } else if (options_.polish) {
     try {

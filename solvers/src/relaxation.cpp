@@ -28,7 +28,9 @@ bool RelaxationOptions::IsValid(std::string* why) const {
   if (stall_window < 1 || !(stall_decrease >= 0)) return fail("relax: stall_window must be >= 1, stall_decrease >= 0");
   if (!(newton_handover >= 0)) return fail("relax: newton_handover must be >= 0");
   if (!(length_tolerance >= 0) || !std::isfinite(length_tolerance)) return fail("relax: length_tolerance must be >= 0");
-  if (length_tolerance > 0 && max_points < points) return fail("relax: max_points must be >= points");
+  // Two Richardson estimates need three levels: N, 2N - 1, 4N - 3.
+  if (length_tolerance > 0 && max_points < 4 * points - 3)
+    return fail("relax: max_points must be >= 4 points - 3 (three levels) when length_tolerance > 0");
   if (!(quadrature_tolerance > 0) || max_quadrature_depth < 0)
     return fail("relax: quadrature_tolerance must be > 0, max_quadrature_depth >= 0");
   return true;
@@ -269,11 +271,15 @@ GeodesicResult RelaxAt(const RelaxationOptions& o, const std::string& name, cons
     std::vector<internal::SegmentRule> polished_rules = rules;
     const int64_t at = metric.evaluations();
     const auto polish = energy.Minimize(&polished, &polished_rules, 1e-3 * o.stationarity_tolerance, o.polish_steps);
-    if (polish.residual < s.residual) {
+    // Stopped by its step limit, its residual is on the rules in use: it
+    // counts only once the adaptive rules agree there (no step is taken).
+    const auto checked =
+        polish.converged ? polish : energy.Minimize(&polished, &polished_rules, polish.residual, 0);
+    if (checked.converged && checked.residual < s.residual) {
       points = std::move(polished);
       s.iterations += polish.iterations;
-      s.residual = polish.residual;
-      message << "; polished by " << polish.iterations << " Newton steps (residual " << polish.residual << ", "
+      s.residual = checked.residual;
+      message << "; polished by " << polish.iterations << " Newton steps (residual " << checked.residual << ", "
               << metric.evaluations() - at << " metric evaluations)";
     }
   }
@@ -319,19 +325,42 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   // fooled on the 101 x 101 grid world, where N = 513 and 1025 agreed to
   // 1.5e-6 by chance and N = 2049 then fell by 7.5e-6.
   double estimate = std::numeric_limits<double>::infinity(), last_estimate = estimate;
+  auto lengths = [&] {
+    std::ostringstream m;
+    m.precision(12);
+    for (const SolverSummary& level : s.stages) m << " " << level.length << " (N = " << level.path_points << ")";
+    return m.str();
+  };
+  // A level returns the shorter of its cubic form and its polyline; the
+  // Richardson rule compares one kind of curve, so where the choice flips
+  // between levels both are measured as polylines (an upper bound: the
+  // returned curve is never longer, and no curve is shorter than the geodesic).
+  auto polyline_length = [&](const geometry::Path& p) {
+    geometry::Path polyline = p;
+    polyline.interpolation = geometry::PathInterpolation::kLinear;
+    return geometry::Length(metric, polyline, o.regularization);
+  };
   while (estimate > o.length_tolerance) {
     const int n = 2 * result.path.size() - 1;
     if (n > o.max_points) {
       std::ostringstream m;
       m.precision(3);
       m << "relax: the length tolerance " << o.length_tolerance << " was not met within max_points = " << o.max_points
-        << " (estimated error " << estimate << " at N = " << result.path.size() << ", lengths";
-      for (const SolverSummary& level : s.stages) m << " " << std::setprecision(12) << level.length;
-      m << ")";
+        << " (estimated error " << estimate << "; lengths" << lengths() << ")";
       throw Error(m.str());
     }
-    GeodesicResult finer = RelaxAt(o, name(), metric, from, to, &result.path, n);
-    const double richardson = std::abs(result.summary.length - finer.summary.length) / (3 * finer.summary.length);
+    GeodesicResult finer;
+    try {
+      finer = RelaxAt(o, name(), metric, from, to, &result.path, n);
+    } catch (const Error& e) {
+      throw Error("relax: refining to the length tolerance, the level N = " + std::to_string(n) +
+                  " did not converge (lengths so far" + lengths() + "): " + e.what());
+    }
+    const bool same_kind = finer.path.interpolation == result.path.interpolation;
+    const double coarse_length = same_kind ? result.summary.length : polyline_length(result.path);
+    const double fine_length = same_kind ? finer.summary.length : polyline_length(finer.path);
+    // Floored at the rounding of the quadrature: two levels can agree to the last digit.
+    const double richardson = std::max(std::abs(coarse_length - fine_length) / (3 * fine_length), 1e-14);
     estimate = std::max(richardson, last_estimate);
     last_estimate = richardson;
     s.stages.push_back(finer.summary);

@@ -44,7 +44,7 @@ expect_error "endpoint outside the half-plane" geodesic --metric poincare --from
 expect_error "unknown solver" geodesic --metric poincare --from 0,1 --to 1,1 --solver magic --out "$dir/x.csv"
 expect_error "unknown metric" geodesic --metric nosuchfield.npy --from 0,1 --to 1,1 --out "$dir/x.csv"
 expect_error "wrong dimension" geodesic --metric sphere --from 0,1,2 --to 1,1 --out "$dir/x.csv"
-expect_error "negative length tolerance" geodesic --metric poincare --from 0,1 --to 1,1 --solver relax --length-tolerance -1 --out "$dir/x.csv"
+expect_error_naming length_tolerance geodesic --metric poincare --from 0,1 --to 1,1 --solver relax --length-tolerance -1 --out "$dir/x.csv"
 expect_error "bad stencil" geodesic --metric sphere --from 1,1 --to 2,2 --solver lattice --stencil 12 --out "$dir/x.csv"
 # Single shooting from the straight line cannot reach this far, low pair
 # (the trajectory leaves the half-plane): it must fail, not report success.

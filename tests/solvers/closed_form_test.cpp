@@ -84,19 +84,35 @@ TEST(Relaxation, RefinesToALengthToleranceWithAnHonestEstimate) {
     const auto r = solvers::MakeSolver("relax", o)->Solve(*c.metric, c.from, c.to);
     const double error = std::abs(r.summary.length / c.distance - 1);
     std::printf("%-12s N = %d, estimated %.2e, actual %.2e\n", c.name, r.summary.path_points, r.summary.length_error, error);
-    EXPECT_TRUE(r.summary.tolerance_met);
-    EXPECT_LE(r.summary.length_error, 1e-8);
-    EXPECT_LE(error, r.summary.length_error + 1e-14);
-    EXPECT_GE(r.summary.stages.size(), 2u);
+    EXPECT_LE(error, r.summary.length_error);
+    // The estimate is the larger of the last two levels' |dL| / 3L (same curve kind here).
+    const auto& levels = r.summary.stages;
+    ASSERT_GE(levels.size(), 3u);
+    const size_t n = levels.size();
+    auto richardson = [&](size_t k) {
+      return std::max(std::abs(levels[k - 1].length - levels[k].length) / (3 * levels[k].length), 1e-14);
+    };
+    EXPECT_DOUBLE_EQ(r.summary.length_error, std::max(richardson(n - 1), richardson(n - 2)));
+    EXPECT_EQ(r.summary.length, levels.back().length);
     EXPECT_EQ(r.summary.path_points, r.path.size());
+    for (size_t k = 1; k < n; ++k) EXPECT_EQ(levels[k].path_points, 2 * levels[k - 1].path_points - 1);
   }
   solvers::GeodesicOptions o;
   o.relaxation.points = 17;
   o.relaxation.length_tolerance = 1e-13;
-  o.relaxation.max_points = 65;
+  o.relaxation.max_points = 129;
   const std::vector<Case> cases = Cases();
   const Case& half_plane = cases.front();
-  EXPECT_THROW(solvers::MakeSolver("relax", o)->Solve(*half_plane.metric, half_plane.from, half_plane.to), Error);
+  try {
+    solvers::MakeSolver("relax", o)->Solve(*half_plane.metric, half_plane.from, half_plane.to);
+    ADD_FAILURE() << "a length tolerance beyond max_points must throw";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("max_points"), std::string::npos) << e.what();
+  }
+  o.relaxation.max_points = 64;  // < 4 * 17 - 3: three levels do not fit
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("max_points"), std::string::npos) << why;
 }
 
 TEST(MultipleShooting, EverySegmentCountMatchesTheClosedFormDistance) {

@@ -135,7 +135,8 @@ TEST(GridWorldField, AWarmStartGoesStraightToNewton) {
 
 TEST(GridWorldField, RefinementByDoublingFollowsOneMinimumToItsLengthTolerance) {
   // Warm-started levels stay in one local minimum, whose length converges
-  // at second order: the estimate at N = 1025 holds against N = 4097.
+  // at second order: the estimate where the refinement stops (N = 2049)
+  // holds against a level four times finer started from it.
   solvers::GeodesicOptions o;
   o.relaxation.length_tolerance = 1e-5;
   const auto route = Lattice(16);
@@ -144,7 +145,7 @@ TEST(GridWorldField, RefinementByDoublingFollowsOneMinimumToItsLengthTolerance) 
   std::printf("refined: N = %d, %.10f (estimated error %.2e); N = %d from it: %.10f\n", r.summary.path_points,
               r.summary.length, r.summary.length_error, finer.summary.path_points, finer.summary.length);
   EXPECT_LE(r.summary.length_error, 1e-5);
-  EXPECT_LE(std::abs(r.summary.length / finer.summary.length - 1), 1e-5);
+  EXPECT_LE(std::abs(r.summary.length / finer.summary.length - 1), r.summary.length_error);
   EXPECT_GT(r.summary.length, finer.summary.length);
 }
 
