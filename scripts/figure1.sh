@@ -3,9 +3,9 @@
 #   paper: T = 2000 truncated friction, mu by power iteration, 4-neighbour
 #          lattice geodesic on the 101 x 101 grid over (-1, 1)^2;
 #   exact: T = infinity friction on the same grid, 4-neighbour lattice geodesic
-#          (auto, and the 8- and 16-stencil lattices, did not finish within
-#          minutes on this field: their edges across the exact 1e9 wall make
-#          the lattice's adaptive edge quadrature crawl; docs/curricula.md).
+#          (the paper's stencil; 8/16 neighbours and auto now take 11-65 ms
+#          and 0.23 s on this field, docs/solvers.md, but the figure has not
+#          been regenerated with them: docs/curricula.md).
 # Both: the straight line, the straight line at constant metric speed, the
 # geodesic and the regret-optimal lag schedule, K = 100, from (0.0, 0.8) to
 # (0.8, 0.0), 7 x 7 grid world at alpha = 0.2, each under the lag, vi:M and
