@@ -18,26 +18,22 @@ ChainReduction::ChainReduction(const Eigen::MatrixXd& P, int preferred, bool ext
   const int n = static_cast<int>(P.rows());
   Require(n > 0 && P.cols() == n, "Markov chain: transition matrix must be square and non-empty");
   Require(preferred < n, "Markov chain: reference state " + std::to_string(preferred) + " out of range");
-  // One pass validates P and collects its off-diagonal non-zeros by row.
-  const Eigen::MatrixXd Pt = P.transpose();  // rows of P as contiguous columns
-  row_start_.assign(1, 0);
-  column_.reserve(static_cast<size_t>(n) * 8);
-  value_.reserve(static_cast<size_t>(n) * 8);
-  for (int s = 0; s < n; ++s) {
-    double sum = 0;
-    for (int t = 0; t < n; ++t) {
-      const double p = Pt(t, s);
-      if (!(std::isfinite(p) && p >= 0.0)) throw Error("Markov chain: transition matrix has a negative or non-finite entry");
-      sum += p;
-      if (t != s && p != 0.0) {
-        column_.push_back(t);
-        value_.push_back(p);
-      }
+  // One pass in storage order validates P: it runs for every policy
+  // evaluation and cost as much as the reduction while it branched on every
+  // entry and transposed P.
+  Eigen::VectorXd row_sum = Eigen::VectorXd::Zero(n);
+  bool valid = true;
+  for (int t = 0; t < n; ++t)
+    for (int s = 0; s < n; ++s) {
+      const double p = P(s, t);
+      valid &= std::isfinite(p) && p >= 0.0;
+      row_sum[s] += p;
     }
-    if (!(std::abs(sum - 1.0) <= 1e-10))
-      throw Error("Markov chain: row " + std::to_string(s) + " sums to " + std::to_string(sum) + ", not 1");
-    row_start_.push_back(static_cast<int>(column_.size()));
-  }
+  if (!valid) throw Error("Markov chain: transition matrix has a negative or non-finite entry");
+  for (int s = 0; s < n; ++s)
+    if (!(std::abs(row_sum[s] - 1.0) <= 1e-10))
+      throw Error("Markov chain: row " + std::to_string(s) + " sums to " + std::to_string(row_sum[s]) + ", not 1");
+  P_ = P;
   auto run = [&](const Eigen::VectorXi& order) {
     reference_ = order[n - 1];
     if (extended_precision) {
@@ -92,9 +88,9 @@ Eigen::MatrixXd ChainReduction::SolvePoisson(const Eigen::MatrixXd& f, int refin
       long double mean = 0;
       for (int s = 0; s < n; ++s) {
         long double r = f(s, c);
-        for (int k = row_start_[static_cast<size_t>(s)]; k < row_start_[static_cast<size_t>(s) + 1]; ++k)
-          r -= static_cast<long double>(value_[static_cast<size_t>(k)]) *
-               (static_cast<long double>(g(s, c)) - g(column_[static_cast<size_t>(k)], c));
+        for (int t = 0; t < n; ++t)
+          if (t != s && P_(s, t) != 0.0)
+            r -= static_cast<long double>(P_(s, t)) * (static_cast<long double>(g(s, c)) - g(t, c));
         residual(s, c) = static_cast<double>(r);
         mean += stationary_[s] * r;
       }

@@ -15,7 +15,6 @@
 // (g = Z f with Z the fundamental matrix (I - P + 1 mu^T)^{-1}).
 #include <Eigen/Dense>
 #include <memory>
-#include <vector>
 
 namespace taskgeo::mdp {
 
@@ -51,9 +50,7 @@ class ChainReduction {
   struct Impl;
   std::shared_ptr<const Impl> impl_;
   int reference_ = -1;
-  // Off-diagonal non-zeros of P, row by row, for the refinement residual.
-  std::vector<int> row_start_, column_;
-  std::vector<double> value_;
+  Eigen::MatrixXd P_;  // for the refinement residual
   Eigen::VectorXd stationary_;
 };
 
