@@ -154,15 +154,20 @@ MaxEntSolution Package(const Mdp& mdp, Finished&& f, const Eigen::MatrixXd& pi, 
 // reduction; near it (residual < 1e-3) steps are small and always taken.
 constexpr double kSafeProbability = 1e-60;
 
-// Double precision has stalled (a metastable chain): continue Newton in
-// float128 from the best double iterate. The returned policy is rounded to
+// Double precision has stalled (a metastable chain): Newton in float128,
+// from the uniform policy. Not from the best double iterate: that one
+// carries the warm start's bias difference between the two wells (up to
+// ~11 on the grid world's diagonal, against ~alpha per Newton step), which
+// took 8-61 float128 iterations at ~1 ms; the uniform start takes 7-9 and
+// halves the exact 101 x 101 field (1.33 -> 0.68 s). The returned policy is rounded to
 // double; its gain and bias come from float128, its stationary law and
 // chain from the cancellation-free reduction of the rounded policy (the
 // friction is insensitive to that rounding: it enters the well weights
 // only at second order).
-MaxEntSolution PolishMetastable(const Mdp& mdp, const Eigen::VectorXd& r, const Eigen::MatrixXd& start, int done,
-                                const MaxEntOptions& o) {
-  const QuadPolish q = PolishInQuad(mdp, r, start, o.alpha, o.tolerance, 100);
+MaxEntSolution PolishMetastable(const Mdp& mdp, const Eigen::VectorXd& r, int done, const MaxEntOptions& o) {
+  const Eigen::MatrixXd uniform =
+      Eigen::MatrixXd::Constant(mdp.num_states(), mdp.num_actions(), 1.0 / mdp.num_actions());
+  const QuadPolish q = PolishInQuad(mdp, r, uniform, o.alpha, o.tolerance, 100);
   if (!q.converged) NotConverged(o, done + q.iterations, q.residual);
   Finished f{EvaluatePolicy(mdp, r, q.policy, o.alpha, o.extended_precision), q.residual};
   f.ev.gain = q.gain;
@@ -179,18 +184,16 @@ MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const M
   double residual = INFINITY;
   bool polished = false;
   std::vector<double> history;
-  std::optional<std::pair<Finished, Eigen::MatrixXd>> best;
   int hint = -1;
   for (int it = 1; it <= max_it; ++it) {
     Finished f = Finish(mdp, r, pi, o.alpha, o.extended_precision, hint);
     hint = f.ev.chain->reference();
     residual = f.residual;
     history.push_back(residual);
-    if (!best || residual < best->first.residual) best.emplace(f, pi);
     const size_t n = history.size();
     const bool stalled =
         n >= 6 && *std::min_element(history.end() - 3, history.end()) > 0.5 * *std::min_element(history.begin(), history.end() - 3);
-    if (stalled) return PolishMetastable(mdp, r, best->second, it, o);
+    if (stalled) return PolishMetastable(mdp, r, it, o);
     // The residual of an evaluated policy is quadratic in its error, so a
     // residual at the tolerance still allows a policy error near
     // sqrt(tolerance). One more Newton step after meeting it makes the

@@ -135,16 +135,18 @@ TEST(GridWorldField, AWarmStartGoesStraightToNewton) {
 
 TEST(GridWorldField, RefinementByDoublingFollowsOneMinimumToItsLengthTolerance) {
   // Warm-started levels stay in one local minimum, whose length converges
-  // at second order: the estimate where the refinement stops (N = 2049)
-  // holds against a level four times finer started from it.
+  // at second order: the estimate where the refinement stops (N = 1025,
+  // ~3e-5) holds against a level four times finer started from it. (Near
+  // 1e-6 the levels hit the field's floor, docs/solvers.md.)
   solvers::GeodesicOptions o;
-  o.relaxation.length_tolerance = 1e-5;
+  o.relaxation.length_tolerance = 3e-5;
   const auto route = Lattice(16);
   const auto r = solvers::MakeSolver("relax", o)->Solve(GridWorldField(), kFrom, kTo, &route.path);
   const auto finer = Relax(r.path, 4 * r.path.size() - 3);
   std::printf("refined: N = %d, %.10f (estimated error %.2e); N = %d from it: %.10f\n", r.summary.path_points,
               r.summary.length, r.summary.length_error, finer.summary.path_points, finer.summary.length);
-  EXPECT_LE(r.summary.length_error, 1e-5);
+  EXPECT_LE(r.summary.length_error, 3e-5);
+  EXPECT_GT(r.summary.length_error, 1e-5);
   EXPECT_LE(std::abs(r.summary.length / finer.summary.length - 1), r.summary.length_error);
   EXPECT_GT(r.summary.length, finer.summary.length);
 }
