@@ -118,10 +118,8 @@ int main(int argc, char** argv) {
   // metric is rank one, geodesics are not unique and relaxation finds the
   // local minimum next to its start (docs/solvers.md); the reference is the
   // one next to the 16-neighbour lattice route on the field's own grid,
-  // followed from 129 points by doubling to 16385, each level started from
-  // the one before (what relaxation.h's length_tolerance does). Its last
-  // levels still move by ~1e-6 (flat directions, and the rules' slack of
-  // 1e-6 of E_N): a floor under every grid-world error here (docs/solvers.md).
+  // refined by doubling to an estimated 1e-4 (relaxation.h's
+  // length_tolerance: tighter is refused there, the minimum keeps sliding).
   std::shared_ptr<geometry::SampledMetric> field;
   if (!field_path.empty()) {
     field = geometry::SampledMetric::Load(field_path);
@@ -138,19 +136,10 @@ int main(int argc, char** argv) {
   solvers::GeodesicOptions on_grid;
   on_grid.lattice.axes = field->grid().axes;
   const auto route = solvers::MakeSolver("lattice", on_grid)->Solve(*field, g0, g1);
-  Row reference{fname, "relax", "N=129 doubled to 16385 from the lattice route (reference)", "converged"};
-  {
-    geometry::Path level = route.path;
-    for (int n = 129; n <= 16385; n = 2 * n - 1) {
-      solvers::GeodesicOptions o = on_grid;
-      o.relaxation.points = n;
-      const auto r = solvers::MakeSolver("relax", o)->Solve(*field, g0, g1, &level);
-      reference.ms += r.summary.wall_ms;
-      reference.evaluations += r.summary.metric_evaluations;
-      reference.length = r.summary.length;
-      level = r.path;
-    }
-  }
+  solvers::GeodesicOptions tight = on_grid;
+  tight.relaxation.length_tolerance = 1e-4;
+  const Row reference =
+      Run(fname, *field, g0, g1, 0, "relax", "length tolerance 1e-4 from the lattice route (reference)", tight, 1, &route.path);
   rows.push_back(reference);
   for (int st : {4, 8, 16, 32}) {
     solvers::GeodesicOptions o = on_grid;
@@ -163,7 +152,7 @@ int main(int argc, char** argv) {
     rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax", "N=" + std::to_string(n) + " from the lattice route",
                        o, repeats, &route.path));
   }
-  for (double tolerance : {1e-4, 1e-5, 1e-6}) {
+  for (double tolerance : {1e-3, 1e-5}) {
     solvers::GeodesicOptions o = on_grid;
     o.relaxation.length_tolerance = tolerance;
     std::ostringstream setting;
@@ -199,7 +188,7 @@ int main(int argc, char** argv) {
         << "," << r.error << "," << r.ms << "," << r.evaluations << "\n";
   }
   WriteFileAtomically(out, csv.str());
-  std::printf("\nwrote %s (%d repeats per row, medians; reference: closed forms, or for the grid world relax from the lattice route doubled to 16385 points)\n",
+  std::printf("\nwrote %s (%d repeats per row, medians; reference: closed forms, or for the grid world relax from the lattice route to length tolerance 1e-4)\n",
               out.c_str(), repeats);
   return 0;
 }

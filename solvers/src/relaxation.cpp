@@ -321,10 +321,14 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   SolverSummary s;
   s.solver = name();
   s.stages.push_back(result.summary);
-  // The larger of the last two levels' Richardson estimates: one alone was
-  // fooled on the 101 x 101 grid world, where N = 513 and 1025 agreed to
-  // 1.5e-6 by chance and N = 2049 then fell by 7.5e-6.
-  double estimate = std::numeric_limits<double>::infinity(), last_estimate = estimate;
+  // The error left after the last level, from the last two changes
+  // d_k = |L_k - L_(k-1)| / L_k: if they fall geometrically with ratio q,
+  // what is left is d_k q / (1 - q). q is taken as observed but at least
+  // 1/4 (second order, where this is Richardson's d_k / 3); an observed
+  // q >= 1 leaves the estimate infinite. Richardson alone assumed second
+  // order, which the grid world's levels do not follow (their changes fell
+  // ~1.2x per level, not 4x, so d_k / 3 understated what was left ~15x).
+  double estimate = std::numeric_limits<double>::infinity(), last_change = estimate;
   auto lengths = [&] {
     std::ostringstream m;
     m.precision(12);
@@ -349,9 +353,18 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
         << " (estimated error " << estimate << "; lengths" << lengths() << ")";
       throw Error(m.str());
     }
+    // The stationarity residual is the first-order change of E_N from
+    // moving one point by a chord, which shrinks like (N - 1)^-2 for the
+    // same continuum force: each level's tolerance shrinks with it, so that
+    // a finer level cannot pass without moving (grid world, 101 x 101:
+    // N = 1025 started within tolerance and matched N = 513 to 8e-9, while
+    // later levels fell by 4e-6).
+    RelaxationOptions level = o;
+    const double ratio = double(o.points - 1) / double(n - 1);
+    level.stationarity_tolerance = o.stationarity_tolerance * ratio * ratio;
     GeodesicResult finer;
     try {
-      finer = RelaxAt(o, name(), metric, from, to, &result.path, n);
+      finer = RelaxAt(level, name(), metric, from, to, &result.path, n);
     } catch (const Error& e) {
       throw Error("relax: refining to the length tolerance, the level N = " + std::to_string(n) +
                   " did not converge (lengths so far" + lengths() + "): " + e.what());
@@ -359,10 +372,16 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
     const bool same_kind = finer.path.interpolation == result.path.interpolation;
     const double coarse_length = same_kind ? result.summary.length : polyline_length(result.path);
     const double fine_length = same_kind ? finer.summary.length : polyline_length(finer.path);
-    // Floored at the rounding of the quadrature: two levels can agree to the last digit.
-    const double richardson = std::max(std::abs(coarse_length - fine_length) / (3 * fine_length), 1e-14);
-    estimate = std::max(richardson, last_estimate);
-    last_estimate = richardson;
+    // Floored at the rounding of the quadrature: two levels can agree to
+    // the last digit, and the ratio of two changes at rounding says
+    // nothing about a rate (there q is taken as 1/4).
+    constexpr double kRounding = 1e-14;
+    const double change = std::max(std::abs(coarse_length - fine_length) / fine_length, kRounding);
+    if (std::isfinite(last_change)) {
+      const double q = last_change <= 10 * kRounding ? 0.25 : std::max(0.25, change / last_change);
+      estimate = q < 1 ? std::max(change * q / (1 - q), kRounding) : std::numeric_limits<double>::infinity();
+    }
+    last_change = change;
     s.stages.push_back(finer.summary);
     result = std::move(finer);
   }
@@ -372,7 +391,8 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   std::ostringstream m;
   m.precision(3);
   m << "refined by doubling to N = " << last.path_points << ": estimated length error " << estimate << " <= "
-    << o.length_tolerance << " (the larger of the last two |L_N - L_(N+1)/2| / 3 L_N); last level: " << last.message;
+    << o.length_tolerance << " (the last change of L times q / (1 - q), q its observed ratio to the one before, >= 1/4); "
+    << "last level: " << last.message;
   s.message = m.str();
   s.metric_evaluations = metric.evaluations() - evaluations;
   s.wall_ms = clock.ms();

@@ -75,7 +75,7 @@ TEST(Relaxation, ConvergesBeyondItsStationarityTolerance) {
 
 TEST(Relaxation, RefinesToALengthToleranceWithAnHonestEstimate) {
   // The returned (cubic) length converges at fourth order here, so the
-  // second-order Richardson estimate is an upper bound of the true error.
+  // estimate, which assumes at most second order, bounds the true error.
   for (const Case& c : Cases()) {
     SCOPED_TRACE(c.name);
     solvers::GeodesicOptions o;
@@ -85,14 +85,16 @@ TEST(Relaxation, RefinesToALengthToleranceWithAnHonestEstimate) {
     const double error = std::abs(r.summary.length / c.distance - 1);
     std::printf("%-12s N = %d, estimated %.2e, actual %.2e\n", c.name, r.summary.path_points, r.summary.length_error, error);
     EXPECT_LE(error, r.summary.length_error);
-    // The estimate is the larger of the last two levels' |dL| / 3L (same curve kind here).
+    // The estimate from the last two changes (same curve kind here): the
+    // last change times q / (1 - q), q their ratio but at least 1/4.
     const auto& levels = r.summary.stages;
     ASSERT_GE(levels.size(), 3u);
     const size_t n = levels.size();
-    auto richardson = [&](size_t k) {
-      return std::max(std::abs(levels[k - 1].length - levels[k].length) / (3 * levels[k].length), 1e-14);
+    auto change = [&](size_t k) {
+      return std::max(std::abs(levels[k - 1].length - levels[k].length) / levels[k].length, 1e-14);
     };
-    EXPECT_DOUBLE_EQ(r.summary.length_error, std::max(richardson(n - 1), richardson(n - 2)));
+    const double q = change(n - 2) <= 1e-13 ? 0.25 : std::max(0.25, change(n - 1) / change(n - 2));
+    EXPECT_DOUBLE_EQ(r.summary.length_error, std::max(change(n - 1) * q / (1 - q), 1e-14));
     EXPECT_EQ(r.summary.length, levels.back().length);
     EXPECT_EQ(r.summary.path_points, r.path.size());
     for (size_t k = 1; k < n; ++k) EXPECT_EQ(levels[k].path_points, 2 * levels[k - 1].path_points - 1);

@@ -133,22 +133,27 @@ TEST(GridWorldField, AWarmStartGoesStraightToNewton) {
   EXPECT_NEAR(DenseLength(fine.path) / fine.summary.length, 1.0, 1e-6);
 }
 
-TEST(GridWorldField, RefinementByDoublingFollowsOneMinimumToItsLengthTolerance) {
-  // Warm-started levels stay in one local minimum, whose length converges
-  // at second order: the estimate where the refinement stops (N = 1025,
-  // ~3e-5) holds against a level four times finer started from it. (Near
-  // 1e-6 the levels hit the field's floor, docs/solvers.md.)
-  solvers::GeodesicOptions o;
-  o.relaxation.length_tolerance = 3e-5;
+TEST(GridWorldField, RefinementReportsWhatItCanAndRefusesWhatItCannot) {
+  // Warm-started levels follow one local minimum, but here its length does
+  // not settle at second order: it keeps falling by ~2e-5 per level up to
+  // N = 8193 (the rank-one triangles leave it room to slide). A loose
+  // tolerance is met with the change rate the levels show; 1e-5 is refused.
   const auto route = Lattice(16);
+  solvers::GeodesicOptions o;
+  o.relaxation.length_tolerance = 1e-3;
   const auto r = solvers::MakeSolver("relax", o)->Solve(GridWorldField(), kFrom, kTo, &route.path);
-  const auto finer = Relax(r.path, 4 * r.path.size() - 3);
-  std::printf("refined: N = %d, %.10f (estimated error %.2e); N = %d from it: %.10f\n", r.summary.path_points,
-              r.summary.length, r.summary.length_error, finer.summary.path_points, finer.summary.length);
-  EXPECT_LE(r.summary.length_error, 3e-5);
-  EXPECT_GT(r.summary.length_error, 1e-5);
-  EXPECT_LE(std::abs(r.summary.length / finer.summary.length - 1), r.summary.length_error);
-  EXPECT_GT(r.summary.length, finer.summary.length);
+  std::printf("%s\n", r.summary.BriefReport().c_str());
+  EXPECT_LE(r.summary.length_error, 1e-3);
+  ASSERT_GE(r.summary.stages.size(), 3u);
+  EXPECT_LT(r.summary.length, r.summary.stages.front().length);
+  o.relaxation.length_tolerance = 1e-5;
+  o.relaxation.max_points = 2049;
+  try {
+    solvers::MakeSolver("relax", o)->Solve(GridWorldField(), kFrom, kTo, &route.path);
+    ADD_FAILURE() << "1e-5 is beyond what the levels show on this field";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not met within max_points"), std::string::npos) << e.what();
+  }
 }
 
 TEST(GridWorldField, AFinerLatticeLeadsRelaxationToALowerLocalMinimum) {

@@ -76,11 +76,18 @@ struct RelaxationOptions {
   int max_quadrature_depth = 8;
   // Refinement to a length accuracy (0: off). The solve is repeated with
   // 2N - 1, 4N - 3, ... points, each level started from the one before
-  // (so that all follow one local minimum), until the Richardson estimate
-  // of the discretisation error, |L_N - L_(N+1)/2| / (3 L_N) (the length
-  // is second order in N), is at most length_tolerance for the last two
-  // levels; the summary's length_error holds the larger and its stages
-  // the levels. Not met within max_points: throws.
+  // (so that all follow one local minimum) and held to a stationarity
+  // tolerance shrunk by ((points - 1) / (N - 1))^2 (the residual of a given
+  // continuum force shrinks so with N: without it a finer level passed
+  // without moving). The error left is estimated from the last two relative
+  // changes of the length, d_(k-1) and d_k, as d_k q / (1 - q) with q =
+  // max(1/4, d_k / d_(k-1)) (Richardson's d_k / 3 at second order; more
+  // where the levels converge slower); the refinement stops once that is at
+  // most length_tolerance. The summary's length_error holds it and its
+  // stages the levels. Not met within max_points (>= 4 points - 3), or a
+  // level that does not converge: throws. On the grid world's sampled field
+  // the minimum keeps sliding as N grows (docs/solvers.md): 1e-4 is met
+  // there, 1e-5 is refused.
   double length_tolerance = 0;
   int max_points = 8193;
   // Initial path when none is given: the straight line.
