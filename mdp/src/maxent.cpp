@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 #include <vector>
 #include <limits>
 #include <sstream>
@@ -154,20 +153,25 @@ MaxEntSolution Package(const Mdp& mdp, Finished&& f, const Eigen::MatrixXd& pi, 
 // reduction; near it (residual < 1e-3) steps are small and always taken.
 constexpr double kSafeProbability = 1e-60;
 
-// Double precision has stalled (a metastable chain): Newton in float128,
-// from the uniform policy. Not from the best double iterate: that one
-// carries the warm start's bias difference between the two wells (up to
-// ~11 on the grid world's diagonal, against ~alpha per Newton step), which
-// took 8-61 float128 iterations at ~1 ms; the uniform start takes 7-9 and
-// halves the exact 101 x 101 field (1.33 -> 0.68 s). The returned policy is rounded to
+// Double precision has stalled (a metastable chain): Newton in float128.
+// Its start: after a cold start, the best double iterate (it has moved
+// toward the committed well: near the grid world's diagonal, 10-14 float128
+// iterations against 16-22 from uniform); after a warm start (initial_bias,
+// a neighbour's solution, as along a metric field's chunks), the uniform
+// policy, because the neighbour may sit in the other well and carry a bias
+// difference of up to ~11 that Newton undoes by only ~alpha per step (8-61
+// iterations at ~1 ms on the diagonal, against 7-9; the exact 101 x 101
+// field 1.377 -> 0.655 s). The returned policy is rounded to
 // double; its gain and bias come from float128, its stationary law and
 // chain from the cancellation-free reduction of the rounded policy (the
 // friction is insensitive to that rounding: it enters the well weights
 // only at second order).
-MaxEntSolution PolishMetastable(const Mdp& mdp, const Eigen::VectorXd& r, int done, const MaxEntOptions& o) {
-  const Eigen::MatrixXd uniform =
-      Eigen::MatrixXd::Constant(mdp.num_states(), mdp.num_actions(), 1.0 / mdp.num_actions());
-  const QuadPolish q = PolishInQuad(mdp, r, uniform, o.alpha, o.tolerance, 100);
+MaxEntSolution PolishMetastable(const Mdp& mdp, const Eigen::VectorXd& r, const Eigen::MatrixXd& best, int done,
+                                const MaxEntOptions& o) {
+  const Eigen::MatrixXd start = o.initial_bias.size()
+                                    ? Eigen::MatrixXd::Constant(mdp.num_states(), mdp.num_actions(), 1.0 / mdp.num_actions())
+                                    : best;
+  const QuadPolish q = PolishInQuad(mdp, r, start, o.alpha, o.tolerance, 100);
   if (!q.converged) NotConverged(o, done + q.iterations, q.residual);
   Finished f{EvaluatePolicy(mdp, r, q.policy, o.alpha, o.extended_precision), q.residual};
   f.ev.gain = q.gain;
@@ -184,16 +188,23 @@ MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const M
   double residual = INFINITY;
   bool polished = false;
   std::vector<double> history;
+  // The best iterate's policy (lowest residual), the float128 start after a cold start.
+  Eigen::MatrixXd best;
+  double best_residual = INFINITY;
   int hint = -1;
   for (int it = 1; it <= max_it; ++it) {
     Finished f = Finish(mdp, r, pi, o.alpha, o.extended_precision, hint);
     hint = f.ev.chain->reference();
     residual = f.residual;
     history.push_back(residual);
+    if (residual < best_residual) {
+      best_residual = residual;
+      best = pi;
+    }
     const size_t n = history.size();
     const bool stalled =
         n >= 6 && *std::min_element(history.end() - 3, history.end()) > 0.5 * *std::min_element(history.begin(), history.end() - 3);
-    if (stalled) return PolishMetastable(mdp, r, it, o);
+    if (stalled) return PolishMetastable(mdp, r, best, it, o);
     // The residual of an evaluated policy is quadratic in its error, so a
     // residual at the tolerance still allows a policy error near
     // sqrt(tolerance). One more Newton step after meeting it makes the
