@@ -132,6 +132,26 @@ TEST(MaxEnt, MetastableDiagonalConvergesInExtendedPrecision) {
   EXPECT_NEAR(sol.stationary[6], sol.stationary[42], 1e-6);
 }
 
+TEST(MaxEnt, AWarmStartFromTheOtherWellGivesTheSameDiagonalSolutionQuickly) {
+  // A metric field warm-starts each point from its neighbour; next to the
+  // diagonal that neighbour sits in one well. The float128 polish then
+  // starts from the uniform policy (it took 8-61 iterations from the
+  // neighbour's well, 7-9 from uniform) and must land on the same solution.
+  const mdp::Mdp m = mdp::GridWorld();
+  for (double c : {0.3, 0.6, 0.9}) {
+    SCOPED_TRACE(c);
+    const mdp::MaxEntSolution cold = mdp::SolveMaxEnt(m, Eigen::Vector2d(c, c), {});
+    mdp::MaxEntOptions o;
+    o.initial_bias = mdp::SolveMaxEnt(m, Eigen::Vector2d(c + 0.02, c), {}).bias;
+    const mdp::MaxEntSolution warm = mdp::SolveMaxEnt(m, Eigen::Vector2d(c, c), o);
+    EXPECT_GT(warm.extended_iterations, 0);
+    EXPECT_LE(warm.extended_iterations, 12);
+    EXPECT_NEAR(warm.gain, cold.gain, 1e-13);
+    EXPECT_NEAR(warm.stationary[6], warm.stationary[42], 1e-6);
+    EXPECT_NEAR((warm.stationary - cold.stationary).lpNorm<Eigen::Infinity>(), 0.0, 1e-6);
+  }
+}
+
 TEST(MaxEnt, RejectsBadInput) {
   const mdp::Mdp m = mdp::GridWorld();
   mdp::MaxEntOptions o;
