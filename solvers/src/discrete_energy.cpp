@@ -183,9 +183,11 @@ double DiscreteEnergy::Assemble(const Eigen::MatrixXd& x, const std::vector<Segm
   return C * e;
 }
 
-double DiscreteEnergy::Gradient(const Eigen::MatrixXd& x, const std::vector<SegmentRule>& rules,
-                                Eigen::MatrixXd* gradient) const {
-  return Assemble(x, rules, gradient, nullptr, nullptr);
+double DiscreteEnergy::Residual(const Eigen::MatrixXd& x, std::vector<SegmentRule>* rules) const {
+  if (!std::isfinite(Energy(x, rules))) return std::numeric_limits<double>::infinity();
+  Eigen::MatrixXd gradient;
+  const double e = Assemble(x, *rules, &gradient, nullptr, nullptr);
+  return Stationarity(x, gradient, e);
 }
 
 bool DiscreteEnergy::Pressed(double x, double gradient, int c) const {

@@ -51,12 +51,11 @@ class DiscreteEnergy {
   double Energy(const Eigen::MatrixXd& x, std::vector<SegmentRule>* rules = nullptr) const;
   // E_N with the given rules.
   double EnergyAt(const Eigen::MatrixXd& x, const std::vector<SegmentRule>& rules) const;
-  // E_N and dE_N/dx_k for the interior points (row k - 1 of gradient).
-  double Gradient(const Eigen::MatrixXd& x, const std::vector<SegmentRule>& rules, Eigen::MatrixXd* gradient) const;
-  // The stationarity residual of relaxation.h: max_k |dE_N/dx_k| h / E_N,
+  // The stationarity residual of relaxation.h at x, max_k |dE_N/dx_k| h / E_N,
   // h = |x_{N-1} - x_0| / (N - 1), components pressed against a domain
-  // bound excluded.
-  double Stationarity(const Eigen::MatrixXd& x, const Eigen::MatrixXd& gradient, double energy) const;
+  // bound excluded, with the rules chosen adaptively at x (returned in
+  // rules); +infinity when a point lies outside the domain.
+  double Residual(const Eigen::MatrixXd& x, std::vector<SegmentRule>* rules) const;
 
   struct NewtonReport {
     int iterations = 0;
@@ -92,6 +91,8 @@ class DiscreteEnergy {
   // (rows point i + 1, columns point i + 2).
   double Assemble(const Eigen::MatrixXd& x, const std::vector<SegmentRule>& rules, Eigen::MatrixXd* gradient,
                   std::vector<Eigen::MatrixXd>* D, std::vector<Eigen::MatrixXd>* U) const;
+  // Residual's measure, from E_N and its gradient at x.
+  double Stationarity(const Eigen::MatrixXd& x, const Eigen::MatrixXd& gradient, double energy) const;
   // Component c of a point at x, with that gradient, pressed against a domain bound.
   bool Pressed(double x, double gradient, int c) const;
   // The adaptive rule of segment a -> b and its integral.

@@ -206,12 +206,18 @@ CeresStage RunCeres(const geometry::Metric& metric, const RelaxationOptions& o, 
   return stage;
 }
 
+// The length of the polyline through a path's points.
+double PolylineLength(const geometry::Metric& metric, const geometry::Path& path, double eps) {
+  geometry::Path polyline = path;
+  polyline.interpolation = geometry::PathInterpolation::kLinear;
+  return geometry::Length(metric, polyline, eps);
+}
+
 // One solve with N points (relaxation.h, stages 1 and 2); throws unless it converged.
 GeodesicResult RelaxAt(const RelaxationOptions& o, const std::string& name, const geometry::Metric& metric,
                        const Eigen::VectorXd& from, const Eigen::VectorXd& to, const geometry::Path* initial, int N) {
   const internal::Stopwatch clock;
   const int64_t evaluations = metric.evaluations();
-  const int L = metric.dimension();
   geometry::Path path = internal::StartingPath(metric, from, to, initial, N, o.regularization);
 
   internal::DiscreteEnergyOptions eo;
@@ -219,19 +225,14 @@ GeodesicResult RelaxAt(const RelaxationOptions& o, const std::string& name, cons
   eo.quadrature_tolerance = o.quadrature_tolerance;
   eo.max_depth = o.max_quadrature_depth;
   const internal::DiscreteEnergy energy(metric, eo);
-  Eigen::MatrixXd points(N, L);
-  for (int k = 0; k < N; ++k) points.row(k) = path.points.row(k);
+  Eigen::MatrixXd points = path.points;
   std::vector<internal::SegmentRule> rules;
-  Eigen::MatrixXd gradient;
-  double e = energy.Energy(points, &rules);
-  Require(std::isfinite(e), "relax: the initial path leaves the metric's domain");
-  e = energy.Gradient(points, rules, &gradient);
-
   SolverSummary s;
   s.solver = name;
   s.regularization = o.regularization;
   s.tolerance = o.stationarity_tolerance;
-  s.residual = energy.Stationarity(points, gradient, e);
+  s.residual = energy.Residual(points, &rules);
+  Require(std::isfinite(s.residual), "relax: the initial path leaves the metric's domain");
   const bool newton = o.newton_iterations > 0;
   std::ostringstream message;
   bool ceres_failed = false;
@@ -242,12 +243,10 @@ GeodesicResult RelaxAt(const RelaxationOptions& o, const std::string& name, cons
     s.iterations = stage.iterations;
     message << stage.message << " (" << stage.iterations << " iterations, " << metric.evaluations() - before
             << " metric evaluations)";
-    e = energy.Energy(points, &rules);
-    Require(std::isfinite(e), "relax: the path left the metric's domain");
-    e = energy.Gradient(points, rules, &gradient);
     // Ceres may also stop on a stalled step (a tiny |cost change| after a
     // rejected step); the stationarity residual is what says it is a geodesic.
-    s.residual = energy.Stationarity(points, gradient, e);
+    s.residual = energy.Residual(points, &rules);
+    Require(std::isfinite(s.residual), "relax: the path left the metric's domain");
   } else {
     message << "start within the Newton hand-over (stationarity " << s.residual << "): Ceres skipped";
   }
@@ -293,12 +292,8 @@ GeodesicResult RelaxAt(const RelaxationOptions& o, const std::string& name, cons
   // metric; across a sampled wall it can overshoot into the wall, and the
   // polyline (what E_N measured) is then the shorter curve: return the shorter.
   path.interpolation = geometry::PathInterpolation::kCubic;
-  if (s.tolerance_met) {
-    geometry::Path polyline = path;
-    polyline.interpolation = geometry::PathInterpolation::kLinear;
-    if (geometry::Length(metric, polyline, o.regularization) < geometry::Length(metric, path, o.regularization))
-      path = std::move(polyline);
-  }
+  if (s.tolerance_met && PolylineLength(metric, path, o.regularization) < geometry::Length(metric, path, o.regularization))
+    path.interpolation = geometry::PathInterpolation::kLinear;
   return internal::Finish(metric, std::move(path), std::move(s), evaluations, clock);
 }
 
@@ -339,11 +334,6 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   // Richardson rule compares one kind of curve, so where the choice flips
   // between levels both are measured as polylines (an upper bound: the
   // returned curve is never longer, and no curve is shorter than the geodesic).
-  auto polyline_length = [&](const geometry::Path& p) {
-    geometry::Path polyline = p;
-    polyline.interpolation = geometry::PathInterpolation::kLinear;
-    return geometry::Length(metric, polyline, o.regularization);
-  };
   while (estimate > o.length_tolerance) {
     const int n = 2 * result.path.size() - 1;
     if (n > o.max_points) {
@@ -370,8 +360,8 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
                   " did not converge (lengths so far" + lengths() + "): " + e.what());
     }
     const bool same_kind = finer.path.interpolation == result.path.interpolation;
-    const double coarse_length = same_kind ? result.summary.length : polyline_length(result.path);
-    const double fine_length = same_kind ? finer.summary.length : polyline_length(finer.path);
+    const double coarse_length = same_kind ? result.summary.length : PolylineLength(metric, result.path, o.regularization);
+    const double fine_length = same_kind ? finer.summary.length : PolylineLength(metric, finer.path, o.regularization);
     // Floored at the rounding of the quadrature: two levels can agree to
     // the last digit, and the ratio of two changes at rounding says
     // nothing about a rate (there q is taken as 1/4).
