@@ -56,7 +56,6 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
   auto length_tolerance = std::make_shared<double>(0.0);
   auto out = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
-  // Not EnvOptions: its --solver names the MaxEnt method, here --solver is the geodesic's.
   app.add_option("--alpha", *alpha, "gridworld-exact: temperature alpha > 0")->capture_default_str();
   app.add_option("--size", *size, "gridworld-exact: grid world side N")->capture_default_str();
   app.add_option("--metric", *metric_name,

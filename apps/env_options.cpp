@@ -19,7 +19,7 @@ void EnvOptions::Add(CLI::App& app) {
   app.add_option("--deterministic", random.deterministic, "random MDP: one successor per pair")->capture_default_str();
   app.add_option("--mdp-seed", random.seed, "random MDP: seed")->capture_default_str();
   app.add_option("--alpha", alpha, "temperature alpha > 0")->capture_default_str();
-  app.add_option("--solver", solver, "MaxEnt solver: policy-iteration, rvi or perron")->capture_default_str();
+  app.add_option("--maxent-method", maxent_method, "MaxEnt method: policy-iteration, rvi or perron")->capture_default_str();
   app.add_option("--tolerance", tolerance, "Bellman residual tolerance")->capture_default_str();
 }
 
@@ -38,7 +38,7 @@ mdp::MaxEntOptions EnvOptions::MaxEnt() const {
   mdp::MaxEntOptions o;
   o.alpha = alpha;
   o.tolerance = tolerance;
-  o.method = mdp::MaxEntMethodFromString(solver);
+  o.method = mdp::MaxEntMethodFromString(maxent_method);
   RequireValid(o, "--alpha/--tolerance");
   return o;
 }

@@ -18,7 +18,7 @@ struct EnvOptions {
   std::string mdp_file;
   mdp::RandomMdpOptions random;
   double alpha = 0.2;
-  std::string solver = "policy-iteration";
+  std::string maxent_method = "policy-iteration";
   double tolerance = 1e-12;
 
   void Add(CLI::App& app);

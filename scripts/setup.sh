@@ -10,7 +10,10 @@ packages=(
   libboost-graph-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
   nlohmann-json3-dev libfftw3-dev
   libmujoco-dev libmujoco-samples libqhull-dev libtorch-dev
-  libopenblas0-pthread
+  libgl-dev libopengl-dev libglx-dev libegl-dev
+  libopenblas0-pthread zlib1g-dev
+  libopenmpi-dev openmpi-bin
+  pybind11-dev python3-dev python3-pytest
   python3 python3-numpy python3-matplotlib
 )
 
