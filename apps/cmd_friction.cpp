@@ -29,6 +29,7 @@ Registration friction_command({"friction", "The friction tensor zeta (Green-Kubo
                           {"metric", ToJson(z.metric)},
                           {"covariance", ToJson(z.covariance)},
                           {"method", geometry::ToString(z.method)},
+                          {"chain_solver", mdp::ToString(sol.chain->solver())},
                           {"accuracy", z.accuracy},
                           {"condition", z.condition},
                           {"beta", z.beta},

@@ -32,6 +32,7 @@ Registration solve_command({"solve", "Solve the MaxEnt average-reward problem at
                           {"residual", sol.residual},
                           {"iterations", sol.iterations},
                           {"method", mdp::ToString(sol.method)},
+                          {"chain_solver", mdp::ToString(sol.chain->solver())},
                           {"alpha", sol.alpha},
                           {"feature_mean", ToJson(sol.feature_mean)},
                           {"entropy_rate", entropy},

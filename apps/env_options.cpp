@@ -21,6 +21,10 @@ void EnvOptions::Add(CLI::App& app) {
   app.add_option("--alpha", alpha, "temperature alpha > 0")->capture_default_str();
   app.add_option("--maxent-method", maxent_method, "MaxEnt method: policy-iteration, rvi or perron")->capture_default_str();
   app.add_option("--tolerance", tolerance, "Bellman residual tolerance")->capture_default_str();
+  app.add_option("--chain", chain_solver,
+                 "chain factorisation: auto (state reduction up to 400 states, sparse LU above), state-reduction "
+                 "or sparse-lu")
+      ->capture_default_str();
 }
 
 mdp::Mdp EnvOptions::Build() const {
@@ -39,6 +43,7 @@ mdp::MaxEntOptions EnvOptions::MaxEnt() const {
   o.alpha = alpha;
   o.tolerance = tolerance;
   o.method = mdp::MaxEntMethodFromString(maxent_method);
+  o.chain.solver = mdp::ChainSolverFromString(chain_solver);
   RequireValid(o, "--alpha/--tolerance");
   return o;
 }

@@ -19,6 +19,7 @@ struct EnvOptions {
   mdp::RandomMdpOptions random;
   double alpha = 0.2;
   std::string maxent_method = "policy-iteration";
+  std::string chain_solver = "auto";
   double tolerance = 1e-12;
 
   void Add(CLI::App& app);

@@ -134,7 +134,7 @@ const StageOutcome& AgentTracker::Advance(const Stage& st) {
         break;
     }
   }
-  const mdp::PolicyEvaluation ev = mdp::EvaluatePolicy(mdp_, st.reward, pi, st.alpha, options_.solver.extended_precision);
+  const mdp::PolicyEvaluation ev = mdp::EvaluatePolicy(mdp_, st.reward, pi, st.alpha, options_.solver.chain);
   StageOutcome out;
   out.alpha = st.alpha;
   out.optimal_gain = opt.gain;

@@ -35,6 +35,7 @@ bool MaxEntOptions::IsValid(std::string* why) const {
   if (!(std::isfinite(alpha) && alpha > 0)) return fail("alpha must be a positive finite number, got " + std::to_string(alpha));
   if (!(std::isfinite(tolerance) && tolerance > 0)) return fail("tolerance must be positive, got " + std::to_string(tolerance));
   if (max_iterations < 0) return fail("max_iterations must be >= 0");
+  if (!chain.IsValid(why)) return false;
   if (initial_bias.size() > 0 && !initial_bias.allFinite()) return fail("initial_bias contains a non-finite number");
   return true;
 }
@@ -72,7 +73,7 @@ Eigen::VectorXd SoftMaxValue(const Mdp& mdp, const Eigen::VectorXd& q, double al
 }
 
 PolicyEvaluation EvaluatePolicy(const Mdp& mdp, const Eigen::VectorXd& reward, const Eigen::MatrixXd& policy,
-                                double alpha, bool extended_precision, int reference_hint) {
+                                double alpha, const ChainOptions& chain) {
   const int S = mdp.num_states(), A = mdp.num_actions();
   Require(reward.size() == mdp.num_pairs(), "policy evaluation: reward must have S*A entries");
   Require(policy.rows() == S && policy.cols() == A, "policy evaluation: policy must be S x A");
@@ -80,7 +81,7 @@ PolicyEvaluation EvaluatePolicy(const Mdp& mdp, const Eigen::VectorXd& reward, c
               (policy.rowwise().sum().array() - 1.0).abs().maxCoeff() <= 1e-10,
           "policy evaluation: every row of the policy must be a probability distribution");
   PolicyEvaluation ev;
-  ev.chain = std::make_shared<ChainReduction>(StateChain(mdp, policy), reference_hint, extended_precision);
+  ev.chain = std::make_shared<ChainReduction>(SparseStateChain(mdp, policy), chain);
   ev.stationary = ev.chain->stationary();
   Eigen::VectorXd r_pi(S), ent(S);
   for (int s = 0; s < S; ++s) {
@@ -111,9 +112,10 @@ struct Finished {
 
 // Evaluates a policy exactly and measures the Bellman residual of its
 // (gain, bias): the same yardstick for every method.
-Finished Finish(const Mdp& mdp, const Eigen::VectorXd& reward, const Eigen::MatrixXd& pi, double alpha, bool ext,
-                int hint = -1) {
-  Finished f{EvaluatePolicy(mdp, reward, pi, alpha, ext, hint), 0};
+Finished Finish(const Mdp& mdp, const Eigen::VectorXd& reward, const Eigen::MatrixXd& pi, double alpha,
+                ChainOptions chain, int hint = -1) {
+  chain.preferred = hint;
+  Finished f{EvaluatePolicy(mdp, reward, pi, alpha, chain), 0};
   const Eigen::VectorXd v = SoftMaxValue(mdp, reward + ExpectNext(mdp, f.ev.bias), alpha);
   f.residual = ((f.ev.gain + f.ev.bias.array()) - v.array()).abs().maxCoeff();
   return f;
@@ -153,6 +155,10 @@ MaxEntSolution Package(const Mdp& mdp, Finished&& f, const Eigen::MatrixXd& pi, 
 // reduction; near it (residual < 1e-3) steps are small and always taken.
 constexpr double kSafeProbability = 1e-60;
 
+// The float128 polish works on dense matrices (O(S^2) memory, O(S^3) time
+// in software floating point); beyond this many states it is not attempted.
+constexpr int kMaxPolishStates = 2000;
+
 // Double precision has stalled (a metastable chain): Newton in float128.
 // Its start: after a cold start, the best double iterate (it has moved
 // toward the committed well: near the grid world's diagonal, 10-14 float128
@@ -167,13 +173,20 @@ constexpr double kSafeProbability = 1e-60;
 // friction is insensitive to that rounding: it enters the well weights
 // only at second order).
 MaxEntSolution PolishMetastable(const Mdp& mdp, const Eigen::VectorXd& r, const Eigen::MatrixXd& best, int done,
-                                const MaxEntOptions& o) {
+                                double residual, const MaxEntOptions& o) {
+  if (mdp.num_states() > kMaxPolishStates) {
+    std::ostringstream m;
+    m << "MaxEnt policy-iteration: double precision stalled at Bellman residual " << residual << " (tolerance "
+      << o.tolerance << ", alpha " << o.alpha << "): the chain is metastable, and its float128 polish is dense, "
+      << "which " << mdp.num_states() << " states put out of reach (limit " << kMaxPolishStates << ")";
+    throw Error(m.str());
+  }
   const Eigen::MatrixXd start = o.initial_bias.size()
                                     ? Eigen::MatrixXd::Constant(mdp.num_states(), mdp.num_actions(), 1.0 / mdp.num_actions())
                                     : best;
   const QuadPolish q = PolishInQuad(mdp, r, start, o.alpha, o.tolerance, 100);
   if (!q.converged) NotConverged(o, done + q.iterations, q.residual);
-  Finished f{EvaluatePolicy(mdp, r, q.policy, o.alpha, o.extended_precision), q.residual};
+  Finished f{EvaluatePolicy(mdp, r, q.policy, o.alpha, o.chain), q.residual};
   f.ev.gain = q.gain;
   f.ev.bias = q.bias;
   MaxEntSolution sol = Package(mdp, std::move(f), q.policy, done + q.iterations, o);
@@ -193,7 +206,7 @@ MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const M
   double best_residual = INFINITY;
   int hint = -1;
   for (int it = 1; it <= max_it; ++it) {
-    Finished f = Finish(mdp, r, pi, o.alpha, o.extended_precision, hint);
+    Finished f = Finish(mdp, r, pi, o.alpha, o.chain, hint);
     hint = f.ev.chain->reference();
     residual = f.residual;
     history.push_back(residual);
@@ -204,7 +217,7 @@ MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const M
     const size_t n = history.size();
     const bool stalled =
         n >= 6 && *std::min_element(history.end() - 3, history.end()) > 0.5 * *std::min_element(history.begin(), history.end() - 3);
-    if (stalled) return PolishMetastable(mdp, r, best, it, o);
+    if (stalled) return PolishMetastable(mdp, r, best, it, best_residual, o);
     // The residual of an evaluated policy is quadratic in its error, so a
     // residual at the tolerance still allows a policy error near
     // sqrt(tolerance). One more Newton step after meeting it makes the
@@ -241,7 +254,7 @@ MaxEntSolution RelativeValueIteration(const Mdp& mdp, const Eigen::VectorXd& r, 
     residual = delta.cwiseAbs().maxCoeff();
     if (residual <= o.tolerance) {
       const Eigen::MatrixXd pi = SoftmaxPolicy(mdp, r + ExpectNext(mdp, h), o.alpha);
-      Finished f = Finish(mdp, r, pi, o.alpha, o.extended_precision);
+      Finished f = Finish(mdp, r, pi, o.alpha, o.chain);
       f.residual = std::max(f.residual, residual);
       return Package(mdp, std::move(f), pi, it, o);
     }
@@ -275,7 +288,7 @@ MaxEntSolution Perron(const Mdp& mdp, const Eigen::VectorXd& r, const MaxEntOpti
     residual = ((theta + h.array()) - SoftMaxValue(mdp, q, o.alpha).array()).abs().maxCoeff();
     if (residual <= o.tolerance) {
       const Eigen::MatrixXd pi = SoftmaxPolicy(mdp, q, o.alpha);
-      Finished f = Finish(mdp, r, pi, o.alpha, o.extended_precision);
+      Finished f = Finish(mdp, r, pi, o.alpha, o.chain);
       f.residual = std::max(f.residual, residual);
       return Package(mdp, std::move(f), pi, it, o);
     }

@@ -94,6 +94,41 @@ Eigen::MatrixXd StateChain(const Mdp& mdp, const Eigen::MatrixXd& policy) {
   return P;
 }
 
+Eigen::SparseMatrix<double, Eigen::RowMajor> SparseStateChain(const Mdp& mdp, const Eigen::MatrixXd& policy) {
+  const int S = mdp.num_states(), A = mdp.num_actions();
+  Eigen::SparseMatrix<double, Eigen::RowMajor> P(S, S);
+  std::vector<double> row(static_cast<size_t>(S), 0.0);
+  std::vector<int> touched;
+  std::vector<char> seen(static_cast<size_t>(S), 0);
+  size_t nonzeros = 0;
+  for (int x = 0; x < mdp.num_pairs(); ++x) nonzeros += static_cast<size_t>(mdp.end(x) - mdp.begin(x));
+  P.reserve(static_cast<Eigen::Index>(nonzeros));
+  for (int s = 0; s < S; ++s) {
+    P.startVec(s);
+    for (int a = 0; a < A; ++a) {
+      const double p = policy(s, a);
+      const int x = mdp.Pair(s, a);
+      for (const Transition* t = mdp.begin(x); t != mdp.end(x); ++t) {
+        const size_t j = static_cast<size_t>(t->next_state);
+        if (!seen[j]) {
+          seen[j] = 1;
+          touched.push_back(t->next_state);
+        }
+        row[j] += p * t->probability;
+      }
+    }
+    std::sort(touched.begin(), touched.end());
+    for (int j : touched) {
+      P.insertBack(s, j) = row[static_cast<size_t>(j)];
+      row[static_cast<size_t>(j)] = 0.0;
+      seen[static_cast<size_t>(j)] = 0;
+    }
+    touched.clear();
+  }
+  P.finalize();
+  return P;
+}
+
 Eigen::MatrixXd ExpectNext(const Mdp& mdp, const Eigen::MatrixXd& state_values) {
   Eigen::MatrixXd out(mdp.num_pairs(), state_values.cols());
   for (int x = 0; x < mdp.num_pairs(); ++x) {

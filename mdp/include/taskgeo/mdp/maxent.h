@@ -37,8 +37,10 @@ struct MaxEntOptions {
   int max_iterations = 0;
   // Warm start: a bias h from a nearby solution (empty: none).
   Eigen::VectorXd initial_bias;
-  // Carry out the chain reductions in long double (slower; for checks).
-  bool extended_precision = false;
+  // How each policy's chain is factorised (state reduction for small chains,
+  // sparse LU for large ones; extended_precision: state reduction in long
+  // double, for checks).
+  ChainOptions chain;
 
   bool IsValid(std::string* why) const;
 };
@@ -57,6 +59,7 @@ struct MaxEntSolution {
   int extended_iterations = 0;
   int iterations = 0;
   MaxEntMethod method = MaxEntMethod::kPolicyIteration;
+  // chain->solver(): which factorisation served the solve.
   double alpha = 0;
   // The reduced optimal chain P_pi*, reused by the friction tensor.
   std::shared_ptr<const ChainReduction> chain;
@@ -80,10 +83,10 @@ struct PolicyEvaluation {
   Eigen::VectorXd bias;     // solves gain + h = r_pi + P_pi h, mu^T h = 0
   std::shared_ptr<const ChainReduction> chain;
 };
-// reference_hint: a state likely to carry much stationary mass (a previous
+// chain.preferred: a state likely to carry much stationary mass (a previous
 // evaluation's reference), which saves a second chain reduction.
 PolicyEvaluation EvaluatePolicy(const Mdp& mdp, const Eigen::VectorXd& reward, const Eigen::MatrixXd& policy,
-                                double alpha, bool extended_precision = false, int reference_hint = -1);
+                                double alpha, const ChainOptions& chain = {});
 
 // pi(a|s) = softmax_a(Q(s,a)/alpha) for Q with one entry per pair.
 Eigen::MatrixXd SoftmaxPolicy(const Mdp& mdp, const Eigen::VectorXd& q, double alpha);

@@ -8,6 +8,7 @@
 //
 // A pair (s,a) has the flat index s*A + a everywhere in taskgeo.
 #include <Eigen/Dense>
+#include <Eigen/SparseCore>
 #include <string>
 #include <vector>
 
@@ -68,6 +69,9 @@ class Mdp {
 
 // Dense state chain P_pi(s, s') = sum_a pi(a|s) P(s'|s,a); policy is S x A.
 Eigen::MatrixXd StateChain(const Mdp& mdp, const Eigen::MatrixXd& policy);
+// The same chain stored sparse (row-major); its entries equal StateChain's
+// bit for bit (the same sums in the same order).
+Eigen::SparseMatrix<double, Eigen::RowMajor> SparseStateChain(const Mdp& mdp, const Eigen::MatrixXd& policy);
 
 // (P v)(s,a) = sum_s' P(s'|s,a) v(s'), one entry per pair.
 Eigen::VectorXd ExpectNext(const Mdp& mdp, const Eigen::VectorXd& state_values);
