@@ -1,5 +1,10 @@
+#include <unistd.h>
+
+#include <climits>
 #include <cstdio>
+#include <cstring>
 #include <exception>
+#include <string>
 
 #include "command.h"
 #include "taskgeo/core/error.h"
@@ -9,17 +14,59 @@ std::vector<Command>& Registry() {
   static std::vector<Command> commands;
   return commands;
 }
+
+namespace {
+
+// The directory of the running executable (build tree or install prefix alike).
+std::string ExecutableDirectory() {
+  char path[PATH_MAX];
+  const ssize_t n = ::readlink("/proc/self/exe", path, sizeof(path) - 1);
+  if (n <= 0) return ".";
+  const std::string self(path, static_cast<size_t>(n));
+  return self.substr(0, self.find_last_of('/'));
+}
+
+// Replaces this process by `executable` beside it, with the same arguments
+// (so signals and exit codes are the subcommand's own). Returns only on failure.
+int HandOver(const Command& c, char** argv) {
+  const std::string target = ExecutableDirectory() + "/" + c.executable;
+  argv[0] = const_cast<char*>("taskgeo");
+  ::execv(target.c_str(), argv);
+  std::fprintf(stderr,
+               "taskgeo: '%s' is provided by %s, not found beside taskgeo (%s: %s); "
+               "it is built with -DTASKGEO_BUILD_RL=ON\n",
+               c.name.c_str(), c.executable.c_str(), target.c_str(), std::strerror(errno));
+  return 2;
+}
+
+std::string Names() {
+  std::string names;
+  for (const Command& c : Registry()) names += (names.empty() ? "" : ", ") + c.name;
+  return names;
+}
+
+}  // namespace
 }  // namespace taskgeo::apps
 
 int main(int argc, char** argv) {
   using namespace taskgeo::apps;
-  CLI::App app{"taskgeo: Riemannian geometry of reinforcement-learning task spaces"};
+  if (argc > 1 && argv[1][0] != '-') {
+    const Command* found = nullptr;
+    for (const Command& c : Registry())
+      if (c.name == argv[1]) found = &c;
+    if (!found) {
+      std::fprintf(stderr, "taskgeo: unknown subcommand '%s' (expected one of: %s)\n", argv[1], Names().c_str());
+      return 2;
+    }
+    if (!found->executable.empty()) return HandOver(*found, argv);
+  }
+  CLI::App app{"taskgeo: Riemannian geometry of reinforcement-learning task spaces", "taskgeo"};
   app.require_subcommand(1);
   std::vector<std::function<void()>> actions;
   std::vector<CLI::App*> subs;
   for (Command& c : Registry()) {
     CLI::App* sub = app.add_subcommand(c.name, c.description);
-    actions.push_back(c.setup(*sub));
+    actions.push_back(c.executable.empty() ? c.setup(*sub) : std::function<void()>());
     subs.push_back(sub);
   }
   try {
