@@ -13,6 +13,23 @@ option(TASKGEO_BUILD_RL "Build the deep-RL module (libtorch + MuJoCo)" ON)
 option(TASKGEO_BUILD_TESTS "Build the test suite" ON)
 option(TASKGEO_BUILD_BENCH "Build the benchmark programs" ON)
 
+# The Python module is built for one interpreter: /usr/bin/python3 (the
+# system Python, with Debian's NumPy) unless Python_EXECUTABLE says otherwise,
+# not whichever python3 comes first on PATH.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python interpreter the taskgeo module is built for")
+endif()
+find_package(Python 3 QUIET COMPONENTS Interpreter Development.Module)
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 2.6 CONFIG QUIET)
+if(Python_FOUND AND pybind11_FOUND)
+  set(TASKGEO_PYTHON_DEFAULT ON)
+else()
+  set(TASKGEO_PYTHON_DEFAULT OFF)
+endif()
+option(TASKGEO_BUILD_PYTHON "Build the Python module (pybind11); on when pybind11 and Python are found"
+  ${TASKGEO_PYTHON_DEFAULT})
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -36,7 +53,9 @@ function(taskgeo_add_layer name)
   target_include_directories(taskgeo_${name} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(taskgeo_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS} taskgeo_warnings)
+  # The warnings are ours alone: not part of the installed interface.
+  target_link_libraries(taskgeo_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS}
+    $<BUILD_INTERFACE:taskgeo_warnings>)
   install(TARGETS taskgeo_${name} EXPORT taskgeoTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
@@ -55,6 +74,24 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/rl/CMakeLists.txt)
   add_subdirectory(rl)
 endif()
 add_subdirectory(apps)
+if(TASKGEO_BUILD_PYTHON)
+  if(NOT Python_FOUND OR NOT pybind11_FOUND)
+    message(FATAL_ERROR "TASKGEO_BUILD_PYTHON needs pybind11 (pybind11-dev) and Python development files "
+                        "(python3-dev) for ${Python_EXECUTABLE}")
+  endif()
+  # Where `cmake --install` puts the module: a directory the interpreter
+  # searches for prefix /usr (lib/python3/dist-packages) and /usr/local
+  # (lib/python3.X/dist-packages) on Debian; for any other prefix, add it
+  # to PYTHONPATH.
+  if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+    set(python_dir lib/python3/dist-packages)
+  else()
+    set(python_dir lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages)
+  endif()
+  set(TASKGEO_PYTHON_INSTALL_DIR ${python_dir} CACHE STRING
+    "Install directory of the Python module, relative to the prefix")
+  add_subdirectory(python)
+endif()
 if(TASKGEO_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
@@ -63,10 +100,20 @@ if(TASKGEO_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
-install(TARGETS taskgeo_warnings EXPORT taskgeoTargets)
-install(EXPORT taskgeoTargets NAMESPACE taskgeo:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/taskgeo)
+# The CMake package: find_package(taskgeo 0.1) gives taskgeo::<layer>.
+set(TASKGEO_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/taskgeo)
+install(EXPORT taskgeoTargets NAMESPACE taskgeo:: DESTINATION ${TASKGEO_CMAKE_DIR})
 include(CMakePackageConfigHelpers)
+if(TARGET taskgeo_asac)
+  set(TASKGEO_PACKAGE_HAS_ASAC ON)
+else()
+  set(TASKGEO_PACKAGE_HAS_ASAC OFF)
+endif()
 configure_package_config_file(cmake/taskgeoConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/taskgeoConfig.cmake
-  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/taskgeo)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/taskgeoConfig.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/taskgeo)
+  INSTALL_DESTINATION ${TASKGEO_CMAKE_DIR})
+# 0.x: a minor version may break the interface, so only 0.1.* satisfies 0.1.
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/taskgeoConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/taskgeoConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/taskgeoConfigVersion.cmake
+  DESTINATION ${TASKGEO_CMAKE_DIR})

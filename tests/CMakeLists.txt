@@ -34,3 +34,24 @@ foreach(script ${cli_tests})
   endif()
   add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:taskgeo>)
 endforeach()
+# The Python module through pytest, against the CLI's numbers.
+if(TARGET taskgeo_python)
+  execute_process(COMMAND ${Python_EXECUTABLE} -c "import pytest, numpy" RESULT_VARIABLE no_pytest
+    OUTPUT_QUIET ERROR_QUIET)
+  if(no_pytest)
+    # Reported as skipped, not passed, where python3-pytest is missing.
+    add_test(NAME python.pytest COMMAND ${Python_EXECUTABLE} -c
+      "print('SKIP: pytest or numpy missing for ${Python_EXECUTABLE} (python3-pytest, python3-numpy)'); exit(77)")
+    set_tests_properties(python.pytest PROPERTIES SKIP_RETURN_CODE 77)
+  else()
+    # pytest exits 5 when it collects no test, which fails here like any non-zero code.
+    add_test(NAME python.pytest
+      COMMAND ${Python_EXECUTABLE} -m pytest -p no:cacheprovider -q ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python.pytest PROPERTIES TIMEOUT 600 ENVIRONMENT
+      "PYTHONPATH=$<TARGET_FILE_DIR:taskgeo_python>;TASKGEO_CLI=$<TARGET_FILE:taskgeo>;PYTHONDONTWRITEBYTECODE=1")
+  endif()
+endif()
+# The installed CMake package, used by a project outside this tree.
+add_test(NAME package.consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/install_consumer.sh
+  ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(package.consumer PROPERTIES TIMEOUT 600)

@@ -1,0 +1,154 @@
+// Temperature annealing on an exact tabular MDP, and the temperature
+// schedulers (MEW and the baselines) stepped from Python, so that a SAC loop
+// written in PyTorch can use them.
+#include "common.h"
+#include "taskgeo/core/error.h"
+#include "taskgeo/rl/anneal.h"
+#include "taskgeo/rl/temperature.h"
+
+namespace taskgeo::python {
+
+void BindRl(py::module_& m) {
+  py::class_<rl::OptimalSchedule>(m, "AnnealOptimalSchedule", "How the lag-regret-optimal beta schedule was found")
+      .def_readonly("betas", &rl::OptimalSchedule::betas)
+      .def_readonly("grid_regret", &rl::OptimalSchedule::grid_regret)
+      .def_readonly("regret", &rl::OptimalSchedule::regret)
+      .def_readonly("grid_points", &rl::OptimalSchedule::grid_points)
+      .def_readonly("newton_iterations", &rl::OptimalSchedule::newton_iterations)
+      .def_readonly("newton_decrement", &rl::OptimalSchedule::newton_decrement)
+      .def_readonly("solves", &rl::OptimalSchedule::solves)
+      .def("__str__", &rl::OptimalSchedule::BriefReport);
+
+  py::class_<rl::AnnealResult>(m, "AnnealResult")
+      .def_property_readonly("alphas", [](const rl::AnnealResult& r) {
+        return py::array_t<double>(static_cast<py::ssize_t>(r.alphas.size()), r.alphas.data());
+      }, "(S + 1,) stage temperatures")
+      .def_property_readonly("regret", [](const rl::AnnealResult& r) {
+        std::vector<double> v;
+        for (const auto& s : r.run.stages) v.push_back(s.regret);
+        return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());
+      }, "(S + 1,) per-stage regret")
+      .def_property_readonly("entropy_rate", [](const rl::AnnealResult& r) {
+        std::vector<double> v;
+        for (const auto& s : r.run.stages) v.push_back(s.entropy_rate);
+        return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());
+      }, "(S + 1,) the agent's entropy rate per stage")
+      .def_readonly("cumulative_regret", &rl::AnnealResult::cumulative_regret)
+      .def_readonly("final_alpha", &rl::AnnealResult::final_alpha)
+      .def_readonly("speed", &rl::AnnealResult::speed)
+      .def_readonly("target_entropy", &rl::AnnealResult::target_entropy)
+      .def_readonly("calibration_trials", &rl::AnnealResult::calibration_trials)
+      .def_readonly("calibration_mismatch", &rl::AnnealResult::calibration_mismatch)
+      .def_property_readonly("friction", [](const rl::AnnealResult& r) {
+        return py::array_t<double>(static_cast<py::ssize_t>(r.friction.size()), r.friction.data());
+      })
+      .def_property_readonly("friction_stderr", [](const rl::AnnealResult& r) {
+        return py::array_t<double>(static_cast<py::ssize_t>(r.friction_stderr.size()), r.friction_stderr.data());
+      })
+      .def_readonly("optimal", &rl::AnnealResult::optimal)
+      .def_property_readonly("max_residual", [](const rl::AnnealResult& r) { return r.run.max_residual; })
+      .def_readonly("wall_seconds", &rl::AnnealResult::wall_seconds)
+      .def("__str__", &rl::AnnealResult::BriefReport);
+
+  m.def("anneal",
+        [](const mdp::Mdp& x, const py::object& lam, double alpha0, double alpha_final, int steps,
+           const std::string& schedule, const std::string& agent, const std::string& convention,
+           const std::string& friction, const std::string& window, int64_t samples, uint64_t seed, double eps,
+           double sokal_c, int grid_points, const py::kwargs& kwargs) {
+          py::dict kw(kwargs);
+          rl::AnnealOptions a;
+          a.alpha0 = alpha0;
+          a.alpha_final = alpha_final;
+          a.steps = steps;
+          a.schedule = rl::AnnealScheduleFromString(schedule);
+          a.agent = curricula::AgentModelFromString(agent);
+          a.convention = rl::MewConventionFromString(convention);
+          a.friction = rl::FrictionSourceFromString(friction);
+          a.window = geometry::LagWindowFromString(window);
+          a.samples = samples;
+          a.seed = seed;
+          a.eps = eps;
+          a.sokal_c = sokal_c;
+          a.optimal.grid_points = grid_points;
+          ApplyMaxEntKeywords(&a.solver, kw);
+          RejectLeftover(kw, "anneal");
+          const Eigen::VectorXd reward = x.Reward(ToVector(lam, "lambda", x.num_features()));
+          py::gil_scoped_release release;
+          return rl::RunAnnealing(x, reward, a);
+        },
+        py::arg("mdp"), py::arg("lam"), py::arg("alpha0") = 0.2, py::arg("alpha_final") = 0.02,
+        py::arg("steps") = 100, py::arg("schedule") = "mew", py::arg("agent") = "lag", py::arg("convention") = "text",
+        py::arg("friction") = "exact", py::arg("window") = "sokal", py::arg("samples") = 5000, py::arg("seed") = 1,
+        py::arg("eps") = 1e-8, py::arg("sokal_c") = 5.0, py::arg("grid_points") = 800,
+        "Temperature annealing of the reward r0 + phi . lam from alpha0 to alpha_final in `steps` stages: "
+        "schedule mew, linear-beta, exp, entropy-target or optimal; the agent's exact regret (rl/anneal.h). "
+        "Keywords: MaxEntOptions fields (tolerance, maxent_method).");
+
+  py::class_<rl::TemperatureOptions> to(m, "TemperatureOptions", "rl/temperature.h");
+  DefKeywordInit(to);
+  to.def_readwrite("mode", &rl::TemperatureOptions::mode)
+      .def_readwrite("convention", &rl::TemperatureOptions::convention)
+      .def_readwrite("alpha0", &rl::TemperatureOptions::alpha0)
+      .def_readwrite("eta", &rl::TemperatureOptions::eta)
+      .def_readwrite("recency", &rl::TemperatureOptions::recency)
+      .def_readwrite("eps", &rl::TemperatureOptions::eps)
+      .def_readwrite("warmup", &rl::TemperatureOptions::warmup)
+      .def_readwrite("alpha_min", &rl::TemperatureOptions::alpha_min)
+      .def_readwrite("window", &rl::TemperatureOptions::window)
+      .def_readwrite("target_entropy", &rl::TemperatureOptions::target_entropy)
+      .def_readwrite("learning_rate", &rl::TemperatureOptions::learning_rate)
+      .def_readwrite("total_steps", &rl::TemperatureOptions::total_steps)
+      .def_readwrite("alpha_final", &rl::TemperatureOptions::alpha_final)
+      .def_readwrite("estimator", &rl::TemperatureOptions::estimator)
+      .def_readwrite("max_lag", &rl::TemperatureOptions::max_lag)
+      .def_readwrite("sokal_c", &rl::TemperatureOptions::sokal_c)
+      .def_readwrite("adam_beta1", &rl::TemperatureOptions::adam_beta1)
+      .def_readwrite("adam_beta2", &rl::TemperatureOptions::adam_beta2)
+      .def_readwrite("adam_epsilon", &rl::TemperatureOptions::adam_epsilon);
+
+  py::class_<rl::SchedulerReport>(m, "SchedulerReport")
+      .def_readonly("alpha", &rl::SchedulerReport::alpha)
+      .def_readonly("beta", &rl::SchedulerReport::beta)
+      .def_readonly("friction", &rl::SchedulerReport::friction)
+      .def_readonly("friction_stderr", &rl::SchedulerReport::friction_stderr)
+      .def_readonly("updated", &rl::SchedulerReport::updated)
+      .def_readonly("delta_beta", &rl::SchedulerReport::delta_beta)
+      .def_readonly("friction_two_sided", &rl::SchedulerReport::friction_two_sided)
+      .def_readonly("lag_window", &rl::SchedulerReport::lag_window)
+      .def_readonly("num_rewards", &rl::SchedulerReport::num_rewards)
+      .def_readonly("floored", &rl::SchedulerReport::floored);
+
+  py::class_<rl::TemperatureScheduler>(m, "TemperatureScheduler",
+                                       "MEW (constant thermodynamic speed) or a baseline, one update per gradient step")
+      .def(py::init([](const py::kwargs& kwargs) {
+             rl::TemperatureOptions o;
+             py::dict kw(kwargs);
+             ApplyKeywords(py::cast(&o, py::return_value_policy::reference), kw);
+             RejectLeftover(kw, "TemperatureScheduler");
+             return rl::MakeTemperatureScheduler(o);
+           }),
+           "Keywords: TemperatureOptions fields (mode = mew | const | auto | linear-beta | exp, eta, recency, ...)")
+      .def(py::init([](const rl::TemperatureOptions& o) { return rl::MakeTemperatureScheduler(o); }), py::arg("options"))
+      .def_property_readonly("name", &rl::TemperatureScheduler::name)
+      .def_property_readonly("alpha", &rl::TemperatureScheduler::alpha)
+      .def("update",
+           [](rl::TemperatureScheduler& s, const py::object& rewards, double mean_log_pi, int64_t step,
+              int64_t num_new_rewards) {
+             const auto r = CheckedArray(rewards, "rewards", {-1});
+             rl::SchedulerInput in;
+             in.rewards = r.data();
+             in.num_rewards = r.shape(0);
+             in.mean_log_pi = mean_log_pi;
+             in.step = step;
+             in.num_new_rewards = num_new_rewards;
+             py::gil_scoped_release release;
+             return s.Update(in);
+           },
+           py::arg("rewards"), py::arg("mean_log_pi") = 0.0, py::arg("step") = 0, py::arg("num_new_rewards") = -1,
+           "One update: the most recent rewards (oldest first; MEW uses its recency window of them), the batch mean "
+           "of log pi (the entropy-target controller), the update count. Returns a SchedulerReport.")
+      .def("save_state", &rl::TemperatureScheduler::SaveState)
+      .def("load_state", &rl::TemperatureScheduler::LoadState, py::arg("state"));
+}
+
+}  // namespace taskgeo::python

@@ -1,0 +1,105 @@
+#include "common.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace taskgeo::python {
+
+namespace {
+std::string ShapeText(const std::vector<py::ssize_t>& shape) {
+  std::ostringstream s;
+  s << "(";
+  for (size_t i = 0; i < shape.size(); ++i) {
+    if (i) s << ", ";
+    if (shape[i] < 0) s << "n"; else s << shape[i];
+  }
+  if (shape.size() == 1) s << ",";
+  s << ")";
+  return s.str();
+}
+}  // namespace
+
+CArray CheckedArray(const py::handle& object, const std::string& what, const std::vector<py::ssize_t>& expected_shape,
+                    bool finite) {
+  CArray a;
+  try {
+    a = CArray::ensure(object);
+  } catch (const py::error_already_set&) {
+  }
+  if (!a) throw py::value_error(what + ": expected an array of numbers, got " + std::string(py::str(object.get_type())));
+  std::vector<py::ssize_t> shape(a.shape(), a.shape() + a.ndim());
+  bool match = shape.size() == expected_shape.size();
+  for (size_t i = 0; match && i < shape.size(); ++i) match = expected_shape[i] < 0 || expected_shape[i] == shape[i];
+  if (!match) throw py::value_error(what + ": expected shape " + ShapeText(expected_shape) + ", got " + ShapeText(shape));
+  if (finite) {
+    const double* d = a.data();
+    for (py::ssize_t i = 0; i < a.size(); ++i)
+      if (!std::isfinite(d[i])) {
+        std::ostringstream s;
+        s << what << ": entry " << i << " (flat index) is " << d[i] << ", not finite";
+        throw py::value_error(s.str());
+      }
+  }
+  return a;
+}
+
+Eigen::VectorXd ToVector(const py::handle& object, const std::string& what, py::ssize_t size) {
+  const auto a = CheckedArray(object, what, {size});
+  return Eigen::Map<const Eigen::VectorXd>(a.data(), a.shape(0));
+}
+
+Eigen::MatrixXd ToMatrix(const py::handle& object, const std::string& what, py::ssize_t rows, py::ssize_t cols) {
+  const auto a = CheckedArray(object, what, {rows, cols});
+  return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(a.data(), a.shape(0),
+                                                                                                   a.shape(1));
+}
+
+py::array_t<double> FromVector(const Eigen::VectorXd& v, std::vector<py::ssize_t> shape) {
+  if (shape.empty()) shape = {v.size()};
+  py::array_t<double> a(shape);
+  std::copy(v.data(), v.data() + v.size(), a.mutable_data());
+  return a;
+}
+
+py::array_t<double> FromMatrix(const Eigen::MatrixXd& m) {
+  py::array_t<double> a({m.rows(), m.cols()});
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(a.mutable_data(), m.rows(),
+                                                                                      m.cols()) = m;
+  return a;
+}
+
+py::array_t<double> FromMatrices(const std::vector<Eigen::MatrixXd>& ms) {
+  const py::ssize_t rows = ms.empty() ? 0 : ms[0].rows(), cols = ms.empty() ? 0 : ms[0].cols();
+  py::array_t<double> a({static_cast<py::ssize_t>(ms.size()), rows, cols});
+  for (size_t k = 0; k < ms.size(); ++k)
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        a.mutable_data() + k * rows * cols, rows, cols) = ms[k];
+  return a;
+}
+
+void ApplyKeywords(py::object options, py::dict& keywords) {
+  if (!options) throw py::error_already_set();  // a type without a binding
+  std::vector<std::string> used;
+  for (auto item : keywords) {
+    const std::string key = py::str(item.first);
+    if (key.rfind("__", 0) == 0 || !py::hasattr(options, key.c_str())) continue;
+    options.attr(key.c_str()) = item.second;
+    used.push_back(key);
+  }
+  for (const std::string& key : used) PyDict_DelItemString(keywords.ptr(), key.c_str());
+}
+
+void ApplyMaxEntKeywords(mdp::MaxEntOptions* options, py::dict& keywords) {
+  if (keywords.contains("maxent_method")) {
+    options->method = mdp::MaxEntMethodFromString(py::str(keywords["maxent_method"]));
+    PyDict_DelItemString(keywords.ptr(), "maxent_method");
+  }
+  ApplyKeywords(py::cast(options, py::return_value_policy::reference), keywords);
+}
+
+void RejectLeftover(const py::dict& keywords, const std::string& function) {
+  for (auto item : keywords)
+    throw py::type_error(function + "() got an unexpected keyword argument '" + std::string(py::str(item.first)) + "'");
+}
+
+}  // namespace taskgeo::python

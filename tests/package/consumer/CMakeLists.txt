@@ -1,0 +1,11 @@
+# A project outside taskgeo that uses its installed CMake package.
+cmake_minimum_required(VERSION 3.20)
+project(taskgeo_consumer LANGUAGES CXX)
+set(TASKGEO_WANTED 0.1 CACHE STRING "the version asked of find_package")
+find_package(taskgeo ${TASKGEO_WANTED} REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE taskgeo::solvers)
+if(TARGET taskgeo::asac)
+  add_executable(consumer_rl main_rl.cpp)
+  target_link_libraries(consumer_rl PRIVATE taskgeo::asac)
+endif()
