@@ -31,7 +31,9 @@ critic = torch.nn.Sequential(torch.nn.Linear(1, 32), torch.nn.Tanh(), torch.nn.L
 actor_opt = torch.optim.Adam([policy], lr=3e-3)
 critic_opt = torch.optim.Adam(critic.parameters(), lr=3e-3)
 
-scheduler = taskgeo.TemperatureScheduler(mode="mew", alpha0=0.2, eta=2e-3, recency=500, warmup=100)
+# Sokal window: with i.i.d. rewards the full window sums noise lags and can go
+# negative (clipped to 0, so beta would jump by eta / sqrt(eps)).
+scheduler = taskgeo.TemperatureScheduler(mode="mew", alpha0=0.2, eta=5e-3, recency=500, warmup=100, window="sokal")
 rewards = []
 for step in range(1, steps + 1):
     # Act, observe a reward, keep the recency window of rewards.

@@ -44,6 +44,13 @@ if(NOT TASKGEO_OPENBLAS)
   message(WARNING "OpenBLAS not found (libopenblas0-pthread): libtorch may run on a slower BLAS")
 endif()
 
+# TORCH_LIBRARIES names libc10 by its absolute path; Caffe2's imported target
+# c10 is the same library and keeps the installed package relocatable.
+set(TASKGEO_TORCH_LIBRARIES ${TORCH_LIBRARIES})
+if(TARGET c10)
+  list(TRANSFORM TASKGEO_TORCH_LIBRARIES REPLACE "^/.*/libc10\\.so$" c10)
+endif()
+
 taskgeo_add_layer(asac
   SOURCES
     ${CMAKE_CURRENT_BINARY_DIR}/models.cpp
@@ -53,7 +60,7 @@ taskgeo_add_layer(asac
     ${CMAKE_CURRENT_SOURCE_DIR}/src/networks.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/train.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/sweep.cpp
-  PUBLIC_DEPS taskgeo::core ${TORCH_LIBRARIES}
+  PUBLIC_DEPS taskgeo::core ${TASKGEO_TORCH_LIBRARIES}
   PRIVATE_DEPS mujoco::mujoco nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 # The scheduler library lands separately; until it does the interface header
 # is all there is, and executables linking taskgeo::asac cannot link yet.
@@ -63,7 +70,9 @@ else()
   target_include_directories(taskgeo_asac PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)
 endif()
 if(TASKGEO_OPENBLAS)
-  target_link_options(taskgeo_asac INTERFACE "SHELL:-Wl,--push-state,--no-as-needed ${TASKGEO_OPENBLAS} -Wl,--pop-state")
+  # The installed package's taskgeoConfig.cmake finds OpenBLAS again (no absolute path exported).
+  target_link_options(taskgeo_asac INTERFACE
+    "$<BUILD_INTERFACE:SHELL:-Wl,--push-state,--no-as-needed ${TASKGEO_OPENBLAS} -Wl,--pop-state>")
 endif()
 # apps/cmd_train.cpp and cmd_sweep.cpp compile to nothing without this, so the
 # CLI still builds with -DTASKGEO_BUILD_RL=OFF.
