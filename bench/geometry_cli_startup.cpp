@@ -7,8 +7,8 @@
 // subcommand is its median minus that of /bin/true (the cost of any process)
 // minus the median of the same computation done in this process. The last
 // rows time the exact 101 x 101 grid-world field through `taskgeo
-// metric-field` against SampleMetricField in this process (the same options
-// as bench_geometry_metric_field), and give their ratio.
+// metric-field` against SampleMetricField plus SaveMetricField in this
+// process (the same options as bench_geometry_metric_field), and their ratio.
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/resource.h>
@@ -118,13 +118,17 @@ int main(int argc, char** argv) {
   o.maxent = maxent;
   o.progress = false;
   const geometry::GridAxes grid = geometry::GridAxes::Uniform(2, -1.0, 1.0, 101);
-  const double field_in = MedianOf([&] { geometry::SampleMetricField(grid_world, grid, o); }, field_repeats);
+  geometry::MetricField field;
+  const double field_in = MedianOf([&] { field = geometry::SampleMetricField(grid_world, grid, o); }, field_repeats);
+  const double save = MedianOf([&] { geometry::SaveMetricField(std::string(dir_template) + "/in.npy", field); },
+                               field_repeats);
   try {
     const RunTimes field_cli = MedianRun({taskgeo, "metric-field", "--alpha", "0.2", "--range", "-1:1",
                                           "--resolution", "101", "--out", out},
                                          field_repeats);
-    std::printf("exact 101 x 101 field, medians of %d: taskgeo metric-field %.3f s, in-process %.3f s, ratio %.2f\n",
-                field_repeats, field_cli.wall, field_in, field_cli.wall / field_in);
+    std::printf("exact 101 x 101 field, medians of %d: taskgeo metric-field %.3f s (cpu %.3f s), in-process %.3f s "
+                "+ writing its files %.3f s, ratio %.2f\n",
+                field_repeats, field_cli.wall, field_cli.cpu, field_in, save, field_cli.wall / (field_in + save));
   } catch (const Error& e) {
     std::printf("exact 101 x 101 field: in-process %.3f s; through the CLI: %s\n", field_in, e.what());
   }
