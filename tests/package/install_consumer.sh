@@ -4,7 +4,8 @@
 # no absolute paths into this machine's build or source tree, no libc10 by
 # path, no internal warnings target), then builds and runs a small consumer
 # with find_package(taskgeo 0.1) (and taskgeo::asac where the deep-RL part
-# is installed), and checks that find_package(taskgeo 1.0) is refused.
+# is installed), imports the installed Python module (where built) and
+# checks that find_package(taskgeo 1.0) is refused.
 #   install_consumer.sh BUILD_DIR SOURCE_DIR
 set -u
 build="$1"
@@ -35,6 +36,17 @@ if [ -f "$tmp/prefix/lib/libtaskgeo_asac.a" ]; then
   [ -x "$tmp/prefix/bin/taskgeo-rl" ] || fail "taskgeo-rl not installed beside taskgeo"
   "$tmp/prefix/bin/taskgeo" train --help | grep -q -- "--temperature" || fail "installed taskgeo train does not hand over"
   echo "ok: consumer_rl and the installed taskgeo train"
+fi
+module=$(find "$tmp/prefix" -name "taskgeo.cpython-*.so" | head -1)
+if [ -n "$module" ]; then
+  case "$module" in
+    "$tmp/prefix"/lib/python3*/dist-packages/*) ;;
+    *) fail "Python module installed at $module, not in lib/python3.X/dist-packages" ;;
+  esac
+  gain=$(PYTHONPATH=$(dirname "$module") /usr/bin/python3 -c \
+    "import taskgeo; print(repr(taskgeo.friction(taskgeo.gridworld(), [0.2, 0.6]).gain))") || fail "installed module"
+  [ "$gain" = "$(awk '{print $2}' <<< "$("$tmp/consumer/consumer")")" ] || fail "installed module: gain $gain"
+  echo "ok: installed Python module: gain $gain"
 fi
 cmake -S "$here/consumer" -B "$tmp/refused" -G Ninja -DCMAKE_PREFIX_PATH="$tmp/prefix" -DTASKGEO_WANTED=1.0 \
   > "$tmp/refused.log" 2>&1 && fail "find_package(taskgeo 1.0) accepted version 0.1"
