@@ -5,10 +5,17 @@
 file(GLOB TASKGEO_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 set(TASKGEO_RL_COMMANDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_train.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cmd_sweep.cpp)
 list(REMOVE_ITEM TASKGEO_COMMANDS ${TASKGEO_RL_COMMANDS})
+# A deep-RL subcommand compiled into taskgeo would be empty there (it is
+# guarded by TASKGEO_HAVE_ASAC): it belongs in the list above and in rl_handover.cpp.
+foreach(source ${TASKGEO_COMMANDS})
+  file(STRINGS ${source} guarded REGEX "TASKGEO_HAVE_ASAC")
+  if(guarded)
+    message(FATAL_ERROR "${source} is a deep-RL subcommand: add it to TASKGEO_RL_COMMANDS in apps/CMakeLists.txt "
+                        "and its name to apps/rl_handover.cpp")
+  endif()
+endforeach()
 
 add_executable(taskgeo main.cpp env_options.cpp rl_handover.cpp ${TASKGEO_COMMANDS})
-# Only the shared libraries it calls: every one loaded costs start-up time.
-target_link_options(taskgeo PRIVATE -Wl,--as-needed)
 target_link_libraries(taskgeo PRIVATE taskgeo::geometry CLI11::CLI11 nlohmann_json::nlohmann_json taskgeo_warnings)
 foreach(layer solvers curricula rl)
   if(TARGET taskgeo_${layer})

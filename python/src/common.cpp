@@ -97,6 +97,19 @@ void ApplyMaxEntKeywords(mdp::MaxEntOptions* options, py::dict& keywords) {
   ApplyKeywords(py::cast(options, py::return_value_policy::reference), keywords);
 }
 
+std::string OptionsRepr(const py::object& self, const std::string& name) {
+  const py::object property = py::module_::import("builtins").attr("property");
+  std::string out = name + "(";
+  bool first = true;
+  for (auto item : py::dict(self.get_type().attr("__dict__"))) {
+    if (!py::isinstance(item.second, property)) continue;
+    const std::string key = py::str(item.first);
+    out += (first ? "" : ", ") + key + "=" + std::string(py::repr(self.attr(key.c_str())));
+    first = false;
+  }
+  return out + ")";
+}
+
 void RejectLeftover(const py::dict& keywords, const std::string& function) {
   for (auto item : keywords)
     throw py::type_error(function + "() got an unexpected keyword argument '" + std::string(py::str(item.first)) + "'");

@@ -47,6 +47,10 @@ void ApplyMaxEntKeywords(mdp::MaxEntOptions* options, py::dict& keywords);
 // Throws TypeError naming the first keyword left over.
 void RejectLeftover(const py::dict& keywords, const std::string& function);
 
+// "Name(field=value, ...)" over the properties of an options object, in
+// the order they were bound.
+std::string OptionsRepr(const py::object& self, const std::string& name);
+
 // Options(**keywords): the defaults of T with the keywords set, unknown
 // names rejected.
 template <class T, class... Extra>
@@ -60,6 +64,7 @@ void DefKeywordInit(py::class_<T, Extra...>& cls) {
             return options;
           }),
           ("Defaults documented in the C++ header, overridden by keyword: " + name + "(name=value, ...)").c_str());
+  cls.def("__repr__", [name](const py::object& self) { return OptionsRepr(self, name); });
 }
 
 // The C++ field behind a taskgeo.MetricField (bind_geometry.cpp).

@@ -310,3 +310,25 @@ def test_mew_scheduler_stepped_from_python():
     assert twin.update(rewards, step=30).alpha == s.update(rewards, step=30).alpha
     constant = taskgeo.TemperatureScheduler(mode="const", alpha0=0.05)
     assert constant.update(rewards, step=1).alpha == 0.05
+
+
+def test_field_on_explicit_axes_and_resumed_from_its_checkpoint(tmp_path):
+    m = taskgeo.gridworld(size=5)
+    axes = [np.linspace(-1, 1, 5), np.array([0.0, 0.25, 1.0])]
+    f = taskgeo.metric_field(m, axes=axes, checkpoint=str(tmp_path / "chunks"), progress=False)
+    assert f.zeta.shape == (5, 3, 2, 2) and f.shape == (5, 3)
+    np.testing.assert_allclose(f.zeta[3, 1], taskgeo.friction(m, [0.5, 0.25]).zeta, rtol=1e-12, atol=1e-300)
+    again = taskgeo.metric_field(m, axes=axes, checkpoint=str(tmp_path / "chunks"), progress=False)
+    assert again.summary.chunks_resumed == again.summary.chunks == 5
+    np.testing.assert_array_equal(again.zeta, f.zeta)
+
+
+def test_mdp_files_and_options_repr(tmp_path):
+    m = taskgeo.random_mdp(states=4, actions=2, features=3, seed=9)
+    m.save(str(tmp_path / "m.json"))
+    back = taskgeo.Mdp.load(str(tmp_path / "m.json"))
+    np.testing.assert_array_equal(back.kernel(), m.kernel())
+    np.testing.assert_array_equal(back.features, m.features)
+    assert m.features.shape == (8, 3) and m.base_reward.shape == (8,)
+    assert repr(taskgeo.RelaxationOptions(points=65)).startswith("RelaxationOptions(points=65, ")
+    assert "method='bdf'" in repr(taskgeo.ShootingOptions(method="bdf"))
