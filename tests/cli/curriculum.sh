@@ -34,6 +34,20 @@ json=$("$taskgeo" curriculum "${common[@]}" --schedule geodesic --field "$tmp/f.
 check "$json" geodesic
 json=$("$taskgeo" curriculum "${common[@]}" --schedule linear-metric-speed --field "$tmp/f.npy" --agent q:0.5 --json) || fail "metric-speed exited"
 check "$json" linear-metric-speed
+# --smooth: the route on the Gaussian-smoothed log-metric; regret and W still
+# on the field's own metric, so sigma = 0 is the unsmoothed run exactly.
+json=$("$taskgeo" curriculum "${common[@]}" --schedule geodesic --field "$tmp/f.npy" --smooth 0.2 --json) || fail "smoothed geodesic exited"
+check "$json" geodesic
+json0=$("$taskgeo" curriculum "${common[@]}" --schedule geodesic --field "$tmp/f.npy" --smooth 0 --json) || fail "smooth 0 exited"
+json_plain=$("$taskgeo" curriculum "${common[@]}" --schedule geodesic --field "$tmp/f.npy" --json) || fail "geodesic exited"
+/usr/bin/python3 -c '
+import json, sys
+s, z, p = (json.loads(a) for a in sys.argv[1:4])
+assert s["schedule_info"]["smooth"] == 0.2 and s["schedule_info"]["smooth_of"] == "linear"
+assert z["schedule_info"]["smooth"] == 0
+assert z["points"] == p["points"] and z["cumulative_regret"] == p["cumulative_regret"]
+assert s["points"] != p["points"], "sigma = 0.2 (2 cells) left the route unchanged"
+' "$json" "$json0" "$json_plain" || fail "--smooth"
 json=$("$taskgeo" curriculum "${common[@]}" --schedule optimal --field "$tmp/f.npy" --refine-iterations 5 --json --out "$tmp/opt.csv") || fail "optimal exited"
 check "$json" optimal
 json_file=$("$taskgeo" curriculum "${common[@]}" --schedule "$tmp/opt.csv" --agent lag --json) || fail "file schedule exited"
@@ -53,6 +67,9 @@ expect_error "zero stages" curriculum --stages 0
 expect_error "bad from" curriculum --from 0.1
 expect_error "metric mismatch" curriculum "${common[@]}" --schedule geodesic --field "$tmp/f.npy" --metric truncated:2000
 expect_error "off-lattice end" curriculum --env gridworld --size 5 --alpha 0.3 --from 0.05,0.8 --to 0.8,0 --schedule optimal --field "$tmp/f.npy"
+expect_error "smooth on a straight line" curriculum "${common[@]}" --schedule linear --smooth 0.1
+expect_error "bad smooth-of" curriculum "${common[@]}" --schedule geodesic --field "$tmp/f.npy" --smooth 0.1 --smooth-of cubic
+expect_error "negative smooth" curriculum "${common[@]}" --schedule geodesic --field "$tmp/f.npy" --smooth -0.1
 printf 'lambda_1,lambda_2\n0,0.8\n0.4,oops\n' > "$tmp/bad.csv"
 expect_error "bad csv" curriculum "${common[@]}" --schedule "$tmp/bad.csv"
 echo "curriculum: passed"
