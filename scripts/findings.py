@@ -292,11 +292,12 @@ def update_page(page, tables):
     with open(page) as f:
         text = f.read()
     for name, body in tables.items():
-        pat = re.compile(rf"(<!-- generated:{re.escape(name)} -->\n).*?(\n<!-- /generated:{re.escape(name)} -->)", re.S)
+        pat = re.compile(rf"(<!-- generated:{re.escape(name)} -->\n)(?:.*?\n)?(<!-- /generated:{re.escape(name)} -->)",
+                         re.S)
         if not pat.search(text):
             print(f"findings.py: {page} has no generated block '{name}'", file=sys.stderr)
             continue
-        text = pat.sub(lambda m: m.group(1) + body + m.group(2), text)
+        text = pat.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text)
     tmp = page + ".tmp"
     with open(tmp, "w") as f:
         f.write(text)

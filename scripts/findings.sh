@@ -8,14 +8,16 @@
 # says which and why); nothing is tuned toward the paper's answer.
 #
 # usage: scripts/findings.sh [OUTDIR]   (default build/findings; env: TASKGEO,
-#        THREADS=0 field threads, JOBS=2 concurrent runs, UPDATE=1 rewrites the
-#        generated tables of docs/findings.md, CHECK=0 skips the comparison,
-#        RECORD=1 writes docs/findings.json from this run instead)
+#        THREADS=2 field threads (the T = 2000 field's rounding, and with it
+#        where a geodesic's stage lands on the ridge, may depend on it),
+#        JOBS=2 concurrent runs, UPDATE=1 rewrites the generated tables of
+#        docs/findings.md, CHECK=0 skips the comparison, RECORD=1 writes
+#        docs/findings.json from this run instead)
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 OUT=${1:-$ROOT/build/findings}
 TASKGEO=${TASKGEO:-$ROOT/build/apps/taskgeo}
-THREADS=${THREADS:-0}
+THREADS=${THREADS:-2}
 JOBS=${JOBS:-2}
 UPDATE=${UPDATE:-0}
 CHECK=${CHECK:-1}
