@@ -166,6 +166,7 @@ Registration curriculum_command(
                    {"steps_per_node", s.steps_per_node},  {"refined", s.refined},
                    {"initial_exact_cost", s.initial_exact_cost}, {"refined_cost", s.refined_cost},
                    {"refine_iterations", s.refine_iterations},   {"refine_message", s.refine_message},
+                   {"refine_start", s.start},   {"other_start_cost", s.other_start_cost},
                    {"radius", c->radius}};
          } else {
            // The route's metric: the field's, or its Gaussian-smoothed log-metric

@@ -158,7 +158,8 @@ std::string OptimalScheduleSummary::BriefReport() const {
   if (refine_iterations > 0 || !refine_message.empty())
     s << "; refinement: exact cost " << initial_exact_cost << " -> " << refined_cost << " in " << refine_iterations
       << " iterations, " << cost_evaluations << " evaluations, " << refine_seconds << " s ("
-      << (refined ? "kept" : "not lower, lattice schedule kept") << "; " << refine_message << ")";
+      << (refined ? "kept" : "not lower, start kept") << "; " << refine_message << ")";
+  if (!start.empty()) s << "; from the " << start << " (the other start: " << other_start_cost << ")";
   return s.str();
 }
 
@@ -326,7 +327,25 @@ Schedule OptimalSchedule(const mdp::Mdp& mdp, const geometry::MetricField& field
                          const Eigen::VectorXd& to, const OptimalScheduleOptions& options,
                          OptimalScheduleSummary* summary) {
   const Schedule lattice = LatticeOptimalSchedule(field, from, to, options, summary);
-  return options.refine ? RefineOptimalSchedule(mdp, lattice, field.alpha, options, summary) : lattice;
+  if (!options.refine) return lattice;
+  // The refinement is local: it is run from the lattice schedule and from the
+  // straight line, and the cheaper result is kept (off the first-order line
+  // the straight line is often the better start: the lattice's whole-cell
+  // steps cost more than its detour saves).
+  OptimalScheduleSummary from_lattice = summary ? *summary : OptimalScheduleSummary{};
+  OptimalScheduleSummary from_line = from_lattice;
+  const Schedule a = RefineOptimalSchedule(mdp, lattice, field.alpha, options, &from_lattice);
+  const Schedule b = RefineOptimalSchedule(mdp, LinearSchedule(from, to, options.stages), field.alpha, options,
+                                           &from_line);
+  const bool line = from_line.refined_cost < from_lattice.refined_cost;
+  if (summary) {
+    *summary = line ? from_line : from_lattice;
+    summary->start = line ? "straight line" : "lattice";
+    summary->other_start_cost = line ? from_lattice.refined_cost : from_line.refined_cost;
+  }
+  Schedule out = line ? b : a;
+  out.kind = lattice.kind;
+  return out;
 }
 
 }  // namespace taskgeo::curricula

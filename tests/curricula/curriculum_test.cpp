@@ -204,6 +204,31 @@ TEST(OptimalSchedule, LatticeDpBeatsEveryOtherLatticeScheduleAndRefinementDoesNo
     EXPECT_GE(EvaluateCurriculum(lat.mdp, refined, Options(agent, lat.alpha)).cumulative_regret, 0.0);
 }
 
+// Off the first-order line (both weights negative) the lattice's whole-cell
+// steps cost more than the straight line; OptimalSchedule refines from both and
+// must not lose to either start.
+TEST(OptimalSchedule, NeverCostsMoreThanTheStraightLine) {
+  const Lattice lat;
+  const int K = 12;
+  for (const auto& [from, to] : {std::make_pair(lat.Node(1, 4), lat.Node(4, 1)),
+                                 std::make_pair(lat.Node(7, 13), lat.Node(13, 7))}) {
+    OptimalScheduleOptions oo;
+    oo.stages = K;
+    oo.radius = 2.0;
+    oo.max_iterations = 20;
+    OptimalScheduleSummary summary;
+    const Schedule best = OptimalSchedule(lat.mdp, lat.field, from, to, oo, &summary);
+    const CurriculumOptions lag = Options("lag", lat.alpha);
+    const double cost = EvaluateCurriculum(lat.mdp, best, lag).cumulative_regret;
+    const double line = EvaluateCurriculum(lat.mdp, LinearSchedule(from, to, K), lag).cumulative_regret;
+    std::printf("%s\n", summary.BriefReport().c_str());
+    EXPECT_LE(cost, line + 1e-9);
+    EXPECT_NEAR(cost, summary.refined_cost, 1e-9);
+    EXPECT_LE(summary.refined_cost, summary.other_start_cost);
+    EXPECT_TRUE(summary.start == "lattice" || summary.start == "straight line") << summary.start;
+  }
+}
+
 TEST(OptimalSchedule, RejectsEndsOffTheLatticeAndOutOfReach) {
   const Lattice lat;
   OptimalScheduleOptions oo;

@@ -13,7 +13,8 @@
 // exact minimum on the lattice, from the gains and E[phi] a metric field
 // already holds (no MaxEnt solve). That schedule is then refined off the
 // lattice: the K - 1 interior points are free, the cost is the same sum with
-// theta* and E[phi] from exact MaxEnt solves, minimised by Ceres (L-BFGS).
+// theta* and E[phi] from exact MaxEnt solves, minimised by Ceres (L-BFGS)
+// from the DP schedule and from the straight line (it is a local method).
 // This is the non-perturbative answer that the friction geodesic
 // approximates to second order in Delta lambda.
 #include <string>
@@ -67,6 +68,10 @@ struct OptimalScheduleSummary {
   int cost_evaluations = 0;
   std::string refine_message;    // Ceres' termination
   double refine_seconds = 0;
+  // OptimalSchedule: which start the kept refinement came from ("lattice" or
+  // "straight line"; the fields above describe that one) and the other's result.
+  std::string start;
+  double other_start_cost = 0;
 
   std::string BriefReport() const;
 };
@@ -82,7 +87,8 @@ Schedule LatticeOptimalSchedule(const geometry::MetricField& field, const Eigen:
 Schedule RefineOptimalSchedule(const mdp::Mdp& mdp, const Schedule& initial, double alpha,
                                const OptimalScheduleOptions& options = {}, OptimalScheduleSummary* summary = nullptr);
 
-// The two in sequence (the refinement when options.refine).
+// The lattice DP, then (when options.refine) the refinement from the DP
+// schedule and from the straight line, keeping the cheaper.
 Schedule OptimalSchedule(const mdp::Mdp& mdp, const geometry::MetricField& field, const Eigen::VectorXd& from,
                          const Eigen::VectorXd& to, const OptimalScheduleOptions& options = {},
                          OptimalScheduleSummary* summary = nullptr);
