@@ -115,7 +115,7 @@ def plot_version(data, out, version, size, sigma):
     for ax, img, title in ((axes[1], log_tr, r"$\log \mathrm{Tr}\,\zeta$ (raw)"),
                            (axes[2], smooth, smooth_title)):
         # Axis 0 is lambda_1 (x), axis 1 lambda_2 (y).
-        m = ax.pcolormesh(a1, a2, img.T, shading="nearest", cmap="magma")
+        m = ax.pcolormesh(a1, a2, img.T, shading="nearest", cmap="magma", rasterized=True)  # small, fast PDFs
         fig.colorbar(m, ax=ax)
         for kind, (label, color, ls) in STYLES.items():
             path = os.path.join(data, version, kind + ".lag.csv")
