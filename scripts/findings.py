@@ -170,6 +170,7 @@ def routes(out, vals, tables):
     d = pair_dir(out, "P1", 100)
     items = [(LABEL[s], os.path.join(d, f"{s}.make.json"), s) for s in GEODESICS]
     items.append(("geodesic, T=2000, 8-neighbour", os.path.join(out, "route", "paper8.json"), "paper8"))
+    items.append(("geodesic, T=2000 smoothed g, 81 x 81 field", os.path.join(out, "route", "smooth81.json"), "smooth81"))
     for label, path, key in items:
         pts = np.asarray(load(path)["points"])
         c = crossing(pts)

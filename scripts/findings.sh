@@ -84,12 +84,21 @@ for pair in $PAIRS; do for K in $KS; do
 done; done | pool
 
 # --- the route: 8-neighbour lattice on the paper field (the paper: "allowing
-# diagonal motion yielded a qualitatively similar path") -------------------
+# diagonal motion yielded a qualitatively similar path"), and the smoothed
+# route on the 81 x 81 grid issue 16 quotes --------------------------------
 echo "== routes" >&2
-if [ ! -f "$OUT/route/paper8.json" ]; then
-  "$T" curriculum $GW --alpha 0.2 $PF --stencil 8 --agent lag --json > "$OUT/route/paper8.json.tmp"
-  mv "$OUT/route/paper8.json.tmp" "$OUT/route/paper8.json"
+if [ ! -f "$OUT/fields/paper81.npy" ]; then
+  "$T" metric-field $GW --alpha 0.2 --range=-1:1 --resolution 81 --threads "$THREADS" --method truncated \
+    --T 2000 --stationary power --out "$OUT/fields/paper81.npy" >&2
 fi
+route() {  # name, flags
+  [ -f "$OUT/route/$1.json" ] && return
+  "$T" curriculum $GW --alpha 0.2 --agent lag --json "${@:2}" > "$OUT/route/$1.json.tmp"
+  mv "$OUT/route/$1.json.tmp" "$OUT/route/$1.json"
+}
+# shellcheck disable=SC2086
+route paper8 $PF --stencil 8
+route smooth81 --metric truncated:2000 --field "$OUT/fields/paper81.npy" --schedule geodesic --smooth 0.1
 
 # --- the ridge: width, Arrhenius law, T = 2000 saturation ------------------
 echo "== ridge" >&2
