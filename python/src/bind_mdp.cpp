@@ -168,7 +168,12 @@ void BindMdp(py::module_& m) {
       .def_readwrite("tolerance", &mdp::MaxEntOptions::tolerance)
       .def_readwrite("max_iterations", &mdp::MaxEntOptions::max_iterations)
       .def_readwrite("initial_bias", &mdp::MaxEntOptions::initial_bias)
-      .def_readwrite("extended_precision", &mdp::MaxEntOptions::extended_precision);
+      .def_property(
+          "extended_precision", [](const mdp::MaxEntOptions& o) { return o.chain.extended_precision; },
+          [](mdp::MaxEntOptions& o, bool on) { o.chain.extended_precision = on; })
+      .def_property(
+          "chain_solver", [](const mdp::MaxEntOptions& o) { return mdp::ToString(o.chain.solver); },
+          [](mdp::MaxEntOptions& o, const std::string& s) { o.chain.solver = mdp::ChainSolverFromString(s); });
 
   py::class_<mdp::MaxEntSolution>(m, "MaxEntSolution")
       .def_readonly("gain", &mdp::MaxEntSolution::gain)
@@ -179,6 +184,7 @@ void BindMdp(py::module_& m) {
       .def_readonly("feature_mean", &mdp::MaxEntSolution::feature_mean)
       .def_readonly("residual", &mdp::MaxEntSolution::residual)
       .def_readonly("iterations", &mdp::MaxEntSolution::iterations)
+      .def_property_readonly("chain_solver", [](const mdp::MaxEntSolution& s) { return mdp::ToString(s.chain->solver()); })
       .def_readonly("extended_iterations", &mdp::MaxEntSolution::extended_iterations)
       .def_readonly("alpha", &mdp::MaxEntSolution::alpha)
       .def_property_readonly("method", [](const mdp::MaxEntSolution& s) { return mdp::ToString(s.method); })
