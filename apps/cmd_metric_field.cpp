@@ -5,7 +5,9 @@
 #include "env_options.h"
 #include "friction_options.h"
 #include "json_output.h"
+#include "taskgeo/core/files.h"
 #include "taskgeo/core/parse.h"
+#include "taskgeo/core/resources.h"
 #include "taskgeo/geometry/metric_field.h"
 
 namespace taskgeo::apps {
@@ -28,12 +30,17 @@ Registration metric_field_command({"metric-field", "Sample the friction tensor o
   app.add_option("--resolution", *resolution, "points per axis")->capture_default_str();
   app.add_option("--out", *out, "output .npy (companions F.axis<k>.npy, F.gain.npy, F.grad.npy, F.csv, F.json)")
       ->capture_default_str();
-  app.add_option("--threads", *threads, "worker threads (0: all cores)")->capture_default_str();
+  app.add_option("--threads", *threads, "worker threads (0: all cores)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, kMaxThreads));
   app.add_option("--chunk", *chunk, "points per chunk (0: one row of the last axis)")->capture_default_str();
   app.add_option("--checkpoint", *resume_dir, "directory for chunk files; rerun with the same to resume");
   app.add_flag("--json", *json, "print the summary as JSON");
+  RejectEmptyValues(app);
   return [=]() {
     const mdp::Mdp m = env->Build();
+    // The output is checked before the computation, not after it.
+    for (const std::string& file : geometry::MetricFieldFiles(*out, m.num_features())) RequireWritable(file, "--out");
     const auto [lo, hi] = ParseRange(*range, "--range");
     const geometry::GridAxes grid = geometry::GridAxes::Uniform(m.num_features(), lo, hi, *resolution);
     geometry::MetricFieldOptions o;

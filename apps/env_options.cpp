@@ -24,12 +24,24 @@ void EnvOptions::Add(CLI::App& app) {
 }
 
 mdp::Mdp EnvOptions::Build() const {
-  if (env == "gridworld") return mdp::GridWorld({size, slip});
+  auto led = [](const std::string& flags, auto build) {
+    try {
+      return build();
+    } catch (const Error& e) {
+      throw Error(flags + ": " + e.what());
+    }
+  };
+  if (env == "gridworld")
+    return led("--size " + std::to_string(size) + " --slip " + FormatNumber(slip), [&] { return mdp::GridWorld({size, slip}); });
   if (env == "two-state") return mdp::TwoStateChain(1.0);
-  if (env == "random") return mdp::RandomErgodicMdp(random);
+  if (env == "random")
+    return led("--env random --states " + std::to_string(random.num_states) + " --actions " +
+                   std::to_string(random.num_actions) + " --features " + std::to_string(random.num_features) +
+                   " --branching " + std::to_string(random.branching),
+               [&] { return mdp::RandomErgodicMdp(random); });
   if (env == "json") {
     Require(!mdp_file.empty(), "--env json needs --mdp FILE");
-    return mdp::LoadMdp(mdp_file);
+    return led("--mdp " + mdp_file, [&] { return mdp::LoadMdp(mdp_file); });
   }
   throw Error("unknown --env '" + env + "' (expected gridworld, two-state, random or json)");
 }
@@ -41,6 +53,14 @@ mdp::MaxEntOptions EnvOptions::MaxEnt() const {
   o.method = mdp::MaxEntMethodFromString(maxent_method);
   RequireValid(o, "--alpha/--tolerance");
   return o;
+}
+
+void RejectEmptyValues(CLI::App& app) {
+  const CLI::Validator non_empty(
+      [](std::string& value) { return value.empty() ? std::string("an empty value is not accepted") : std::string(); },
+      "", "NON-EMPTY");
+  for (CLI::Option* option : app.get_options())
+    if (option->get_type_size() != 0) option->check(non_empty);
 }
 
 Eigen::VectorXd ParseLambda(const std::string& text, const mdp::Mdp& mdp, const std::string& what) {

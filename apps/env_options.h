@@ -22,10 +22,15 @@ struct EnvOptions {
   double tolerance = 1e-12;
 
   void Add(CLI::App& app);
-  // Builds the MDP named by --env; throws taskgeo::Error on bad input.
+  // Builds the MDP named by --env; throws taskgeo::Error on bad input, its
+  // message led by the flags and values that chose the MDP.
   mdp::Mdp Build() const;
   mdp::MaxEntOptions MaxEnt() const;
 };
+
+// Refuses an empty value ("--alpha ''") for every option of app that takes
+// one, naming the option; call after the options are added.
+void RejectEmptyValues(CLI::App& app);
 
 // Parses "x,y,..." into a vector with one entry per feature of the MDP.
 Eigen::VectorXd ParseLambda(const std::string& text, const mdp::Mdp& mdp, const std::string& what = "--lambda");

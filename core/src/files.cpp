@@ -1,6 +1,7 @@
 #include "taskgeo/core/files.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -14,8 +15,12 @@
 
 namespace taskgeo {
 
-void WriteFileAtomically(const std::string& path, const std::string& bytes) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+namespace {
+
+std::string TemporaryName(const std::string& path) { return path + ".tmp." + std::to_string(::getpid()); }
+
+// Writes and flushes bytes to tmp; on failure removes it and throws.
+void WriteFlushed(const std::string& tmp, const std::string& path, const std::string& bytes) {
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw Error("cannot write '" + path + "': " + std::strerror(errno));
   size_t written = 0;
@@ -34,11 +39,78 @@ void WriteFileAtomically(const std::string& path, const std::string& bytes) {
     ::unlink(tmp.c_str());
     throw Error("cannot flush '" + path + "': " + std::strerror(errno));
   }
+}
+
+void RenameInto(const std::string& tmp, const std::string& path) {
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const std::string why = std::strerror(errno);
     ::unlink(tmp.c_str());
     throw Error("cannot rename onto '" + path + "': " + why);
   }
+}
+
+}  // namespace
+
+void WriteFileAtomically(const std::string& path, const std::string& bytes) {
+  const std::string tmp = TemporaryName(path);
+  WriteFlushed(tmp, path, bytes);
+  RenameInto(tmp, path);
+}
+
+namespace {
+
+// Removes "<path>.tmp.<pid>" files that a killed writer (its pid no longer
+// running) left behind.
+void RemoveStaleTemporaries(const std::string& path) {
+  namespace fs = std::filesystem;
+  const fs::path p(path);
+  const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  const std::string prefix = p.filename().string() + ".tmp.";
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string pid = name.substr(prefix.size());
+    if (pid.size() > 9 || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    if (::kill(static_cast<pid_t>(std::stol(pid)), 0) != 0 && errno == ESRCH) ::unlink(it->path().c_str());
+  }
+}
+
+}  // namespace
+
+void WriteFileSetAtomically(const std::vector<std::pair<std::string, std::string>>& files) {
+  if (files.empty()) return;
+  for (const auto& file : files) RemoveStaleTemporaries(file.first);
+  std::vector<std::string> written;
+  try {
+    for (const auto& [path, bytes] : files) {
+      WriteFlushed(TemporaryName(path), path, bytes);
+      written.push_back(TemporaryName(path));
+    }
+    const std::string& last = files.back().first;
+    if (::unlink(last.c_str()) != 0 && errno != ENOENT)
+      throw Error("cannot replace '" + last + "': " + std::strerror(errno));
+    for (size_t i = 0; i < files.size(); ++i) {
+      RenameInto(written[i], files[i].first);
+      written[i].clear();
+    }
+  } catch (...) {
+    for (const std::string& tmp : written)
+      if (!tmp.empty()) ::unlink(tmp.c_str());
+    throw;
+  }
+}
+
+void RequireWritable(const std::string& path, const std::string& what) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path p(path);
+  const fs::file_status status = fs::status(p, ec);
+  if (fs::exists(status))
+    Require(fs::is_regular_file(status), what + " '" + path + "' exists and is not a regular file");
+  const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  Require(fs::is_directory(dir, ec), what + " '" + path + "': directory '" + dir.string() + "' does not exist");
+  Require(::access(dir.c_str(), W_OK) == 0, what + " '" + path + "': directory '" + dir.string() + "' is not writable");
 }
 
 std::string ReadFile(const std::string& path) {

@@ -71,12 +71,26 @@ NpyArray DecodeNpy(const std::string& bytes, const std::string& what) {
   while (pos < dims.size()) {
     const size_t comma = dims.find(',', pos);
     const std::string item = dims.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
-    if (item.find_first_not_of(' ') != std::string::npos) array.shape.push_back(std::stoll(item));
+    const size_t first = item.find_first_not_of(' ');
+    if (first != std::string::npos) {
+      const size_t last = item.find_last_not_of(' ');
+      const std::string digits = item.substr(first, last - first + 1);
+      Require(digits.size() <= 18 && digits.find_first_not_of("0123456789") == std::string::npos,
+              what + ": malformed .npy shape '" + dims + "'");
+      array.shape.push_back(std::stoll(digits));
+    }
     if (comma == std::string::npos) break;
     pos = comma + 1;
   }
-  const int64_t n = Product(array.shape);
+  // The data must fill the file exactly: compare element counts, which
+  // cannot overflow, before any product of the shape is formed.
   const size_t data_offset = offset + header_len;
+  const size_t available = (bytes.size() - data_offset) / sizeof(double);
+  int64_t n = 1;
+  for (const int64_t d : array.shape) {
+    Require(d == 0 || n <= static_cast<int64_t>(available) / d, what + ": data size does not match the .npy shape");
+    n *= d;
+  }
   Require(bytes.size() == data_offset + static_cast<size_t>(n) * sizeof(double),
           what + ": data size does not match the .npy shape");
   array.data.resize(static_cast<size_t>(n));

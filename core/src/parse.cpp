@@ -1,11 +1,21 @@
 #include "taskgeo/core/parse.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 #include "taskgeo/core/error.h"
 
 namespace taskgeo {
+
+std::string FormatNumber(double value) {
+  char text[32];
+  for (int digits = 1; digits <= 17; ++digits) {
+    std::snprintf(text, sizeof text, "%.*g", digits, value);
+    if (std::strtod(text, nullptr) == value) break;
+  }
+  return text;
+}
 
 double ParseFinite(const std::string& text, const std::string& what) {
   const char* begin = text.c_str();

@@ -4,15 +4,20 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <filesystem>
+#include <system_error>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 
+#include "taskgeo/core/checksum.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
 #include "taskgeo/core/npy.h"
+#include "taskgeo/core/parse.h"
 #include "taskgeo/core/progress.h"
+#include "taskgeo/core/resources.h"
 
 namespace taskgeo::geometry {
 
@@ -50,8 +55,12 @@ GridAxes GridAxes::Uniform(int L, double lo, double hi, int n) {
 
 bool MetricFieldOptions::IsValid(std::string* why) const {
   if (!maxent.IsValid(why) || !friction.IsValid(why)) return false;
-  if (threads < 0 || chunk_size < 0) {
-    if (why) *why = "threads and chunk_size must be >= 0";
+  if (threads < 0 || threads > kMaxThreads) {
+    if (why) *why = "threads must lie in 0.." + std::to_string(kMaxThreads) + ", got " + std::to_string(threads);
+    return false;
+  }
+  if (chunk_size < 0) {
+    if (why) *why = "chunk_size must be >= 0, got " + std::to_string(chunk_size);
     return false;
   }
   return true;
@@ -104,9 +113,20 @@ MetricField EmptyField(const GridAxes& grid, const MetricFieldOptions& o) {
   return f;
 }
 
-std::string ChunkPath(const std::string& dir, int64_t chunk) {
+// A chunk's file: "chunk-<index, 8 digits>-<CRC-32, 8 hex digits>.npy".
+// The CRC runs over the job (the manifest), the chunk's index and the
+// file's bytes, so a damaged chunk, one copied over another and one of
+// another job all fail it. One file, one rename: a chunk and its checksum
+// appear together.
+constexpr size_t kChunkNameLength = 6 + 8 + 1 + 8 + 4;
+
+uint32_t ChunkCrc(const std::string& job, int64_t chunk, const std::string& bytes) {
+  return Crc32(bytes, Crc32(job + "\n" + std::to_string(chunk) + "\n"));
+}
+
+std::string ChunkPath(const std::string& dir, int64_t chunk, uint32_t crc) {
   char name[64];
-  std::snprintf(name, sizeof name, "/chunk-%08lld.npy", static_cast<long long>(chunk));
+  std::snprintf(name, sizeof name, "/chunk-%08lld-%s.npy", static_cast<long long>(chunk), Crc32Hex(crc).c_str());
   return dir + name;
 }
 
@@ -128,7 +148,8 @@ NpyArray ChunkRecords(const MetricField& f, int64_t begin, int64_t end) {
 void RestoreRecords(const NpyArray& a, MetricField& f, int64_t begin, int64_t end, const std::string& path) {
   const int L = f.grid.dimension(), R = RecordLength(L);
   Require(a.shape.size() == 2 && a.shape[0] == end - begin && a.shape[1] == R,
-          "checkpoint '" + path + "' does not match this grid");
+          "checkpoint chunk '" + path + "' does not match this grid");
+  for (const double x : a.data) Require(std::isfinite(x), "checkpoint chunk '" + path + "' holds a non-finite number");
   const double* d = a.data.data();
   for (int64_t i = begin; i < end; ++i) {
     f.gain[i] = *d++;
@@ -140,17 +161,92 @@ void RestoreRecords(const NpyArray& a, MetricField& f, int64_t begin, int64_t en
   }
 }
 
+// Everything that changes a chunk's bytes: the MDP's content, the MaxEnt
+// and friction options the chosen method reads, the grid and the chunking.
+// (The thread count does not: each chunk is computed alone.)
 nlohmann::json Manifest(const mdp::Mdp& mdp, const GridAxes& grid, const MetricFieldOptions& o) {
-  return {{"format", "taskgeo.metric-field-checkpoint/1"},
-          {"mdp", mdp.name()},
-          {"num_states", mdp.num_states()},
-          {"num_actions", mdp.num_actions()},
-          {"alpha", o.maxent.alpha},
-          {"tolerance", o.maxent.tolerance},
-          {"method", ToString(o.friction.method)},
-          {"horizon", o.friction.horizon},
+  const mdp::MaxEntOptions& m = o.maxent;
+  const FrictionOptions& f = o.friction;
+  nlohmann::json friction = {{"method", ToString(f.method)}};
+  if (f.method == FrictionMethod::kTruncated) {
+    friction["horizon"] = f.horizon;
+    friction["power_iteration_stationary"] = f.power_iteration_stationary;
+    if (f.power_iteration_stationary) {
+      friction["power_tolerance"] = f.power_tolerance;
+      friction["power_max_iterations"] = f.power_max_iterations;
+    }
+  }
+  if (f.method == FrictionMethod::kSampled) {
+    friction["trajectory_length"] = f.trajectory_length;
+    friction["replicas"] = f.replicas;
+    friction["seed"] = f.seed;
+    friction["lag_window"] = ToString(f.lags.window);
+    friction["sokal_c"] = f.lags.sokal_c;
+  }
+  return {{"format", "taskgeo.metric-field-checkpoint/2"},
+          {"mdp", {{"name", mdp.name()},
+                   {"num_states", mdp.num_states()},
+                   {"num_actions", mdp.num_actions()},
+                   {"num_features", mdp.num_features()},
+                   {"content_crc32", mdp::ContentChecksum(mdp)}}},
+          {"maxent", {{"alpha", m.alpha},
+                      {"tolerance", m.tolerance},
+                      {"method", mdp::ToString(m.method)},
+                      {"max_iterations", m.max_iterations},
+                      {"extended_precision", m.extended_precision},
+                      {"initial_bias", std::vector<double>(m.initial_bias.data(),
+                                                           m.initial_bias.data() + m.initial_bias.size())}}},
+          {"friction", friction},
           {"axes", grid.axes},
           {"chunk_size", ChunkSize(grid, o)}};
+}
+
+// "maxent/alpha: 0.2 in the checkpoint, 0.3 now; ..." for the first few
+// entries that differ.
+std::string Differences(const nlohmann::json& recorded, const nlohmann::json& now) {
+  const nlohmann::json a = recorded.flatten(), b = now.flatten();
+  std::vector<std::string> d;
+  for (const auto& [key, value] : b.items()) {
+    if (!a.contains(key)) d.push_back(key + ": absent in the checkpoint, " + value.dump() + " now");
+    else if (a[key] != value)
+      d.push_back(key + ": " + a[key].dump() + " in the checkpoint, " + value.dump() + " now" +
+                  (key == "/mdp/content_crc32" ? " (the MDP's P, phi or r0 differ)" : ""));
+  }
+  for (const auto& [key, value] : a.items())
+    if (!b.contains(key)) d.push_back(key + ": " + value.dump() + " in the checkpoint, absent now");
+  std::string text;
+  for (size_t i = 0; i < d.size() && i < 3; ++i) text += (i ? "; " : "") + d[i];
+  if (d.size() > 3) text += "; and " + std::to_string(d.size() - 3) + " more";
+  return text;
+}
+
+// Reads the chunks present in dir, verifying each one's checksum; returns
+// the indices restored. Throws naming the file on any damage.
+std::vector<char> ResumeChunks(const std::string& dir, const std::string& job, const GridAxes& grid, int64_t size,
+                               int64_t chunks, MetricField& field) {
+  std::vector<char> done(static_cast<size_t>(chunks), 0);
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("chunk-", 0) != 0 || name.size() < 4 || name.compare(name.size() - 4, 4, ".npy") != 0) continue;
+    const std::string path = entry.path().string();
+    const bool well_formed = name.size() == kChunkNameLength && name[14] == '-' &&
+                             name.find_first_not_of("0123456789", 6) == 14 &&
+                             name.find_first_not_of("0123456789abcdef", 15) == 23;
+    Require(well_formed, "checkpoint chunk '" + path + "' is not named chunk-<index>-<crc32>.npy (written by another "
+                         "taskgeo version, or renamed); delete it and rerun to recompute it");
+    const int64_t c = std::stoll(name.substr(6, 8));
+    Require(c < chunks, "checkpoint chunk '" + path + "' names chunk " + std::to_string(c) + ", but this job has " +
+                            std::to_string(chunks) + " chunks");
+    Require(!done[static_cast<size_t>(c)], "checkpoint directory '" + dir + "' holds two files for chunk " +
+                                               std::to_string(c) + "; delete them and rerun to recompute it");
+    const std::string bytes = ReadFile(path);
+    Require(Crc32Hex(ChunkCrc(job, c, bytes)) == name.substr(15, 8),
+            "checkpoint chunk '" + path + "' fails its checksum (damaged, or copied from another chunk or job); "
+            "delete it and rerun to recompute it");
+    RestoreRecords(DecodeNpy(bytes, path), field, c * size, std::min(grid.num_points(), (c + 1) * size), path);
+    done[static_cast<size_t>(c)] = 1;
+  }
+  return done;
 }
 
 }  // namespace
@@ -174,18 +270,17 @@ void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& o, int64_t chun
     const Eigen::VectorXd lambda = f.grid.Point(i);
     const auto t0 = Clock::now();
     mdp::MaxEntSolution sol;
+    FrictionTensor z;
+    auto t1 = t0;
     try {
       sol = mdp::SolveMaxEnt(mdp, lambda, maxent);
+      t1 = Clock::now();
+      z = ComputeFriction(mdp, sol, o.friction);
     } catch (const Error& e) {
-      std::ostringstream s;
-      s.precision(17);
-      s << "metric field at lambda = (";
-      for (int k = 0; k < L; ++k) s << (k ? ", " : "") << lambda[k];
-      s << "): " << e.what();
-      throw Error(s.str());
+      std::string at = "metric field at lambda = (";
+      for (int k = 0; k < L; ++k) at += (k ? ", " : "") + FormatNumber(lambda[k]);
+      throw Error(at + "): " + e.what());
     }
-    const auto t1 = Clock::now();
-    const FrictionTensor z = ComputeFriction(mdp, sol, o.friction);
     const auto t2 = Clock::now();
     solve_s += std::chrono::duration<double>(t1 - t0).count();
     friction_s += std::chrono::duration<double>(t2 - t1).count();
@@ -221,30 +316,46 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
       Require(std::isfinite(axis[i]) && (i == 0 || axis[i] > axis[i - 1]),
               "metric field: axes must be finite and strictly increasing");
   }
+  // Sizes before any allocation: the grid's point count in floating point
+  // (a product of axis lengths can overflow int64), then the memory of the
+  // field, its chunk records and the saved files, and each thread's chain.
+  std::string shape_text;
+  double points = 1;
+  for (const auto& axis : grid.axes) {
+    shape_text += (shape_text.empty() ? "" : " x ") + std::to_string(axis.size());
+    points *= double(axis.size());
+  }
+  Require(points < 1e15, "metric field: a " + shape_text + " grid has " + FormatNumber(points) + " points, too many");
+  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int64_t chunks = NumChunks(grid, o), size = ChunkSize(grid, o);
+  const int threads = static_cast<int>(std::min<int64_t>(o.threads > 0 ? o.threads : hardware, chunks));
+  RequireMemory(points * RecordLength(grid.dimension()) * 8.0 * 6.0 + threads * 2.0 * mdp::DenseChainBytes(mdp.num_states()),
+                "metric field on a " + shape_text + " grid (" + FormatNumber(points) + " points, " +
+                    std::to_string(threads) + " threads)");
   const auto start = std::chrono::steady_clock::now();
   MetricField field = EmptyField(grid, o);
-  const int64_t chunks = NumChunks(grid, o), size = ChunkSize(grid, o);
   std::vector<char> done(static_cast<size_t>(chunks), 0);
   MetricFieldSummary total;
+  const nlohmann::json manifest = Manifest(mdp, grid, o);
+  const std::string job = manifest.dump();
   if (!o.checkpoint_dir.empty()) {
     MakeDirectories(o.checkpoint_dir);
     const std::string manifest_path = o.checkpoint_dir + "/manifest.json";
-    const nlohmann::json manifest = Manifest(mdp, grid, o);
     if (FileExists(manifest_path)) {
-      Require(nlohmann::json::parse(ReadFile(manifest_path)) == manifest,
-              "checkpoint directory '" + o.checkpoint_dir + "' holds chunks of a different job; use another directory");
-      for (int64_t c = 0; c < chunks; ++c) {
-        const std::string path = ChunkPath(o.checkpoint_dir, c);
-        if (!FileExists(path)) continue;
-        RestoreRecords(ReadNpy(path), field, c * size, std::min(grid.num_points(), (c + 1) * size), path);
-        done[static_cast<size_t>(c)] = 1;
-        ++total.chunks_resumed;
+      nlohmann::json recorded;
+      try {
+        recorded = nlohmann::json::parse(ReadFile(manifest_path));
+      } catch (const nlohmann::json::exception&) {
+        throw Error("checkpoint manifest '" + manifest_path + "' is damaged (not valid JSON); use another directory");
       }
+      Require(recorded == manifest, "checkpoint directory '" + o.checkpoint_dir + "' holds chunks of a different job (" +
+                                        Differences(recorded, manifest) + "); use another directory");
+      done = ResumeChunks(o.checkpoint_dir, job, grid, size, chunks, field);
+      total.chunks_resumed = std::count(done.begin(), done.end(), 1);
     } else {
       WriteFileAtomically(manifest_path, manifest.dump(1) + "\n");
     }
   }
-  const int threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
   std::atomic<int64_t> next{0};
   std::mutex mutex;
   std::exception_ptr failure;
@@ -262,9 +373,11 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
       }
       try {
         ComputeChunk(mdp, o, c, field, &local);
-        if (!o.checkpoint_dir.empty())
-          WriteNpy(ChunkPath(o.checkpoint_dir, c),
-                   ChunkRecords(field, c * size, std::min(grid.num_points(), (c + 1) * size)));
+        if (!o.checkpoint_dir.empty()) {
+          const std::string bytes =
+              EncodeNpy(ChunkRecords(field, c * size, std::min(grid.num_points(), (c + 1) * size)));
+          WriteFileAtomically(ChunkPath(o.checkpoint_dir, c, ChunkCrc(job, c, bytes)), bytes);
+        }
       } catch (...) {
         std::lock_guard<std::mutex> lock(mutex);
         if (!failure) failure = std::current_exception();
@@ -278,7 +391,15 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
     total.mean_iterations += local.mean_iterations;
   };
   std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  try {
+    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  } catch (const std::system_error& e) {
+    // The process's thread limit: stop the workers started, then report.
+    next = chunks;
+    for (auto& t : pool) t.join();
+    throw Error("metric field: cannot start thread " + std::to_string(pool.size() + 1) + " of " +
+                std::to_string(threads) + " (" + e.what() + "); use fewer threads");
+  }
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
   progress.Finish();
@@ -302,9 +423,32 @@ std::string Stem(const std::string& npy_path) {
 }
 }  // namespace
 
-void SaveMetricField(const std::string& path, const MetricField& f) {
+std::vector<std::string> MetricFieldFiles(const std::string& path, int dimension) {
   const std::string stem = Stem(path);
+  std::vector<std::string> files;
+  for (int k = 0; k < dimension; ++k) files.push_back(stem + ".axis" + std::to_string(k) + ".npy");
+  for (const char* tail : {".gain.npy", ".grad.npy", ".accuracy.npy", ".csv", ".json"}) files.push_back(stem + tail);
+  files.push_back(path);
+  return files;
+}
+
+namespace {
+
+// A member's key in F.json: its name after the stem ("npy", "gain.npy"),
+// so that a set renamed as a whole (F.* to G.*) still verifies.
+std::string MemberKey(const std::string& stem, const std::string& path) { return path.substr(stem.size() + 1); }
+
+// F.json without its own "checksum" entry, as the checksum covers it.
+uint32_t MetaCrc(nlohmann::json meta) {
+  meta.erase("checksum");
+  return Crc32(meta.dump());
+}
+
+}  // namespace
+
+void SaveMetricField(const std::string& path, const MetricField& f) {
   const int L = f.grid.dimension();
+  const std::vector<std::string> names = MetricFieldFiles(path, L);
   std::vector<int64_t> shape = f.grid.shape();
   auto with = [&](std::vector<int64_t> tail) {
     std::vector<int64_t> s = shape;
@@ -318,12 +462,15 @@ void SaveMetricField(const std::string& path, const MetricField& f) {
       for (int64_t j = 0; j < m.cols(); ++j) d.push_back(m(i, j));
     return d;
   };
+  // In the order of MetricFieldFiles: axes, gain, grad, accuracy, csv, json, F.npy.
+  std::vector<std::pair<std::string, std::string>> files;
   for (int k = 0; k < L; ++k)
-    WriteNpy(stem + ".axis" + std::to_string(k) + ".npy",
-             {{static_cast<int64_t>(f.grid.axes[static_cast<size_t>(k)].size())}, f.grid.axes[static_cast<size_t>(k)]});
-  WriteNpy(stem + ".gain.npy", {shape, rows(f.gain)});
-  WriteNpy(stem + ".grad.npy", {with({L}), rows(f.feature_mean)});
-  WriteNpy(stem + ".accuracy.npy", {shape, rows(f.accuracy)});
+    files.emplace_back(names[static_cast<size_t>(k)],
+                       EncodeNpy({{static_cast<int64_t>(f.grid.axes[static_cast<size_t>(k)].size())},
+                                  f.grid.axes[static_cast<size_t>(k)]}));
+  files.emplace_back(names[static_cast<size_t>(L)], EncodeNpy({shape, rows(f.gain)}));
+  files.emplace_back(names[static_cast<size_t>(L) + 1], EncodeNpy({with({L}), rows(f.feature_mean)}));
+  files.emplace_back(names[static_cast<size_t>(L) + 2], EncodeNpy({shape, rows(f.accuracy)}));
   std::ostringstream csv;
   csv.precision(17);
   for (int k = 0; k < L; ++k) csv << "lambda_" << k + 1 << ",";
@@ -340,25 +487,55 @@ void SaveMetricField(const std::string& path, const MetricField& f) {
     for (int k = 0; k < L * L; ++k) csv << "," << f.zeta(i, k);
     csv << "," << f.accuracy[i] << "," << f.condition[i] << "," << f.residual[i] << "\n";
   }
-  WriteFileAtomically(stem + ".csv", csv.str());
-  const nlohmann::json meta = {{"format", "taskgeo.metric-field/1"}, {"alpha", f.alpha},
-                               {"method", ToString(f.method)},   {"shape", shape},
-                               {"dimension", L}};
-  WriteFileAtomically(stem + ".json", meta.dump(1) + "\n");
+  files.emplace_back(names[static_cast<size_t>(L) + 3], csv.str());
+  const std::string zeta = EncodeNpy({with({L, L}), rows(f.zeta)});
+  // F.json names every file's CRC-32 (and its own), so a reader can tell a
+  // set written together from a mix of two runs or a damaged file.
+  nlohmann::json crcs = nlohmann::json::object();
+  const std::string stem = Stem(path);
+  for (const auto& [name, bytes] : files) crcs[MemberKey(stem, name)] = Crc32Hex(Crc32(bytes));
+  crcs[MemberKey(stem, path)] = Crc32Hex(Crc32(zeta));
+  nlohmann::json meta = {{"format", "taskgeo.metric-field/2"}, {"alpha", f.alpha}, {"method", ToString(f.method)},
+                         {"shape", shape},  {"dimension", L},     {"files", crcs}};
+  meta["checksum"] = Crc32Hex(MetaCrc(meta));
+  files.emplace_back(names[static_cast<size_t>(L) + 4], meta.dump(1) + "\n");
   // The main array last: its presence means the whole set is complete.
-  WriteNpy(path, {with({L, L}), rows(f.zeta)});
+  files.emplace_back(path, zeta);
+  WriteFileSetAtomically(files);
 }
 
 MetricField LoadMetricField(const std::string& path) {
   const std::string stem = Stem(path);
-  const NpyArray zeta = ReadNpy(path);
+  const std::string meta_path = stem + ".json";
+  nlohmann::json meta;
+  try {
+    meta = nlohmann::json::parse(ReadFile(meta_path));
+  } catch (const nlohmann::json::exception&) {
+    throw Error("metric field '" + path + "': " + meta_path + " is damaged (not valid JSON)");
+  }
+  Require(meta.is_object() && meta.value("format", "") == "taskgeo.metric-field/2" && meta.contains("files") &&
+              meta["files"].is_object() && meta.contains("checksum"),
+          "metric field '" + path + "': " + meta_path +
+              " is not a taskgeo.metric-field/2 description (damaged, or written by another version: rerun metric-field)");
+  Require(meta["checksum"] == Crc32Hex(MetaCrc(meta)), "metric field '" + path + "': " + meta_path +
+                                                           " fails its checksum (damaged or edited)");
+  // Reads a member of the set, checking it against the CRC-32 F.json records.
+  auto member = [&](const std::string& file) {
+    const std::string bytes = ReadFile(file);
+    const std::string name = MemberKey(stem, file);
+    Require(meta["files"].contains(name) && meta["files"][name] == Crc32Hex(Crc32(bytes)),
+            "metric field '" + path + "': " + file + " does not match the checksum " + meta_path +
+                " records (damaged, or left from another run)");
+    return DecodeNpy(bytes, file);
+  };
+  const NpyArray zeta = member(path);
   Require(zeta.shape.size() >= 3, path + ": expected a metric field of shape (n_1, ..., n_L, L, L)");
   const int L = static_cast<int>(zeta.shape.back());
   Require(static_cast<int>(zeta.shape.size()) == L + 2 && zeta.shape[static_cast<size_t>(L)] == L,
           path + ": shape does not match (n_1, ..., n_L, L, L)");
   MetricField f;
   for (int k = 0; k < L; ++k) {
-    const NpyArray axis = ReadNpy(stem + ".axis" + std::to_string(k) + ".npy");
+    const NpyArray axis = member(stem + ".axis" + std::to_string(k) + ".npy");
     Require(axis.shape.size() == 1 && axis.shape[0] == zeta.shape[static_cast<size_t>(k)],
             path + ": axis " + std::to_string(k) + " does not match the field");
     f.grid.axes.push_back(axis.data);
@@ -366,17 +543,36 @@ MetricField LoadMetricField(const std::string& path) {
   const int64_t n = f.grid.num_points();
   f.zeta = Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(zeta.data.data(), n, L * L);
   Require(f.zeta.allFinite(), path + ": the field holds non-finite numbers");
-  const nlohmann::json meta = nlohmann::json::parse(ReadFile(stem + ".json"));
-  f.alpha = meta.at("alpha").get<double>();
-  f.method = FrictionMethodFromString(meta.at("method").get<std::string>());
-  const NpyArray gain = ReadNpy(stem + ".gain.npy"), grad = ReadNpy(stem + ".grad.npy"),
-                 accuracy = ReadNpy(stem + ".accuracy.npy");
+  try {
+    f.alpha = meta.at("alpha").get<double>();
+    f.method = FrictionMethodFromString(meta.at("method").get<std::string>());
+  } catch (const nlohmann::json::exception& e) {
+    throw Error("metric field '" + path + "': " + meta_path + " lacks alpha or method (" + e.what() + ")");
+  }
+  const NpyArray gain = member(stem + ".gain.npy"), grad = member(stem + ".grad.npy"),
+                 accuracy = member(stem + ".accuracy.npy");
   Require(int64_t(gain.data.size()) == n && int64_t(grad.data.size()) == n * L && int64_t(accuracy.data.size()) == n,
           path + ": companion arrays do not match the field");
   f.gain = Eigen::Map<const Eigen::VectorXd>(gain.data.data(), n);
   f.feature_mean = Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(grad.data.data(), n, L);
   f.accuracy = Eigen::Map<const Eigen::VectorXd>(accuracy.data.data(), n);
+  Require(f.gain.allFinite() && f.feature_mean.allFinite() && f.accuracy.allFinite() && f.accuracy.minCoeff() >= 0,
+          path + ": a companion array holds non-finite or negative-accuracy entries");
   f.condition = f.residual = Eigen::VectorXd::Zero(n);
+  // The metric (zeta + zeta^T) / 2 is positive semi-definite (an integrated
+  // autocovariance). Accept rounding: at each point
+  //   lambda_min(g) >= -(1e-10 + 8 accuracy) max |lambda(g)|.
+  for (int64_t i = 0; i < n; ++i) {
+    const Eigen::VectorXd eig = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(f.Metric(i), Eigen::EigenvaluesOnly).eigenvalues();
+    const double scale = eig.cwiseAbs().maxCoeff(), allowed = (1e-10 + 8 * f.accuracy[i]) * scale;
+    if (eig.minCoeff() < -allowed) {
+      std::string at;
+      const Eigen::VectorXd p = f.grid.Point(i);
+      for (int k = 0; k < L; ++k) at += (k ? ", " : "") + FormatNumber(p[k]);
+      throw Error(path + ": the metric is not positive semi-definite at lambda = (" + at + "): eigenvalue " +
+                  FormatNumber(eig.minCoeff()) + " against " + FormatNumber(scale));
+    }
+  }
   return f;
 }
 

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/parse.h"
 
 namespace taskgeo::mdp {
 
@@ -12,18 +13,21 @@ Mdp GridWorld(const GridWorldOptions& options) {
   const int N = options.size;
   Require(N >= 2, "grid world: size must be >= 2, got " + std::to_string(N));
   Require(std::isfinite(options.slip) && options.slip >= 0 && options.slip <= 1,
-          "grid world: slip must lie in [0, 1], got " + std::to_string(options.slip));
-  const int S = N * N, A = 5;
+          "grid world: slip must lie in [0, 1], got " + FormatNumber(options.slip));
+  const int A = 5;
+  const int64_t states = int64_t{N} * N;
+  RequireTabularSize(states, A, 2, options.slip > 0 ? 1 + A : 1, "grid world of size " + std::to_string(N));
+  const int S = static_cast<int>(states);
   const int dr[A] = {0, 0, 1, -1, 0};  // right, left, down, up, stay
   const int dc[A] = {1, -1, 0, 0, 0};
   auto move = [&](int s, int a) {
     const int r = s / N + dr[a], c = s % N + dc[a];
     return (r < 0 || r >= N || c < 0 || c >= N) ? s : r * N + c;
   };
-  std::vector<std::vector<Transition>> kernel(size_t(S * A));
+  std::vector<std::vector<Transition>> kernel(size_t(S) * A);
   for (int s = 0; s < S; ++s)
     for (int a = 0; a < A; ++a) {
-      auto& row = kernel[size_t(s * A + a)];
+      auto& row = kernel[size_t(s) * A + a];
       row.push_back({move(s, a), 1.0 - options.slip});
       if (options.slip > 0)
         for (int b = 0; b < A; ++b) row.push_back({move(s, b), options.slip / A});
@@ -58,15 +62,18 @@ Mdp RandomErgodicMdp(const RandomMdpOptions& o) {
           "random MDP: states, actions and features must be positive");
   Require(o.deterministic || (o.branching >= 1 && o.branching <= o.num_states),
           "random MDP: branching must lie in 1..num_states");
+  RequireTabularSize(o.num_states, o.num_actions, o.num_features, o.deterministic ? 1 : o.branching,
+                     "random MDP of " + std::to_string(o.num_states) + " states x " + std::to_string(o.num_actions) +
+                         " actions x " + std::to_string(o.num_features) + " features");
   const int S = o.num_states, A = o.num_actions;
   std::mt19937_64 rng(o.seed);
   std::uniform_int_distribution<int> state(0, S - 1);
   std::uniform_real_distribution<double> unit(0.05, 1.0);
   std::normal_distribution<double> normal(0.0, 1.0);
-  std::vector<std::vector<Transition>> kernel(size_t(S * A));
+  std::vector<std::vector<Transition>> kernel(size_t(S) * A);
   for (int s = 0; s < S; ++s)
     for (int a = 0; a < A; ++a) {
-      auto& row = kernel[size_t(s * A + a)];
+      auto& row = kernel[size_t(s) * A + a];
       // Action 0 of state s leads on to s+1 (a ring: strongly connected);
       // action 1 may stay (aperiodic); the rest is random.
       std::vector<int> targets;

@@ -1,9 +1,11 @@
 #include "taskgeo/mdp/io.h"
 
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
+#include "taskgeo/core/resources.h"
 
 namespace taskgeo::mdp {
 
@@ -26,52 +28,93 @@ std::string MdpToJson(const Mdp& mdp) {
   return j.dump(1) + "\n";
 }
 
+namespace {
+
+using Json = nlohmann::json;
+
+// A JSON integer in [lo, hi]: 2.0, 0.5, true and "3" are refused, not
+// truncated.
+int64_t Integer(const Json& v, int64_t lo, int64_t hi, const std::string& what) {
+  Require(v.is_number_integer(), what + " must be an integer, got " + v.dump());
+  Require(!v.is_number_unsigned() || v.get<uint64_t>() <= static_cast<uint64_t>(hi),
+          what + " must lie in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got " + v.dump());
+  const int64_t x = v.get<int64_t>();
+  Require(x >= lo && x <= hi, what + " must lie in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got " + v.dump());
+  return x;
+}
+
+// A JSON number (integer or floating point; not a boolean or a string).
+double Number(const Json& v, const std::string& what) {
+  Require(v.is_number(), what + " must be a number, got " + v.dump());
+  return v.get<double>();
+}
+
+const Json& Array(const Json& v, const std::string& what) {
+  Require(v.is_array(), what + " must be an array, got " + v.dump().substr(0, 40));
+  return v;
+}
+
+}  // namespace
+
 Mdp MdpFromJson(const std::string& text, const std::string& source) {
-  nlohmann::json j;
+  Json j;
   try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
+    j = Json::parse(text);
+  } catch (const Json::exception& e) {
     throw Error(source + ": not valid JSON (" + std::string(e.what()) + ")");
   }
   try {
     Require(j.is_object(), source + ": expected a JSON object");
     if (j.contains("format"))
       Require(j["format"] == "taskgeo.mdp/1", source + ": unsupported format " + j["format"].dump());
-    const int S = j.at("num_states").get<int>(), A = j.at("num_actions").get<int>();
-    Require(S > 0 && A > 0, source + ": num_states and num_actions must be positive");
-    std::vector<std::vector<Transition>> kernel(static_cast<size_t>(S) * static_cast<size_t>(A));
-    for (const auto& t : j.at("transitions")) {
-      Require(t.is_array() && t.size() == 4, source + ": each transition must be [s, a, s_next, p]");
-      const int s = t[0].get<int>(), a = t[1].get<int>();
-      Require(s >= 0 && s < S && a >= 0 && a < A,
-              source + ": transition " + t.dump() + " names a state or action out of range");
-      Require(t[3].is_number(), source + ": transition " + t.dump() + " has a non-numeric probability");
-      kernel[static_cast<size_t>(s * A + a)].push_back({t[2].get<int>(), t[3].get<double>()});
+    const int max_int = std::numeric_limits<int>::max();
+    const int S = static_cast<int>(Integer(j.at("num_states"), 1, max_int, source + ": num_states"));
+    const int A = static_cast<int>(Integer(j.at("num_actions"), 1, max_int, source + ": num_actions"));
+    // Pair indices are int throughout taskgeo; the kernel's row table is
+    // allocated before any transition is read.
+    const int64_t pairs = int64_t{S} * A;
+    Require(pairs <= max_int, source + ": num_states * num_actions = " + std::to_string(pairs) +
+                                  " pairs, more than the " + std::to_string(max_int) + " taskgeo can index");
+    RequireMemory(double(pairs) * (sizeof(std::vector<Transition>) + 2 * sizeof(double)),
+                  source + ": " + std::to_string(S) + " states x " + std::to_string(A) + " actions");
+    std::vector<std::vector<Transition>> kernel(static_cast<size_t>(pairs));
+    for (const auto& t : Array(j.at("transitions"), source + ": 'transitions'")) {
+      Require(t.is_array() && t.size() == 4, source + ": each transition must be [s, a, s_next, p], got " + t.dump());
+      const std::string where = source + ": transition " + t.dump();
+      const int s = static_cast<int>(Integer(t[0], 0, S - 1, where + ": s"));
+      const int a = static_cast<int>(Integer(t[1], 0, A - 1, where + ": a"));
+      const int next = static_cast<int>(Integer(t[2], 0, S - 1, where + ": s_next"));
+      kernel[static_cast<size_t>(s) * A + a].push_back({next, Number(t[3], where + ": p")});
     }
-    const auto& f = j.at("features");
-    Require(f.is_array() && static_cast<int>(f.size()) == S * A,
-            source + ": 'features' must have S*A = " + std::to_string(S * A) + " rows");
-    const int L = static_cast<int>(f.at(0).size());
-    Eigen::MatrixXd phi(S * A, L);
-    for (int x = 0; x < S * A; ++x) {
-      Require(static_cast<int>(f[static_cast<size_t>(x)].size()) == L, source + ": feature rows must all have the same length");
-      for (int l = 0; l < L; ++l) {
-        Require(f[static_cast<size_t>(x)][static_cast<size_t>(l)].is_number(), source + ": feature " + f[static_cast<size_t>(x)][static_cast<size_t>(l)].dump() + " is not a number");
-        phi(x, l) = f[static_cast<size_t>(x)][static_cast<size_t>(l)].get<double>();
-      }
+    const auto& f = Array(j.at("features"), source + ": 'features'");
+    Require(static_cast<int64_t>(f.size()) == pairs,
+            source + ": 'features' must have S*A = " + std::to_string(pairs) + " rows, got " + std::to_string(f.size()));
+    const int L = static_cast<int>(Array(f.at(0), source + ": feature row 0").size());
+    Eigen::MatrixXd phi(pairs, L);
+    for (int x = 0; x < pairs; ++x) {
+      const std::string row = source + ": feature row " + std::to_string(x);
+      const auto& fx = Array(f[static_cast<size_t>(x)], row);
+      Require(static_cast<int>(fx.size()) == L, row + " has " + std::to_string(fx.size()) +
+                                                    " entries; every row must have L = " + std::to_string(L));
+      for (int l = 0; l < L; ++l) phi(x, l) = Number(fx[static_cast<size_t>(l)], row + ", entry " + std::to_string(l));
     }
     Eigen::VectorXd r0;
     if (j.contains("base_reward")) {
-      const auto& b = j["base_reward"];
-      Require(b.is_array() && static_cast<int>(b.size()) == S * A, source + ": 'base_reward' must have S*A entries");
-      r0.resize(S * A);
-      for (int x = 0; x < S * A; ++x) {
-        Require(b[static_cast<size_t>(x)].is_number(), source + ": base_reward entry " + b[static_cast<size_t>(x)].dump() + " is not a number");
-        r0[x] = b[static_cast<size_t>(x)].get<double>();
-      }
+      const auto& b = Array(j["base_reward"], source + ": 'base_reward'");
+      Require(static_cast<int64_t>(b.size()) == pairs, source + ": 'base_reward' must have S*A = " +
+                                                           std::to_string(pairs) + " entries, got " +
+                                                           std::to_string(b.size()));
+      r0.resize(pairs);
+      for (int x = 0; x < pairs; ++x)
+        r0[x] = Number(b[static_cast<size_t>(x)], source + ": base_reward entry " + std::to_string(x));
     }
-    return Mdp(S, A, std::move(kernel), std::move(phi), std::move(r0), j.value("name", std::string("mdp")));
-  } catch (const nlohmann::json::exception& e) {
+    std::string name = "mdp";
+    if (j.contains("name")) {
+      Require(j["name"].is_string(), source + ": 'name' must be a string, got " + j["name"].dump());
+      name = j["name"].get<std::string>();
+    }
+    return Mdp(S, A, std::move(kernel), std::move(phi), std::move(r0), name);
+  } catch (const Json::exception& e) {
     throw Error(source + ": malformed MDP (" + std::string(e.what()) + ")");
   }
 }

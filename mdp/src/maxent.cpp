@@ -8,6 +8,8 @@
 
 #include "maxent_quad.h"
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/parse.h"
+#include "taskgeo/core/resources.h"
 
 namespace taskgeo::mdp {
 
@@ -32,8 +34,8 @@ bool MaxEntOptions::IsValid(std::string* why) const {
     if (why) *why = m;
     return false;
   };
-  if (!(std::isfinite(alpha) && alpha > 0)) return fail("alpha must be a positive finite number, got " + std::to_string(alpha));
-  if (!(std::isfinite(tolerance) && tolerance > 0)) return fail("tolerance must be positive, got " + std::to_string(tolerance));
+  if (!(std::isfinite(alpha) && alpha > 0)) return fail("alpha must be a positive finite number, got " + FormatNumber(alpha));
+  if (!(std::isfinite(tolerance) && tolerance > 0)) return fail("tolerance must be positive, got " + FormatNumber(tolerance));
   if (max_iterations < 0) return fail("max_iterations must be >= 0");
   if (initial_bias.size() > 0 && !initial_bias.allFinite()) return fail("initial_bias contains a non-finite number");
   return true;
@@ -122,7 +124,7 @@ Finished Finish(const Mdp& mdp, const Eigen::VectorXd& reward, const Eigen::Matr
 MaxEntSolution Package(const Mdp& mdp, Finished&& f, const Eigen::MatrixXd& pi, int iterations,
                        const MaxEntOptions& options) {
   Require(std::isfinite(f.ev.gain) && f.ev.bias.allFinite() && f.ev.stationary.allFinite() && std::isfinite(f.residual),
-          "MaxEnt " + ToString(options.method) + ": the solution is not finite (alpha = " + std::to_string(options.alpha) + ")");
+          "MaxEnt " + ToString(options.method) + ": the solution is not finite (alpha = " + FormatNumber(options.alpha) + ")");
   MaxEntSolution sol;
   sol.gain = f.ev.gain;
   sol.bias = f.ev.bias;
@@ -218,7 +220,7 @@ MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const M
     // still improves the gain (the soft advantage is concave in the
     // policy), so halve the step then; near the solution t = 1 always.
     Require(improved.allFinite(), "MaxEnt policy-iteration: the bias of an iterate is not finite (the chain is too "
-                                  "close to decomposable for double precision at alpha = " + std::to_string(o.alpha) + ")");
+                                  "close to decomposable for double precision at alpha = " + FormatNumber(o.alpha) + ")");
     const bool near_solution = residual < 1e-3;
     pi = near_solution || improved.minCoeff() >= kSafeProbability ? improved : Eigen::MatrixXd(0.5 * (pi + improved));
   }
@@ -307,14 +309,28 @@ MaxEntSolution SolveMaxEntForReward(const Mdp& mdp, const Eigen::VectorXd& rewar
   Require(options.initial_bias.size() == 0 || options.initial_bias.size() == mdp.num_states(),
           "MaxEnt: initial_bias must have one entry per state");
   const int period = CheckUnichain(mdp);
-  switch (options.method) {
-    case MaxEntMethod::kPolicyIteration:
-      return PolicyIteration(mdp, reward, options, options.max_iterations ? options.max_iterations : 100);
-    case MaxEntMethod::kRelativeValueIteration:
-      return RelativeValueIteration(mdp, reward, options, options.max_iterations ? options.max_iterations : 1000000,
-                                    period);
-    case MaxEntMethod::kPerron:
-      return Perron(mdp, reward, options, options.max_iterations ? options.max_iterations : 200);
+  RequireMemory(DenseChainBytes(mdp.num_states()),
+                "MaxEnt on MDP '" + mdp.name() + "' (" + std::to_string(mdp.num_states()) + " states, dense chain)");
+  // A failure deep in a method (a policy whose probabilities underflowed to
+  // 0 makes a decomposable chain at a tiny alpha, say) is reported with the
+  // method and alpha that led to it.
+  try {
+    switch (options.method) {
+      case MaxEntMethod::kPolicyIteration:
+        return PolicyIteration(mdp, reward, options, options.max_iterations ? options.max_iterations : 100);
+      case MaxEntMethod::kRelativeValueIteration:
+        return RelativeValueIteration(mdp, reward, options, options.max_iterations ? options.max_iterations : 1000000,
+                                      period);
+      case MaxEntMethod::kPerron:
+        return Perron(mdp, reward, options, options.max_iterations ? options.max_iterations : 200);
+    }
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    if (what.find("alpha") != std::string::npos) throw;
+    throw Error("MaxEnt " + ToString(options.method) + " at alpha = " + FormatNumber(options.alpha) + ": " + what +
+                (what.find("unichain") != std::string::npos
+                     ? " (the policy's probabilities underflowed to 0: alpha is too small for double precision)"
+                     : ""));
   }
   throw Error("MaxEnt: unknown method");
 }

@@ -2,9 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
+#include "taskgeo/core/checksum.h"
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/parse.h"
+#include "taskgeo/core/resources.h"
 #include "graph.h"
 
 namespace taskgeo::mdp {
@@ -42,10 +46,10 @@ Mdp::Mdp(int num_states, int num_actions, std::vector<std::vector<Transition>> k
       Require(t.next_state >= 0 && t.next_state < num_states_,
               row + " names state " + std::to_string(t.next_state) + ", outside 0.." + std::to_string(num_states_ - 1));
       Require(std::isfinite(t.probability) && t.probability >= 0.0,
-              row + " has an invalid probability " + std::to_string(t.probability));
+              row + " has an invalid probability " + FormatNumber(t.probability));
       sum += t.probability;
     }
-    Require(std::abs(sum - 1.0) <= 1e-12, row + " sums to " + std::to_string(sum) + ", not 1");
+    Require(std::abs(sum - 1.0) <= 1e-12, row + " sums to " + FormatNumber(sum) + ", not 1");
     // Merge duplicate successors and drop zeros so the kernel is canonical.
     auto& succ = kernel[static_cast<size_t>(x)];
     std::sort(succ.begin(), succ.end(), [](const Transition& l, const Transition& r) { return l.next_state < r.next_state; });
@@ -80,6 +84,34 @@ Eigen::VectorXd Mdp::Reward(const Eigen::VectorXd& lambda) const {
                                                " entries, the MDP has " + std::to_string(num_features()) + " features");
   Require(lambda.allFinite(), "MDP '" + name_ + "': lambda contains a non-finite number");
   return base_reward_ + features_ * lambda;
+}
+
+void RequireTabularSize(int64_t S, int64_t A, int64_t L, int64_t successors, const std::string& what) {
+  const int64_t max_int = std::numeric_limits<int>::max();
+  Require(S >= 1 && A >= 1 && L >= 1 && successors >= 1, what + ": sizes must be positive");
+  Require(S <= max_int && A <= max_int && double(S) * double(A) <= double(max_int),
+          what + ": " + std::to_string(S) + " x " + std::to_string(A) + " = " + FormatNumber(double(S) * double(A)) +
+              " state-action pairs, more than the " + std::to_string(max_int) + " taskgeo can index");
+  RequireMemory(double(S) * double(A) * (56.0 + 8.0 * double(L) + 32.0 * double(successors)), what);
+}
+
+double DenseChainBytes(int64_t S) { return 3.0 * sizeof(double) * double(S) * double(S); }
+
+std::string ContentChecksum(const Mdp& mdp) {
+  auto bytes = [](const void* data, size_t n) { return std::string(static_cast<const char*>(data), n); };
+  const int64_t sizes[3] = {mdp.num_states(), mdp.num_actions(), mdp.num_features()};
+  uint32_t crc = Crc32(bytes(sizes, sizeof sizes));
+  for (int x = 0; x < mdp.num_pairs(); ++x) {
+    crc = Crc32(bytes(&x, sizeof x), crc);
+    for (const Transition* t = mdp.begin(x); t != mdp.end(x); ++t) {
+      crc = Crc32(bytes(&t->next_state, sizeof t->next_state), crc);
+      crc = Crc32(bytes(&t->probability, sizeof t->probability), crc);
+    }
+  }
+  const Eigen::MatrixXd& phi = mdp.features();
+  crc = Crc32(bytes(phi.data(), sizeof(double) * size_t(phi.size())), crc);
+  crc = Crc32(bytes(mdp.base_reward().data(), sizeof(double) * size_t(mdp.base_reward().size())), crc);
+  return Crc32Hex(crc);
 }
 
 Eigen::MatrixXd StateChain(const Mdp& mdp, const Eigen::MatrixXd& policy) {

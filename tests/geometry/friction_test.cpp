@@ -1,10 +1,12 @@
 // The friction tensor against closed forms and independent identities.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/files.h"
 #include "taskgeo/geometry/friction.h"
 #include "taskgeo/geometry/metric_field.h"
 #include "taskgeo/mdp/builders.h"
@@ -168,12 +170,29 @@ TEST(MetricField, ThreadsChunksAndResumeGiveTheSameField) {
   // Warm starts differ between chunkings; the answers agree to the solver tolerance.
   EXPECT_LT((one.zeta - two.zeta).cwiseAbs().maxCoeff(), 1e-9 * one.zeta.cwiseAbs().maxCoeff());
   EXPECT_LT((one.gain - two.gain).cwiseAbs().maxCoeff(), 1e-12);
-  std::filesystem::remove(dir + "/chunk-00000003.npy");
+  // Chunk files are named chunk-<index>-<CRC-32>.npy: remove chunk 3.
+  std::vector<std::string> chunk_files;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().filename().string().rfind("chunk-", 0) == 0) chunk_files.push_back(e.path().string());
+  std::sort(chunk_files.begin(), chunk_files.end());
+  ASSERT_EQ(chunk_files.size(), 12u);
+  std::filesystem::remove(chunk_files[3]);
   const geometry::MetricField resumed = geometry::SampleMetricField(m, grid, o, &s);
   EXPECT_EQ(s.chunks_resumed, 11);
   EXPECT_EQ((resumed.zeta - two.zeta).cwiseAbs().maxCoeff(), 0.0);
-  // A checkpoint of another job is refused.
+  // A checkpoint of another job is refused, naming what differs.
   o.maxent.alpha = 0.3;
+  try {
+    geometry::SampleMetricField(m, grid, o);
+    ADD_FAILURE() << "a checkpoint of alpha 0.2 was resumed at alpha 0.3";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/maxent/alpha: 0.2 in the checkpoint, 0.3 now"), std::string::npos) << e.what();
+  }
+  // So is a chunk whose bytes changed (its checksum fails).
+  o.maxent.alpha = 0.2;
+  std::string bytes = ReadFile(chunk_files[5]);
+  bytes[bytes.size() - 9] ^= 1;
+  WriteFileAtomically(chunk_files[5], bytes);
   EXPECT_THROW(geometry::SampleMetricField(m, grid, o), Error);
   std::filesystem::remove_all(dir);
 }
@@ -191,6 +210,37 @@ TEST(MetricField, SaveLoadRoundTrip) {
   EXPECT_EQ((g.feature_mean - f.feature_mean).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ(g.alpha, f.alpha);
   EXPECT_THROW(geometry::LoadMetricField(path + ".missing.npy"), Error);
+  // A companion from another field (a mixed set) fails F.json's checksum.
+  geometry::MetricField other = f;
+  other.gain.array() += 1.0;
+  const std::string other_path = (std::filesystem::temp_directory_path() / "taskgeo_field_other.npy").string();
+  geometry::SaveMetricField(other_path, other);
+  const std::string gain = path.substr(0, path.size() - 4) + ".gain.npy";
+  std::filesystem::copy_file(other_path.substr(0, other_path.size() - 4) + ".gain.npy", gain,
+                             std::filesystem::copy_options::overwrite_existing);
+  EXPECT_THROW(geometry::LoadMetricField(path), Error);
+}
+
+// A field whose metric is negative definite is refused on loading even
+// with consistent checksums: LoadMetricField checks g = (zeta + zeta^T)/2
+// for positive semi-definiteness within the stored accuracy.
+TEST(MetricField, LoadRefusesANonPositiveMetric) {
+  const mdp::Mdp m = mdp::GridWorld({4, 0.0});
+  geometry::MetricFieldOptions o;
+  o.progress = false;
+  geometry::MetricField f = geometry::SampleMetricField(m, geometry::GridAxes::Uniform(2, -0.5, 0.5, 3), o);
+  const std::string path = (std::filesystem::temp_directory_path() / "taskgeo_field_negated.npy").string();
+  geometry::SaveMetricField(path, f);
+  EXPECT_NO_THROW(geometry::LoadMetricField(path));
+  f.zeta = -f.zeta;
+  geometry::SaveMetricField(path, f);
+  try {
+    geometry::LoadMetricField(path);
+    ADD_FAILURE() << "a negated field was loaded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not positive semi-definite at lambda = (-0.5, -0.5)"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

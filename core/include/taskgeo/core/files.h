@@ -3,11 +3,27 @@
 // first and is renamed over <path> only once complete and flushed, so an
 // interrupted run never leaves a half-written output behind.
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace taskgeo {
 
 // Writes bytes to path atomically (temporary file + fsync + rename).
 void WriteFileAtomically(const std::string& path, const std::string& bytes);
+
+// Writes a set of files so that the last one appears only once all are
+// complete: every file goes to its temporary name first (written and
+// flushed), then the last file's old copy is removed, the others are renamed
+// into place and the last one follows. Whatever interrupts it, an existing
+// last file belongs to the set beside it. On failure the temporary files are
+// removed and Error names the file; temporary files of these names that a
+// killed writer left are removed first.
+void WriteFileSetAtomically(const std::vector<std::pair<std::string, std::string>>& files);
+
+// Throws Error naming `what` and the path unless path can be written: its
+// directory exists and is writable, and path is absent or a regular file.
+// For checking an output before a long computation rather than after it.
+void RequireWritable(const std::string& path, const std::string& what);
 
 // Reads a whole file; throws Error naming the path if it cannot be read.
 std::string ReadFile(const std::string& path);

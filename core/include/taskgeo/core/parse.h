@@ -7,6 +7,10 @@
 
 namespace taskgeo {
 
+// The shortest decimal text that reads back as value ("0.2", "1e-300"): for
+// messages that quote a number the user typed.
+std::string FormatNumber(double value);
+
 // A finite double; rejects trailing garbage, NaN and infinities.
 double ParseFinite(const std::string& text, const std::string& what);
 // "x,y,..." of finite doubles; expected_size 0 accepts any non-empty list.

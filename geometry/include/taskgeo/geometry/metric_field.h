@@ -5,8 +5,9 @@
 // The grid's points, in C order (last axis fastest), are cut into chunks of
 // consecutive points. A chunk is the unit of work: computed independently
 // (warm starts run along it, from each point to the next), written to its
-// own file when a checkpoint directory is given, and skipped when that file
-// exists already, so an interrupted run resumes where it stopped. The same
+// own file (with a CRC-32 of its job, index and bytes in its name) when a
+// checkpoint directory is given, and skipped when that file exists already
+// and passes its checksum, so an interrupted run resumes where it stopped. The same
 // chunks are what a distributed run hands out.
 #include <Eigen/Dense>
 #include <cstdint>
@@ -33,7 +34,8 @@ struct GridAxes {
 struct MetricFieldOptions {
   mdp::MaxEntOptions maxent;  // alpha, tolerance, method
   FrictionOptions friction;   // exact, truncated or sampled
-  int threads = 0;            // 0: all hardware threads
+  int threads = 0;            // 0: all hardware threads; at most kMaxThreads,
+                              // and never more than there are chunks
   int64_t chunk_size = 0;     // points per chunk; 0: the length of the last axis
   std::string checkpoint_dir; // empty: no chunk files, nothing to resume
   bool progress = true;       // a progress bar when stderr is a terminal
@@ -82,19 +84,32 @@ void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& options, int64_
 
 // Samples the whole grid on options.threads threads, resuming chunks found
 // in options.checkpoint_dir. Throws taskgeo::Error naming the lambda of any
-// point whose solve does not converge.
+// point whose solve does not converge; before computing, when the memory
+// the grid needs exceeds the machine's; and on resume, naming what differs,
+// when the checkpoint's manifest records another job (other MDP content,
+// MaxEnt or friction options, grid or chunking), or naming the file when a
+// chunk fails its checksum.
 MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const MetricFieldOptions& options = {},
                               MetricFieldSummary* summary = nullptr);
 
-// Files (docs/formats.md), all written atomically, for path "F.npy":
+// Files (docs/formats.md) for path "F.npy":
 //   F.npy            zeta, shape (n_1, ..., n_L, L, L)
 //   F.axis<k>.npy    the k-th axis, shape (n_k,)
 //   F.gain.npy       theta*, shape (n_1, ..., n_L)
 //   F.grad.npy       E[phi], shape (n_1, ..., n_L, L)
 //   F.accuracy.npy   per-point accuracy, shape (n_1, ..., n_L)
 //   F.csv            one row per point: lambda_k, gain, grad_k, zeta_ij, accuracy, condition, residual
-//   F.json           alpha, method, shape
+//   F.json           alpha, method, shape, and the CRC-32 of every other file
+// All are written under temporary names first and renamed with F.npy last
+// (an old F.npy is removed before the others are renamed), so an F.npy
+// always sits beside the files of its own run.
 void SaveMetricField(const std::string& npy_path, const MetricField& field);
+// Verifies every file against F.json's checksums and the metric's positive
+// semi-definiteness (within the stored accuracy); throws Error naming the
+// file or the point otherwise.
 MetricField LoadMetricField(const std::string& npy_path);
+// The files SaveMetricField writes for npy_path, F.npy last (throws unless
+// the path ends in .npy): for checking an output before computing.
+std::vector<std::string> MetricFieldFiles(const std::string& npy_path, int dimension);
 
 }  // namespace taskgeo::geometry

@@ -8,6 +8,7 @@
 //
 // A pair (s,a) has the flat index s*A + a everywhere in taskgeo.
 #include <Eigen/Dense>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,22 @@ class Mdp {
   std::string unichain_error_;
   friend int CheckUnichain(const Mdp& mdp);
 };
+
+// Throws Error naming `what` unless an MDP of S states, A actions, L
+// features and `successors` transitions per pair can be built: S * A must
+// fit taskgeo's int pair index, and the MDP's memory (about
+// S A (56 + 8 L + 32 successors) bytes while it is built) must fit the
+// machine. Sizes are 64-bit so that the products cannot overflow.
+void RequireTabularSize(int64_t num_states, int64_t num_actions, int64_t num_features, int64_t successors,
+                        const std::string& what);
+
+// Bytes the dense solvers hold for an S-state chain: the state chain, its
+// reduction and one working copy, 3 S^2 doubles.
+double DenseChainBytes(int64_t num_states);
+
+// The MDP's content (sizes, P, phi, r0) as a CRC-32, in hex: what a
+// checkpoint records to tell one MDP from another of the same name.
+std::string ContentChecksum(const Mdp& mdp);
 
 // Dense state chain P_pi(s, s') = sum_a pi(a|s) P(s'|s,a); policy is S x A.
 Eigen::MatrixXd StateChain(const Mdp& mdp, const Eigen::MatrixXd& policy);
