@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/resources.h"
 
 namespace taskgeo::geometry {
 
@@ -36,7 +37,10 @@ bool FrictionOptions::IsValid(std::string* why) const {
   };
   if (horizon < 0) return fail("horizon T must be >= 0, got " + std::to_string(horizon));
   if (!(power_tolerance > 0) || power_max_iterations < 1) return fail("power iteration settings must be positive");
-  if (trajectory_length < 16) return fail("trajectory_length must be >= 16");
+  // The FFT pads a trajectory to twice its length, indexed by int.
+  if (trajectory_length < 16 || trajectory_length > std::numeric_limits<int>::max() / 2)
+    return fail("trajectory_length must lie in 16.." + std::to_string(std::numeric_limits<int>::max() / 2) + ", got " +
+                std::to_string(trajectory_length));
   if (replicas < 1) return fail("replicas must be >= 1");
   if (!(lags.sokal_c > 0)) return fail("sokal_c must be positive");
   return true;
@@ -157,6 +161,10 @@ FrictionTensor Sampled(const Mdp& mdp, const MaxEntSolution& sol, const Eigen::M
                        const FrictionOptions& o) {
   const int S = mdp.num_states(), A = mdp.num_actions(), m = static_cast<int>(phi.cols());
   const int n = static_cast<int>(o.trajectory_length);
+  // The trajectory's features, their FFT (complex, padded to 2n) and the
+  // lag sums: about n (8 m + 48) bytes.
+  RequireMemory(double(n) * (8.0 * m + 48.0), "sampled friction of " + std::to_string(n) + " steps x " +
+                                                  std::to_string(m) + " features");
   std::vector<Sampler> next_state, action;
   for (int x = 0; x < mdp.num_pairs(); ++x) {
     std::vector<double> w;

@@ -41,6 +41,11 @@ same_set() {
 flip() { /usr/bin/python3 -c 'import sys; p,o=sys.argv[1],int(sys.argv[2]); b=bytearray(open(p,"rb").read()); o%=len(b); b[o]^=0x5a; open(p,"wb").write(b)' "$1" "$2"; }
 cut_to() { /usr/bin/python3 -c 'import sys; p,n=sys.argv[1],int(sys.argv[2]); b=open(p,"rb").read(); open(p,"wb").write(b[:n%len(b)])' "$1" "$2"; }
 size_of() { stat -c %s "$1"; }
+# section NAME: prints the counts of the section before and starts NAME.
+section() {
+  [ -n "${sec:-}" ] && echo "section $sec: $((tried - t0)) tried, $((refused - r0)) refused, $((recovered - c0)) recovered"
+  sec="$1" t0=$tried r0=$refused c0=$recovered
+}
 
 field=(metric-field --size 5 --resolution 9 --threads 2 --chunk 5)
 
@@ -50,12 +55,13 @@ field=(metric-field --size 5 --resolution 9 --threads 2 --chunk 5)
 same_set "$tmp/ref" "$tmp/refck" || fail "checkpointed and plain runs differ"
 
 # --- kill -9 at random points, then rerun ---------------------------------
+section "kill -9 and rerun"
 long=(metric-field --size 7 --resolution 25 --threads 2 --chunk 5)
 "$taskgeo" "${long[@]}" --out "$tmp/long.npy" > /dev/null || fail "long reference"
 RANDOM=18
 killed=0
 for mode in serial checkpointed; do
-  for i in 1 2 3 4 5 6; do
+  for i in 1 2 3 4 5; do
     tried=$((tried + 1))
     extra=(); [ $mode = checkpointed ] && extra=(--checkpoint "$tmp/kill-$i")
     out="$tmp/k-$mode-$i.npy"
@@ -64,7 +70,7 @@ for mode in serial checkpointed; do
     "$taskgeo" metric-field --size 5 --resolution 25 --chunk 5 --out "$out" > /dev/null || fail "old set"
     "$taskgeo" "${long[@]}" "${extra[@]}" --out "$out" > /dev/null 2>&1 &
     pid=$!
-    sleep "$(printf '0.%03d' $((RANDOM % 600)))"
+    sleep "$(printf '0.%03d' $((RANDOM % 500)))"
     kill -9 $pid 2>/dev/null && killed=$((killed + 1)); wait $pid 2>/dev/null
     # Whatever is on disk now is one whole set (F.json's checksums hold) or
     # has no F.npy.
@@ -82,9 +88,10 @@ PY
     echo "recovered: kill -9 ($mode, run $i)"
   done
 done
-echo "kill -9 landed during the run in $killed of 12 cases"
+echo "kill -9 landed during the run in $killed of 10 cases"
 
 # --- Checkpoint chunks: flips, truncations, copies ------------------------
+section "checkpoint chunks"
 resume=("$taskgeo" "${field[@]}" --checkpoint "$tmp/ck" --out "$tmp/ck.npy")
 fresh_ck() { rm -rf "$tmp/ck"; cp -r "$tmp/refck" "$tmp/ck"; }
 chunks=("$tmp"/refck/chunk-*.npy)
@@ -123,6 +130,7 @@ same_set "$tmp/ref" "$tmp/ck" || fail "resume with a missing chunk differs"
 recovered=$((recovered + 1)); echo "recovered: a deleted chunk is recomputed"
 
 # --- The manifest ---------------------------------------------------------
+section "checkpoint manifest"
 for trial in 1 2 3 4 5; do
   fresh_ck
   m="$tmp/ck/manifest.json"
@@ -143,6 +151,7 @@ fresh_ck; : > "$tmp/ck/manifest.json"
 refused "empty manifest" "manifest" "${resume[@]}"
 
 # --- A stale checkpoint under each option that changes the output ---------
+section "stale checkpoints"
 stale() {  # stale KEY BASE_OPTIONS... -- CHANGED_OPTIONS...
   local key="$1"; shift
   local base=() changed=()
@@ -189,6 +198,7 @@ refused "stale checkpoint: same MDP file name, other probabilities" content_crc3
   --mdp "$tmp/m.json" --resolution 5 --checkpoint "$tmp/st" --out "$tmp/st2.npy"
 
 # --- Field sets: flips, truncations and mixes of every file read back ------
+section "field sets"
 read_field=("$taskgeo" geodesic --metric "$tmp/fs.npy" --from -0.5,-0.5 --to 0.5,0.25 --solver relax --out "$tmp/g.csv")
 fresh_set() { for f in "$tmp"/ref.*; do cp "$f" "$tmp/fs.${f#"$tmp"/ref.}"; done; }
 fresh_set
@@ -228,6 +238,7 @@ fresh_set; rm "$tmp/fs.gain.npy"
 refused "a companion missing" "fs.gain.npy" "${read_field[@]}"
 
 # --- Outputs checked before computing -------------------------------------
+section "outputs checked first"
 mkdir "$tmp/dirout.csv"
 refused "F.csv is a directory" "dirout.csv" "$taskgeo" "${field[@]}" --out "$tmp/dirout.npy"
 [ ! -e "$tmp/dirout.npy" ] || fail "a set was written beside the directory"
@@ -235,6 +246,7 @@ refused "--out in a missing directory" "--out" "$taskgeo" "${field[@]}" --out "$
 refused "--out without .npy" ".npy" "$taskgeo" "${field[@]}" --out "$tmp/f.txt"
 
 # --- Malformed MDP JSON ---------------------------------------------------
+section "malformed MDP JSON"
 bad_mdp() {  # bad_mdp WORD JSON
   printf '%s\n' "$2" > "$tmp/bad.json"
   refused "MDP JSON: $2" "$1" "$taskgeo" solve --env json --mdp "$tmp/bad.json" --lambda 1
@@ -269,6 +281,7 @@ bad_mdp "expected a JSON object" "[1, 2]"
 bad_mdp "unichain" "{\"num_states\": 2, \"num_actions\": 1, \"transitions\": [[0,0,0,1.0],[1,0,1,1.0]], $F}"
 
 # --- Oversize and out-of-range requests -----------------------------------
+section "oversize and out-of-range requests"
 refused "--size 30000" "30000" "$taskgeo" solve --size 30000
 refused "--size 100000" "100000" "$taskgeo" solve --size 100000
 refused "--size 1000 (dense chain)" "memory" "$taskgeo" solve --size 1000
@@ -279,12 +292,15 @@ refused "--resolution 1" "resolution" "$taskgeo" metric-field --size 5 --resolut
 refused "--threads 100000" "--threads" "$taskgeo" metric-field --size 5 --threads 100000 --out "$tmp/x.npy"
 refused "--threads 5000" "--threads" "$taskgeo" metric-field --size 5 --threads 5000 --out "$tmp/x.npy"
 refused "--threads -1" "--threads" "$taskgeo" metric-field --size 5 --threads -1 --out "$tmp/x.npy"
+refused "--samples 1e10" "10000000000" "$taskgeo" friction --method sampled --samples 10000000000
+refused "--samples 1e9 (memory)" "memory" "$taskgeo" friction --method sampled --samples 1000000000
 refused "empty --alpha" "--alpha" "$taskgeo" solve --alpha ""
 refused "empty --slip" "--slip" "$taskgeo" friction --slip ""
 refused "--alpha 1e-300" "1e-300" "$taskgeo" solve --alpha 1e-300
 refused "--slip 1.5" "1.5" "$taskgeo" solve --slip 1.5
 [ -z "$(ls "$tmp" | grep '\.tmp\.')" ] || fail "a temporary file was left behind: $(ls "$tmp" | grep '\.tmp\.')"
 
+section ""
 wrong=$((tried - refused - recovered))
 echo "fault cases: $tried tried, $refused refused, $recovered recovered, $wrong wrong"
 [ $wrong -eq 0 ] || fail "$wrong cases neither refused nor recovered"

@@ -36,7 +36,7 @@ TEST(Resources, OversizeRequestsFailNamingTheSize) {
     RequireMemory(1e30, "a grid of 1e29 points");
     ADD_FAILURE() << "1e30 bytes accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("a grid of 1e29 points needs about 1e+06 EB"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("a grid of 1e29 points needs about 1e+12 EB"), std::string::npos) << e.what();
   }
   EXPECT_EQ(FormatBytes(512), "512 B");
   EXPECT_EQ(FormatBytes(2.5e9), "2.5 GB");
