@@ -33,7 +33,9 @@ Registration metric_field_command({"metric-field", "Sample the friction tensor o
   app.add_option("--threads", *threads, "worker threads (0: all cores)")
       ->capture_default_str()
       ->check(CLI::Range(0, kMaxThreads));
-  app.add_option("--chunk", *chunk, "points per chunk (0: one row of the last axis)")->capture_default_str();
+  app.add_option("--chunk", *chunk, "points per chunk (0: one row of the last axis)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--checkpoint", *resume_dir, "directory for chunk files; rerun with the same to resume");
   app.add_flag("--json", *json, "print the summary as JSON");
   RejectEmptyValues(app);

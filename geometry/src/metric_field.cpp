@@ -252,8 +252,8 @@ std::vector<char> ResumeChunks(const std::string& dir, const std::string& job, c
 }  // namespace
 
 int64_t NumChunks(const GridAxes& grid, const MetricFieldOptions& options) {
-  const int64_t c = ChunkSize(grid, options);
-  return (grid.num_points() + c - 1) / c;
+  const int64_t c = ChunkSize(grid, options), n = grid.num_points();
+  return c >= n ? 1 : (n + c - 1) / c;  // (n + c - 1) would overflow for a huge c
 }
 
 void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& o, int64_t chunk, MetricField& f,
@@ -353,6 +353,11 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
       done = ResumeChunks(o.checkpoint_dir, job, grid, size, chunks, field);
       total.chunks_resumed = std::count(done.begin(), done.end(), 1);
     } else {
+      // Chunks without a manifest cannot be told from another job's.
+      for (const auto& entry : std::filesystem::directory_iterator(o.checkpoint_dir))
+        Require(entry.path().filename().string().rfind("chunk-", 0) != 0,
+                "checkpoint directory '" + o.checkpoint_dir + "' holds chunk files but no manifest.json; use another "
+                "directory");
       WriteFileAtomically(manifest_path, manifest.dump(1) + "\n");
     }
   }

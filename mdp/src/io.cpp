@@ -33,25 +33,35 @@ namespace {
 using Json = nlohmann::json;
 
 // A JSON integer in [lo, hi]: 2.0, 0.5, true and "3" are refused, not
-// truncated.
-int64_t Integer(const Json& v, int64_t lo, int64_t hi, const std::string& what) {
-  Require(v.is_number_integer(), what + " must be an integer, got " + v.dump());
-  Require(!v.is_number_unsigned() || v.get<uint64_t>() <= static_cast<uint64_t>(hi),
-          what + " must lie in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got " + v.dump());
-  const int64_t x = v.get<int64_t>();
-  Require(x >= lo && x <= hi, what + " must lie in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got " + v.dump());
-  return x;
+// truncated. `what` is called for the message only on failure (these run
+// once per transition).
+template <class What>
+int64_t Integer(const Json& v, int64_t lo, int64_t hi, const What& what) {
+  if (!v.is_number_integer()) throw Error(what() + " must be an integer, got " + v.dump());
+  // An unsigned JSON value above INT64_MAX would wrap in get<int64_t>.
+  const bool in_range = (!v.is_number_unsigned() || v.get<uint64_t>() <= static_cast<uint64_t>(hi)) &&
+                        v.get<int64_t>() >= lo && v.get<int64_t>() <= hi;
+  if (!in_range)
+    throw Error(what() + " must lie in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got " + v.dump());
+  return v.get<int64_t>();
 }
 
 // A JSON number (integer or floating point; not a boolean or a string).
-double Number(const Json& v, const std::string& what) {
-  Require(v.is_number(), what + " must be a number, got " + v.dump());
+template <class What>
+double Number(const Json& v, const What& what) {
+  if (!v.is_number()) throw Error(what() + " must be a number, got " + v.dump());
   return v.get<double>();
 }
 
-const Json& Array(const Json& v, const std::string& what) {
-  Require(v.is_array(), what + " must be an array, got " + v.dump().substr(0, 40));
+template <class What>
+const Json& Array(const Json& v, const What& what) {
+  if (!v.is_array()) throw Error(what() + " must be an array, got " + v.dump().substr(0, 40));
   return v;
+}
+
+// A fixed message as a What.
+auto Text(const std::string& text) {
+  return [text] { return text; };
 }
 
 }  // namespace
@@ -68,8 +78,8 @@ Mdp MdpFromJson(const std::string& text, const std::string& source) {
     if (j.contains("format"))
       Require(j["format"] == "taskgeo.mdp/1", source + ": unsupported format " + j["format"].dump());
     const int max_int = std::numeric_limits<int>::max();
-    const int S = static_cast<int>(Integer(j.at("num_states"), 1, max_int, source + ": num_states"));
-    const int A = static_cast<int>(Integer(j.at("num_actions"), 1, max_int, source + ": num_actions"));
+    const int S = static_cast<int>(Integer(j.at("num_states"), 1, max_int, Text(source + ": num_states")));
+    const int A = static_cast<int>(Integer(j.at("num_actions"), 1, max_int, Text(source + ": num_actions")));
     // Pair indices are int throughout taskgeo; the kernel's row table is
     // allocated before any transition is read.
     const int64_t pairs = int64_t{S} * A;
@@ -78,35 +88,39 @@ Mdp MdpFromJson(const std::string& text, const std::string& source) {
     RequireMemory(double(pairs) * (sizeof(std::vector<Transition>) + 2 * sizeof(double)),
                   source + ": " + std::to_string(S) + " states x " + std::to_string(A) + " actions");
     std::vector<std::vector<Transition>> kernel(static_cast<size_t>(pairs));
-    for (const auto& t : Array(j.at("transitions"), source + ": 'transitions'")) {
-      Require(t.is_array() && t.size() == 4, source + ": each transition must be [s, a, s_next, p], got " + t.dump());
-      const std::string where = source + ": transition " + t.dump();
-      const int s = static_cast<int>(Integer(t[0], 0, S - 1, where + ": s"));
-      const int a = static_cast<int>(Integer(t[1], 0, A - 1, where + ": a"));
-      const int next = static_cast<int>(Integer(t[2], 0, S - 1, where + ": s_next"));
-      kernel[static_cast<size_t>(s) * A + a].push_back({next, Number(t[3], where + ": p")});
+    for (const auto& t : Array(j.at("transitions"), Text(source + ": 'transitions'"))) {
+      if (!(t.is_array() && t.size() == 4))
+        throw Error(source + ": each transition must be [s, a, s_next, p], got " + t.dump());
+      auto at = [&](const char* field) {
+        return [&source, &t, field] { return source + ": transition " + t.dump() + ": " + field; };
+      };
+      const int s = static_cast<int>(Integer(t[0], 0, S - 1, at("s")));
+      const int a = static_cast<int>(Integer(t[1], 0, A - 1, at("a")));
+      const int next = static_cast<int>(Integer(t[2], 0, S - 1, at("s_next")));
+      kernel[static_cast<size_t>(s) * A + a].push_back({next, Number(t[3], at("p"))});
     }
-    const auto& f = Array(j.at("features"), source + ": 'features'");
+    const auto& f = Array(j.at("features"), Text(source + ": 'features'"));
     Require(static_cast<int64_t>(f.size()) == pairs,
             source + ": 'features' must have S*A = " + std::to_string(pairs) + " rows, got " + std::to_string(f.size()));
-    const int L = static_cast<int>(Array(f.at(0), source + ": feature row 0").size());
+    const int L = static_cast<int>(Array(f.at(0), Text(source + ": feature row 0")).size());
     Eigen::MatrixXd phi(pairs, L);
     for (int x = 0; x < pairs; ++x) {
-      const std::string row = source + ": feature row " + std::to_string(x);
+      auto row = [&] { return source + ": feature row " + std::to_string(x); };
       const auto& fx = Array(f[static_cast<size_t>(x)], row);
-      Require(static_cast<int>(fx.size()) == L, row + " has " + std::to_string(fx.size()) +
-                                                    " entries; every row must have L = " + std::to_string(L));
-      for (int l = 0; l < L; ++l) phi(x, l) = Number(fx[static_cast<size_t>(l)], row + ", entry " + std::to_string(l));
+      if (static_cast<int>(fx.size()) != L)
+        throw Error(row() + " has " + std::to_string(fx.size()) + " entries; every row must have L = " + std::to_string(L));
+      for (int l = 0; l < L; ++l)
+        phi(x, l) = Number(fx[static_cast<size_t>(l)], [&] { return row() + ", entry " + std::to_string(l); });
     }
     Eigen::VectorXd r0;
     if (j.contains("base_reward")) {
-      const auto& b = Array(j["base_reward"], source + ": 'base_reward'");
+      const auto& b = Array(j["base_reward"], Text(source + ": 'base_reward'"));
       Require(static_cast<int64_t>(b.size()) == pairs, source + ": 'base_reward' must have S*A = " +
                                                            std::to_string(pairs) + " entries, got " +
                                                            std::to_string(b.size()));
       r0.resize(pairs);
       for (int x = 0; x < pairs; ++x)
-        r0[x] = Number(b[static_cast<size_t>(x)], source + ": base_reward entry " + std::to_string(x));
+        r0[x] = Number(b[static_cast<size_t>(x)], [&] { return source + ": base_reward entry " + std::to_string(x); });
     }
     std::string name = "mdp";
     if (j.contains("name")) {

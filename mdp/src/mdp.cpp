@@ -38,18 +38,21 @@ Mdp::Mdp(int num_states, int num_actions, std::vector<std::vector<Transition>> k
 
   row_start_.assign(static_cast<size_t>(pairs) + 1, 0);
   for (int x = 0; x < pairs; ++x) {
-    const int s = x / num_actions_, a = x % num_actions_;
-    const std::string row = where + "P(.|s=" + std::to_string(s) + ",a=" + std::to_string(a) + ")";
-    Require(!kernel[static_cast<size_t>(x)].empty(), row + " has no successor");
+    // Messages are built only on failure: this loop runs over every pair.
+    auto row = [&] {
+      return where + "P(.|s=" + std::to_string(x / num_actions_) + ",a=" + std::to_string(x % num_actions_) + ")";
+    };
+    if (kernel[static_cast<size_t>(x)].empty()) throw Error(row() + " has no successor");
     double sum = 0.0;
     for (const Transition& t : kernel[static_cast<size_t>(x)]) {
-      Require(t.next_state >= 0 && t.next_state < num_states_,
-              row + " names state " + std::to_string(t.next_state) + ", outside 0.." + std::to_string(num_states_ - 1));
-      Require(std::isfinite(t.probability) && t.probability >= 0.0,
-              row + " has an invalid probability " + FormatNumber(t.probability));
+      if (t.next_state < 0 || t.next_state >= num_states_)
+        throw Error(row() + " names state " + std::to_string(t.next_state) + ", outside 0.." +
+                    std::to_string(num_states_ - 1));
+      if (!(std::isfinite(t.probability) && t.probability >= 0.0))
+        throw Error(row() + " has an invalid probability " + FormatNumber(t.probability));
       sum += t.probability;
     }
-    Require(std::abs(sum - 1.0) <= 1e-12, row + " sums to " + FormatNumber(sum) + ", not 1");
+    if (!(std::abs(sum - 1.0) <= 1e-12)) throw Error(row() + " sums to " + FormatNumber(sum) + ", not 1");
     // Merge duplicate successors and drop zeros so the kernel is canonical.
     auto& succ = kernel[static_cast<size_t>(x)];
     std::sort(succ.begin(), succ.end(), [](const Transition& l, const Transition& r) { return l.next_state < r.next_state; });

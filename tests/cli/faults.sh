@@ -149,6 +149,8 @@ fresh_ck; cut_to "$tmp/ck/manifest.json" 40
 refused "truncated manifest" "manifest" "${resume[@]}"
 fresh_ck; : > "$tmp/ck/manifest.json"
 refused "empty manifest" "manifest" "${resume[@]}"
+fresh_ck; rm "$tmp/ck/manifest.json"
+refused "manifest deleted, chunks kept" "no manifest.json" "${resume[@]}"
 
 # --- A stale checkpoint under each option that changes the output ---------
 section "stale checkpoints"
