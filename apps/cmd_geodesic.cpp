@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "command.h"
+#include "env_options.h"
 #include "json_output.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
@@ -41,12 +42,13 @@ nlohmann::json SummaryJson(const solvers::SolverSummary& s) {
 
 Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shooting, relax, lattice, spectral or auto",
                                [](CLI::App& app) -> std::function<void()> {
-  auto alpha = std::make_shared<double>(0.2);
-  auto size = std::make_shared<int>(7);
+  auto env = std::make_shared<EnvOptions>();
   auto metric_name = std::make_shared<std::string>();
+  auto range = std::make_shared<std::string>("-1:1");
   auto from = std::make_shared<std::string>();
   auto to = std::make_shared<std::string>();
   auto solver = std::make_shared<std::string>("auto");
+  auto interpolation = std::make_shared<std::string>("auto");
   auto stencil = std::make_shared<int>(16);
   auto points = std::make_shared<int>(129);
   auto resolution = std::make_shared<int>(0);
@@ -54,31 +56,47 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
   auto terms = std::make_shared<int>(24);
   auto eps = std::make_shared<double>(1e-14);
   auto length_tolerance = std::make_shared<double>(0.0);
+  auto max_evaluations = std::make_shared<int64_t>(0);
   auto out = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
-  app.add_option("--alpha", *alpha, "gridworld-exact: temperature alpha > 0")->capture_default_str();
-  app.add_option("--size", *size, "gridworld-exact: grid world side N")->capture_default_str();
+  env->Add(app);
   app.add_option("--metric", *metric_name,
-                 "FIELD.npy (a saved metric field), poincare, sphere, warped-flat, or gridworld-exact (the grid "
-                 "world's exact friction on the fly, lambda in [-1, 1]^2)")
+                 "FIELD.npy (a saved metric field), poincare, sphere, warped-flat, or exact (the exact friction "
+                 "metric of the --env MDP on the fly, lambda in --range on every axis; gridworld-exact: the same "
+                 "with --env gridworld)")
       ->required();
+  app.add_option("--range", *range, "exact: lo:hi, the box lambda may visit on every axis")->capture_default_str();
   app.add_option("--from", *from, "start lambda, comma separated")->required();
   app.add_option("--to", *to, "end lambda, comma separated")->required();
   app.add_option("--solver", *solver, "shooting, relax, lattice, spectral or auto")->capture_default_str();
+  app.add_option("--interpolation", *interpolation,
+                 "FIELD.npy: monotone (C1, no overshoot at walls), spline (C2 cubic spline of log g), or auto "
+                 "(spline for shooting and spectral, monotone otherwise)")
+      ->capture_default_str();
   app.add_option("--stencil", *stencil, "lattice neighbours: 4, 8, 16 or 32")->capture_default_str();
   app.add_option("--points", *points, "relax: path points; shooting, spectral: output samples")->capture_default_str();
   app.add_option("--length-tolerance", *length_tolerance,
                  "relax (and auto's relax stage; a shooting polish replaces its estimate): refine by doubling the "
                  "points until the estimated relative length error is below this (0: off)")
       ->capture_default_str();
-  app.add_option("--resolution", *resolution, "lattice nodes per axis (0: a field's own grid, else 101)")
+  app.add_option("--resolution", *resolution, "lattice nodes per axis, >= 2 (0: a field's own grid, else 101)")
       ->capture_default_str();
   app.add_option("--segments", *segments, "shooting: multiple-shooting segments")->capture_default_str();
   app.add_option("--terms", *terms, "spectral: Chebyshev terms per coordinate")->capture_default_str();
   app.add_option("--regularization", *eps, "eps of g + eps I, for every solver")->capture_default_str();
-  app.add_option("--out", *out, "path CSV (t, lambda_1..L, s)")->required();
+  app.add_option("--max-evaluations", *max_evaluations,
+                 "metric evaluations the whole solve may use before it stops with an error (0: 50 million)")
+      ->capture_default_str();
+  app.add_option("--out", *out, "path CSV (t, lambda_1..L, s); optional with --json");
   app.add_flag("--json", *json, "print the summary as JSON");
   return [=]() {
+    Require(!out->empty() || *json, "--out is required (or --json, whose summary is then the answer)");
+    Require(*resolution == 0 || *resolution >= 2,
+            "--resolution: got " + std::to_string(*resolution) + ", expected 0 (the field's grid, else 101) or >= 2");
+    Require(*max_evaluations >= 0, "--max-evaluations: got " + std::to_string(*max_evaluations) + ", expected >= 0");
+    const bool smooth_solver = *solver == "shooting" || *solver == "spectral";
+    Require(*interpolation == "auto" || *interpolation == "monotone" || *interpolation == "spline",
+            "--interpolation: got '" + *interpolation + "', expected monotone, spline or auto");
     std::shared_ptr<const geometry::Metric> metric;
     std::vector<std::vector<double>> field_axes;
     if (*metric_name == "poincare") {
@@ -87,20 +105,25 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
       metric = geometry::UnitSphere();
     } else if (*metric_name == "warped-flat") {
       metric = geometry::WarpedFlat();
-    } else if (*metric_name == "gridworld-exact") {
-      mdp::Mdp m = mdp::GridWorld({*size, 0.0});
+    } else if (*metric_name == "exact" || *metric_name == "gridworld-exact") {
+      Require(*metric_name == "exact" || env->env == "gridworld",
+              "--metric gridworld-exact is the grid world's exact metric; use --metric exact with --env " + env->env);
+      mdp::Mdp m = env->Build();
       geometry::MdpMetricOptions o;
-      o.maxent.alpha = *alpha;
-      std::string why;
-      Require(o.IsValid(&why), "--alpha: " + why);
+      o.maxent = env->MaxEnt();
+      const auto [lo, hi] = ParseRange(*range, "--range");
       const int L = m.num_features();
-      o.domain = geometry::Domain{Eigen::VectorXd::Constant(L, -1.0), Eigen::VectorXd::Constant(L, 1.0), false};
-      metric = std::make_shared<geometry::MdpMetric>(std::move(m), o, "gridworld-exact");
+      o.domain = geometry::Domain{Eigen::VectorXd::Constant(L, lo), Eigen::VectorXd::Constant(L, hi), false};
+      metric = std::make_shared<geometry::MdpMetric>(std::move(m), o, *metric_name == "exact" ? "exact-" + env->env
+                                                                                             : *metric_name);
     } else {
       Require(FileExists(*metric_name), "--metric: '" + *metric_name +
                                             "' is neither a metric field file nor one of poincare, sphere, "
-                                            "warped-flat, gridworld-exact");
-      auto sampled = geometry::SampledMetric::Load(*metric_name);
+                                            "warped-flat, exact, gridworld-exact");
+      geometry::SampledMetricOptions so;
+      so.interpolation = geometry::SampledInterpolationFromString(
+          *interpolation == "auto" ? (smooth_solver ? "spline" : "monotone") : *interpolation);
+      auto sampled = geometry::SampledMetric::Load(*metric_name, so);
       field_axes = sampled->grid().axes;
       metric = sampled;
     }
@@ -123,19 +146,24 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
     o.shooting.segments = *segments;
     o.spectral.output_points = *points;
     o.spectral.terms = *terms;
-    std::string why;
-    Require(o.IsValid(&why), why);
-    const solvers::GeodesicResult r = solvers::MakeSolver(*solver, o)->Solve(*metric, va, vb);
-    WriteFileAtomically(*out, geometry::PathToCsv(*metric, r.path, r.summary.regularization));
+    // MakeSolver checks the options of the solver it makes (and only those:
+    // --points 2 is fine for the lattice, not for shooting's output).
+    // Every evaluation of the solve, its path integrals included, counts against one budget.
+    const int64_t budget = *max_evaluations > 0 ? *max_evaluations : 50000000;
+    const geometry::BudgetedMetric budgeted(metric, budget, "--max-evaluations");
+    o.shooting.max_evaluations = budget;
+    const solvers::GeodesicResult r = solvers::MakeSolver(*solver, o)->Solve(budgeted, va, vb);
+    if (!out->empty()) WriteFileAtomically(*out, geometry::PathToCsv(*metric, r.path, r.summary.regularization));
     if (*json) {
       nlohmann::json j = SummaryJson(r.summary);
       j["metric"] = metric->name();
       j["from"] = a;
       j["to"] = b;
-      j["out"] = *out;
+      if (!out->empty()) j["out"] = *out;
       std::cout << j.dump(2) << "\n";
     } else {
-      std::printf("%s\nwrote %s\n", r.summary.BriefReport().c_str(), out->c_str());
+      std::printf("%s\n", r.summary.BriefReport().c_str());
+      if (!out->empty()) std::printf("wrote %s\n", out->c_str());
     }
   };
 }});

@@ -3,10 +3,15 @@
 // solver and setting on the closed-form manifolds and on the grid world's
 // sampled field. Prints a markdown table and writes CSV.
 //
-//   bench_solvers_compare [--out solvers.csv] [--repeats 3] [--field F.npy] [--quick]
+//   bench_solvers_compare [--out solvers.csv] [--repeats 3] [--field F.npy] [--quick] [--no-gridworld]
 //
-// Without --field the grid world's exact field (7 x 7, alpha 0.2) is
-// computed on a 101 x 101 grid over [-1, 1]^2 first (a few seconds).
+// Metric families: the closed forms; random-MDP fields (12 states, 3
+// actions, 2 features, alpha 0.3, 41 x 41 over [-1, 1]^2, spline of log g)
+// of seeds 1, 3, 5, 7; the exact metric of the seed-3 MDP on the fly; the
+// grid world's field. Without --field the grid world's exact field (7 x 7,
+// alpha 0.2) is computed on a 101 x 101 grid over [-1, 1]^2 first (a few
+// seconds). A last table gives, per problem and solver, the cheapest
+// setting whose length is within 1e-8 of the reference ("time to 1e-8").
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
@@ -17,6 +22,7 @@
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
 #include "taskgeo/geometry/metric_field.h"
+#include "taskgeo/geometry/metric_mdp.h"
 #include "taskgeo/geometry/metric_sampled.h"
 #include "taskgeo/mdp/builders.h"
 #include "taskgeo/solvers/registry.h"
@@ -64,14 +70,16 @@ Row Run(const std::string& problem, const geometry::Metric& m, const Eigen::Vect
 int main(int argc, char** argv) {
   std::string out = "solvers.csv", field_path;
   int repeats = 3;
-  bool quick = false;
+  bool quick = false, gridworld = true;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) repeats = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--field") && i + 1 < argc) field_path = argv[++i];
     else if (!std::strcmp(argv[i], "--quick")) quick = true;
+    else if (!std::strcmp(argv[i], "--no-gridworld")) gridworld = false;
     else {
-      std::fprintf(stderr, "usage: %s [--out solvers.csv] [--repeats 3] [--field F.npy] [--quick]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--out solvers.csv] [--repeats 3] [--field F.npy] [--quick] [--no-gridworld]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -114,12 +122,70 @@ int main(int argc, char** argv) {
     rows.push_back(Run(c.name, *c.metric, c.a, c.b, c.distance, "auto", "default", {}, repeats));
   }
 
+  // Random-MDP metrics: no closed form. The reference is shooting at
+  // tighter tolerances (boundary 1e-12, CVODES rtol 1e-13), which the
+  // other solvers meet to 1e-8 (tests/solvers/random_mdp_test.cpp).
+  auto random_mdp = [](uint64_t seed) {
+    mdp::RandomMdpOptions ro;
+    ro.num_states = 12;
+    ro.num_actions = 3;
+    ro.num_features = 2;
+    ro.seed = seed;
+    return mdp::RandomErgodicMdp(ro);
+  };
+  auto smooth_rows = [&](const std::string& name, const geometry::Metric& m, bool exact) {
+    const Eigen::Vector2d r0(-0.6, 0.5), r1(0.7, -0.4);
+    solvers::GeodesicOptions tight;
+    tight.shooting.boundary_tolerance = 1e-12;
+    tight.shooting.relative_tolerance = 1e-13;
+    tight.shooting.absolute_tolerance = 1e-15;
+    const Row reference = Run(name, m, r0, r1, 0, "shooting", "boundary 1e-12, rtol 1e-13 (reference)", tight, 1);
+    rows.push_back(reference);
+    const int reps = exact ? 1 : repeats;
+    rows.push_back(Run(name, m, r0, r1, reference.length, "shooting", "defaults", {}, reps));
+    for (int n : exact ? std::vector<int>{65, 129} : std::vector<int>{65, 129, 257}) {
+      solvers::GeodesicOptions o;
+      o.relaxation.points = n;
+      rows.push_back(Run(name, m, r0, r1, reference.length, "relax", "N=" + std::to_string(n), o, reps));
+    }
+    for (int terms : exact ? std::vector<int>{16} : std::vector<int>{16, 24, 32}) {
+      solvers::GeodesicOptions o;
+      o.spectral.terms = terms;
+      rows.push_back(Run(name, m, r0, r1, reference.length, "spectral", "M=" + std::to_string(terms), o, reps));
+    }
+    if (!exact) {
+      solvers::GeodesicOptions o;
+      o.lattice.resolution = 41;
+      rows.push_back(Run(name, m, r0, r1, reference.length, "lattice", "16-nbr 41^2", o, reps));
+      rows.push_back(Run(name, m, r0, r1, reference.length, "auto", "lattice 41^2", o, reps));
+    }
+  };
+  for (uint64_t seed : {1u, 3u, 5u, 7u}) {
+    geometry::MetricFieldOptions fo;
+    fo.maxent.alpha = 0.3;
+    fo.progress = false;
+    fo.threads = 2;
+    geometry::SampledMetricOptions so;
+    so.interpolation = geometry::SampledInterpolation::kSpline;
+    const auto field = geometry::SampledMetric::FromField(
+        geometry::SampleMetricField(random_mdp(seed), geometry::GridAxes::Uniform(2, -1.0, 1.0, 41), fo), so);
+    smooth_rows("random-" + std::to_string(seed) + " field", *field, false);
+  }
+  {
+    geometry::MdpMetricOptions mo;
+    mo.maxent.alpha = 0.3;
+    mo.domain = geometry::Domain{Eigen::Vector2d(-1, -1), Eigen::Vector2d(1, 1), false};
+    const geometry::MdpMetric exact(random_mdp(3), mo);
+    smooth_rows("random-3 exact", exact, true);
+  }
+
   // The grid world's sampled field: no closed form. Off the ridge the
   // metric is rank one, geodesics are not unique and relaxation finds the
   // local minimum next to its start (docs/solvers.md); the reference is the
   // one next to the 16-neighbour lattice route on the field's own grid,
   // refined by doubling to an estimated 1e-4 (relaxation.h's
   // length_tolerance: tighter is refused there, the minimum keeps sliding).
+  if (gridworld) {
   std::shared_ptr<geometry::SampledMetric> field;
   if (!field_path.empty()) {
     field = geometry::SampledMetric::Load(field_path);
@@ -173,6 +239,7 @@ int main(int argc, char** argv) {
   rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax", "straight start", on_grid, 1));
   rows.push_back(Run(fname, *field, g0, g1, reference.length, "spectral", "straight start", on_grid, 1));
   rows.push_back(Run(fname, *field, g0, g1, reference.length, "shooting", "straight start", on_grid, 1));
+  }
 
   std::printf("| problem | solver | setting | status | length | rel. error | median ms | metric evals |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
@@ -188,6 +255,21 @@ int main(int argc, char** argv) {
         << "," << r.error << "," << r.ms << "," << r.evaluations << "\n";
   }
   WriteFileAtomically(out, csv.str());
+
+  // Time to 1e-8: per problem and solver, the cheapest converged setting within 1e-8 of the reference.
+  std::printf("\n| problem | solver | time to 1e-8 (ms) | setting |\n|---|---|---|---|\n");
+  std::vector<std::pair<std::string, std::string>> seen;
+  for (const Row& r : rows) {
+    if (r.reference <= 0 || std::find(seen.begin(), seen.end(), std::pair{r.problem, r.solver}) != seen.end()) continue;
+    seen.emplace_back(r.problem, r.solver);
+    const Row* best = nullptr;
+    for (const Row& c : rows)
+      if (c.problem == r.problem && c.solver == r.solver && c.reference > 0 && c.status == "converged" && c.error <= 1e-8 &&
+          (!best || c.ms < best->ms))
+        best = &c;
+    if (best) std::printf("| %s | %s | %.2f | %s |\n", r.problem.c_str(), r.solver.c_str(), best->ms, best->setting.c_str());
+    else std::printf("| %s | %s | not reached | |\n", r.problem.c_str(), r.solver.c_str());
+  }
   std::printf("\nwrote %s (%d repeats per row, medians; reference: closed forms, or for the grid world relax from the lattice route to length tolerance 1e-4)\n",
               out.c_str(), repeats);
   return 0;

@@ -260,6 +260,40 @@ void CallbackMetric::DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* 
   }
 }
 
+// ---- Budget --------------------------------------------------------------------
+
+BudgetedMetric::BudgetedMetric(std::shared_ptr<const Metric> inner, int64_t budget, std::string flag)
+    : Metric(inner ? inner->domain() : Domain::Unbounded(1)), inner_(std::move(inner)), budget_(budget),
+      flag_(std::move(flag)) {
+  Require(inner_ != nullptr, "budgeted metric: no metric");
+  Require(budget_ >= 1, "budgeted metric: the budget must be >= 1");
+}
+
+// Called after CheckAndCount has counted the evaluation being made.
+void BudgetedMetric::Spend() const {
+  if (evaluations() <= budget_) return;
+  throw Error("metric " + name() + ": " + std::to_string(budget_) + " evaluations spent (" + flag_ +
+              ") without an answer: the solve or a path integral is stuck, most often because an endpoint lies "
+              "on, or the path runs along, a wall of the field (g jumps by orders of magnitude there and the "
+              "adaptive quadrature keeps bisecting); move the endpoint off the wall or raise the budget");
+}
+
+void BudgetedMetric::DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const {
+  Spend();
+  inner_->Evaluate(lambda, g, dg);
+}
+
+double BudgetedMetric::DoSquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const {
+  Spend();
+  return inner_->SquaredSpeed(lambda, velocity);
+}
+
+void BudgetedMetric::DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
+                                      std::vector<std::vector<Eigen::MatrixXd>>* d2g) const {
+  Spend();
+  inner_->EvaluateSecond(lambda, g, dg, d2g);
+}
+
 // ---- Closed forms ------------------------------------------------------------------
 
 namespace {
@@ -277,6 +311,11 @@ class Poincare : public Metric {
     *g = Eigen::Matrix2d::Identity() / (y * y);
     if (dg) (*dg)[1] = Eigen::Matrix2d::Identity() * (-2.0 / (y * y * y));
   }
+  void DoEvaluateSecond(const Eigen::VectorXd& x, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
+                        std::vector<std::vector<Eigen::MatrixXd>>* d2g) const override {
+    DoEvaluate(x, g, dg);
+    (*d2g)[1][1] = Eigen::Matrix2d::Identity() * (6.0 / (x[1] * x[1] * x[1] * x[1]));
+  }
 };
 
 class Sphere : public Metric {
@@ -292,6 +331,11 @@ class Sphere : public Metric {
     (*g)(1, 1) = s * s;
     if (dg) (*dg)[0](1, 1) = 2 * s * c;
   }
+  void DoEvaluateSecond(const Eigen::VectorXd& x, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
+                        std::vector<std::vector<Eigen::MatrixXd>>* d2g) const override {
+    DoEvaluate(x, g, dg);
+    (*d2g)[0][0](1, 1) = 2 * std::cos(2 * x[0]);
+  }
 };
 
 class Warped : public Metric {
@@ -305,6 +349,11 @@ class Warped : public Metric {
     const double b = 2 * c_ * x[0];
     (*g) << 1 + b * b, b, b, 1;
     if (dg) (*dg)[0] << 2 * b * 2 * c_, 2 * c_, 2 * c_, 0;
+  }
+  void DoEvaluateSecond(const Eigen::VectorXd& x, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
+                        std::vector<std::vector<Eigen::MatrixXd>>* d2g) const override {
+    DoEvaluate(x, g, dg);
+    (*d2g)[0][0](0, 0) = 8 * c_ * c_;
   }
 
  private:

@@ -26,8 +26,10 @@ TerminationType TerminationTypeFromString(const std::string& name) {
 std::string SolverSummary::BriefReport() const {
   std::ostringstream s;
   s.precision(12);
-  s << solver << ": " << ToString(termination) << " (" << message << "); length " << length << ", energy " << energy
-    << ", " << iterations << " iterations, " << metric_evaluations << " metric evaluations, ";
+  s << solver << ": " << ToString(termination) << " (" << message << "); ";
+  // A failed solve has no path, so no length or energy to report.
+  if (termination == TerminationType::kConverged) s << "length " << length << ", energy " << energy << ", ";
+  s << iterations << " iterations, " << metric_evaluations << " metric evaluations, ";
   s.precision(4);
   s << wall_ms << " ms, residual " << residual << " (tolerance " << tolerance << "), eps " << regularization << ", "
     << path_points << " points";
@@ -92,8 +94,8 @@ void SummarizeStages(SolverSummary* summary) {
 }
 
 GeodesicResult Finish(const geometry::Metric& metric, geometry::Path path, SolverSummary summary,
-                      int64_t evaluations_at_start, const Stopwatch& clock) {
-  if (summary.termination == TerminationType::kConverged) {
+                      int64_t evaluations_at_start, const Stopwatch& clock, bool length_measured) {
+  if (summary.termination == TerminationType::kConverged && !length_measured) {
     summary.length = geometry::Length(metric, path, summary.regularization);
     summary.energy = geometry::Energy(metric, path, summary.regularization);
   }

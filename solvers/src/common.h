@@ -31,9 +31,11 @@ geometry::Path StartingPath(const geometry::Metric& metric, const Eigen::VectorX
 // length, energy, points) and the stages' iterations summed.
 void SummarizeStages(SolverSummary* summary);
 
-// Fills length, energy, path size, evaluations and wall time, then throws
-// taskgeo::Error with the brief report unless the solve converged.
+// Fills length and energy (by quadrature of the path, unless the solver
+// has measured them: length_measured), path size, evaluations and wall
+// time, then throws taskgeo::Error with the brief report unless the solve
+// converged.
 GeodesicResult Finish(const geometry::Metric& metric, geometry::Path path, SolverSummary summary,
-                      int64_t evaluations_at_start, const Stopwatch& clock);
+                      int64_t evaluations_at_start, const Stopwatch& clock, bool length_measured = false);
 
 }  // namespace taskgeo::solvers::internal

@@ -40,14 +40,35 @@ PY
 "$taskgeo" geodesic --metric sphere --from 0.6,-0.4 --to 2.3,1.9 --solver lattice --stencil 32 --out "$dir/s.csv" > /dev/null \
   || fail "lattice on the sphere exited non-zero"
 
+# The exact metric of any MDP on the fly, with the environment options of
+# solve/friction/metric-field; --json alone (no --out) prints the answer.
+"$taskgeo" geodesic --metric exact --env two-state --alpha 0.5 --range=-1:1 --from -0.5 --to 0.6 --solver relax \
+  --points 33 --json > "$dir/e.json" || fail "relax on the two-state chain's exact metric exited non-zero"
+python3 - "$dir/e.json" <<'PY' || fail "exact metric summary"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["converged"] is True and j["metric"] == "exact-two-state" and "out" not in j, j
+assert j["length"] > 0, j
+PY
+# --points 2 is a lattice path's business only: no word of shooting.
+"$taskgeo" geodesic --metric sphere --from 0.6,-0.4 --to 2.3,1.9 --solver lattice --points 2 --json > /dev/null \
+  || fail "--points 2 with the lattice exited non-zero"
+
+expect_error_naming "--out" geodesic --metric poincare --from 0,1 --to 1,1
+expect_error_naming "--resolution" geodesic --metric poincare --from 0,1 --to 1,1 --solver lattice --resolution -3 --json
+expect_error_naming "--interpolation" geodesic --metric poincare --from 0,1 --to 1,1 --interpolation cubic --json
+expect_error_naming "--max-evaluations" geodesic --metric poincare --from -1,0.5 --to 1.2,1.5 --solver relax \
+  --max-evaluations 100 --json
+expect_error_naming "gridworld-exact" geodesic --metric gridworld-exact --env two-state --from 0 --to 1 --json
 expect_error "endpoint outside the half-plane" geodesic --metric poincare --from 0,-1 --to 1,1 --out "$dir/x.csv"
 expect_error "unknown solver" geodesic --metric poincare --from 0,1 --to 1,1 --solver magic --out "$dir/x.csv"
 expect_error "unknown metric" geodesic --metric nosuchfield.npy --from 0,1 --to 1,1 --out "$dir/x.csv"
 expect_error "wrong dimension" geodesic --metric sphere --from 0,1,2 --to 1,1 --out "$dir/x.csv"
 expect_error_naming length_tolerance geodesic --metric poincare --from 0,1 --to 1,1 --solver relax --length-tolerance -1 --out "$dir/x.csv"
 expect_error "bad stencil" geodesic --metric sphere --from 1,1 --to 2,2 --solver lattice --stencil 12 --out "$dir/x.csv"
-# Single shooting from the straight line cannot reach this far, low pair
-# (the trajectory leaves the half-plane): it must fail, not report success.
-expect_error "non-convergence" geodesic --metric poincare --from -3,0.05 --to 3,0.05 --solver shooting --out "$dir/x.csv"
+# A failed solve reports no length or energy (it has no path).
+expect_error "budget" geodesic --metric poincare --from -3,0.05 --to 3,0.05 --solver shooting --max-evaluations 2000 \
+  --out "$dir/x.csv"
+printf '%s' "$last_error" | grep -q "length" && fail "a failed solve reported a length: $last_error"
 [ ! -e "$dir/x.csv" ] || fail "a failed solve wrote its output"
 echo "geodesic CLI: ok"

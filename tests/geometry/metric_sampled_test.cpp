@@ -12,7 +12,7 @@ namespace {
 
 using namespace taskgeo;
 
-geometry::SampledMetric SampledPoincare(int n) {
+geometry::SampledMetric SampledPoincare(int n, geometry::SampledMetricOptions options = {}) {
   const geometry::GridAxes grid{{[&] {
                                    std::vector<double> a(static_cast<size_t>(n));
                                    for (int i = 0; i < n; ++i) a[static_cast<size_t>(i)] = -1.5 + 3.0 * i / (n - 1);
@@ -23,7 +23,7 @@ geometry::SampledMetric SampledPoincare(int n) {
                                    for (int i = 0; i < n; ++i) a[static_cast<size_t>(i)] = 0.2 + 2.0 * i / (n - 1);
                                    return a;
                                  }()}};
-  return geometry::SampledMetric(grid, geometry::SampleNodes(*geometry::PoincareHalfPlane(), grid));
+  return geometry::SampledMetric(grid, geometry::SampleNodes(*geometry::PoincareHalfPlane(), grid), options);
 }
 
 double MaxRelativeError(const geometry::SampledMetric& s) {
@@ -161,8 +161,8 @@ double SecondDerivativeError(const geometry::Metric& m, const Eigen::Vector2d& x
 }  // namespace
 
 TEST(SampledMetric, SecondDerivativesAreForwardDifferencesOfDg) {
-  // Metric::EvaluateSecond's default, inside cells (the patches are C1 only:
-  // d2 g jumps across cell edges).
+  // Metric::EvaluateSecond's default, inside cells (the monotone patches are
+  // C1 only: d2 g jumps across cell edges).
   const geometry::SampledMetric s = SampledPoincare(21);
   for (const Eigen::Vector2d& x : {Eigen::Vector2d(0.123, 0.77), Eigen::Vector2d(-1.03, 1.93), Eigen::Vector2d(0.61, 0.31)}) {
     double scale = 0;
@@ -188,4 +188,75 @@ TEST(SampledMetric, SecondDerivativesAreForwardDifferencesOfDg) {
   EXPECT_EQ(s.evaluations() - before, 3);
   // At the domain's edge the step goes inwards.
   EXPECT_NO_THROW(s.EvaluateSecond(Eigen::Vector2d(1.5, 2.2), &g, &dg, &d2g));
+}
+
+// ---- The C2 spline of log g -------------------------------------------------
+
+TEST(SampledMetricSpline, InterpolatesTheHalfPlaneAtFourthOrder) {
+  geometry::SampledMetricOptions spline;
+  spline.interpolation = geometry::SampledInterpolation::kSpline;
+  double errors[3];
+  const int nodes[3] = {11, 21, 41};
+  for (int k = 0; k < 3; ++k) errors[k] = MaxRelativeError(SampledPoincare(nodes[k], spline));
+  std::printf("spline of log g on the half-plane: max relative error %.3g (11), %.3g (21), %.3g (41 nodes)\n",
+              errors[0], errors[1], errors[2]);
+  // Not-a-knot cubic splines: O(h^4), a factor 16 per halving of h.
+  EXPECT_GT(errors[0] / errors[1], 11.0);
+  EXPECT_GT(errors[1] / errors[2], 11.0);
+  EXPECT_LT(errors[2], 1e-5);
+  EXPECT_LT(errors[2], 0.1 * MaxRelativeError(SampledPoincare(41)));  // the monotone patches' third order
+}
+
+TEST(SampledMetricSpline, ReproducesACubicLogMetricExactly) {
+  // log g = diag(c(x, y), c(x, y)) with c a bicubic polynomial: the
+  // tensor-product spline reproduces it, on non-uniform axes too.
+  auto c = [](double x, double y) { return 0.3 * x * x * x - x * y * y + 0.5 * y * y * y - 0.2 * x * y + y; };
+  const geometry::GridAxes grid{{{-1.0, -0.7, -0.1, 0.2, 0.9, 1.0}, {0.0, 0.3, 0.4, 1.1, 1.5}}};
+  std::vector<Eigen::MatrixXd> nodes;
+  for (int64_t i = 0; i < grid.num_points(); ++i) {
+    const Eigen::VectorXd p = grid.Point(i);
+    nodes.push_back(Eigen::Matrix2d::Identity() * std::exp(c(p[0], p[1])));
+  }
+  geometry::SampledMetricOptions spline;
+  spline.interpolation = geometry::SampledInterpolation::kSpline;
+  const geometry::SampledMetric s(grid, nodes, spline);
+  for (const Eigen::Vector2d& x : {Eigen::Vector2d(-0.93, 0.11), Eigen::Vector2d(0.05, 0.77), Eigen::Vector2d(0.97, 1.43)})
+    EXPECT_NEAR(std::log(s.G(x)(0, 0)), c(x[0], x[1]), 1e-12) << x.transpose();
+}
+
+TEST(SampledMetricSpline, SecondDerivativesAreContinuousAcrossCellEdges) {
+  geometry::SampledMetricOptions spline;
+  spline.interpolation = geometry::SampledInterpolation::kSpline;
+  const geometry::SampledMetric s = SampledPoincare(21, spline);
+  auto d2 = [&](const Eigen::Vector2d& x) {
+    Eigen::MatrixXd g;
+    std::vector<Eigen::MatrixXd> dg;
+    std::vector<std::vector<Eigen::MatrixXd>> d2g;
+    s.EvaluateSecond(x, &g, &dg, &d2g);
+    return d2g;
+  };
+  // x = -1.5 + 3 * 7 / 20 is a node line; y = 0.2 + 2 * 5 / 20 another.
+  const double xe = -1.5 + 3.0 * 7 / 20, ye = 0.2 + 2.0 * 5 / 20, h = 1e-9;
+  for (const auto& [a, b] : {std::pair{Eigen::Vector2d(xe - h, 0.77), Eigen::Vector2d(xe + h, 0.77)},
+                             std::pair{Eigen::Vector2d(0.123, ye - h), Eigen::Vector2d(0.123, ye + h)}}) {
+    const auto da = d2(a), db = d2(b);
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j) {
+        const Eigen::MatrixXd& A = da[static_cast<size_t>(i)][static_cast<size_t>(j)];
+        EXPECT_LE((A - db[static_cast<size_t>(i)][static_cast<size_t>(j)]).cwiseAbs().maxCoeff(),
+                  1e-6 * std::max(1.0, A.cwiseAbs().maxCoeff()));
+      }
+  }
+  for (const Eigen::Vector2d& x : {Eigen::Vector2d(0.123, 0.77), Eigen::Vector2d(-1.03, 1.93)}) {
+    double scale = 0;
+    EXPECT_LE(SecondDerivativeError(s, x, &scale), 1e-6 * scale) << x.transpose();
+  }
+  // In closed form: one evaluation, also at the domain's corner.
+  const int64_t before = s.evaluations();
+  Eigen::MatrixXd g;
+  std::vector<Eigen::MatrixXd> dg;
+  std::vector<std::vector<Eigen::MatrixXd>> d2g;
+  s.EvaluateSecond(Eigen::Vector2d(1.5, 2.2), &g, &dg, &d2g);
+  EXPECT_EQ(s.evaluations() - before, 1);
+  EXPECT_THROW(geometry::SampledInterpolationFromString("bicubic"), Error);
 }

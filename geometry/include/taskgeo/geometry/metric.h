@@ -64,6 +64,13 @@ class Metric {
   void EvaluateSecond(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
                       std::vector<std::vector<Eigen::MatrixXd>>* d2g) const;
 
+  // g is C^k on its domain (its derivatives up to order k are continuous):
+  // kAnalytic for the closed forms, callbacks and the MDP metric; 1 or 2
+  // for a sampled field (monotone or spline patches). An ODE integrator
+  // caps its order by it (shooting.h).
+  static constexpr int kAnalytic = 1000;
+  virtual int smoothness() const { return kAnalytic; }
+
   // Calls of Evaluate so far (thread-safe): the solvers' cost measure.
   int64_t evaluations() const { return evaluations_.load(std::memory_order_relaxed); }
 
@@ -126,6 +133,32 @@ class CallbackMetric : public Metric {
   MetricFn g_fn_;
   DerivativeFn dg_fn_;
   double fd_step_;
+};
+
+// ---- Evaluation budget -----------------------------------------------------
+// Another metric, unchanged, that throws taskgeo::Error once `budget`
+// evaluations (of any kind) have been made through it: a solve or path
+// integral that would run for hours ends with a message naming the budget
+// and its flag instead. The message says what usually causes it (an
+// endpoint on, or a path along, a wall of the field, where the quadrature
+// keeps bisecting).
+class BudgetedMetric : public Metric {
+ public:
+  BudgetedMetric(std::shared_ptr<const Metric> inner, int64_t budget, std::string flag = "the evaluation budget");
+  std::string name() const override { return inner_->name(); }
+  int smoothness() const override { return inner_->smoothness(); }
+
+ protected:
+  void DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const override;
+  double DoSquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const override;
+  void DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
+                        std::vector<std::vector<Eigen::MatrixXd>>* d2g) const override;
+
+ private:
+  void Spend() const;
+  std::shared_ptr<const Metric> inner_;
+  int64_t budget_;
+  std::string flag_;
 };
 
 // ---- Closed-form manifolds (SPEC 3) ----------------------------------------

@@ -17,12 +17,27 @@
 //     coordinates, and unlike eigen-angle interpolation it has no branch cut
 //     when eigenvalues cross. In 2-D, exp and its derivative are closed
 //     forms (S = a I + B, B traceless: exp S = e^a (cosh r I + sinh(r)/r B)).
-// The patches are C1 (the Christoffel symbols are continuous; the curvature
-// jumps across cell edges). Nodal slopes are Steffen's (1990) monotone
-// slopes, so along each axis S never overshoots its neighbouring nodes: the
-// one-node-wide ridge of the grid world stays one cell wide and gets no
-// spurious valley beside it. Cross derivatives are Steffen slopes of the
-// axis-0 slopes along axis 1.
+// Two choices of nodal slopes (SampledInterpolation):
+//   - kMonotone (default): Steffen's (1990) monotone slopes, so along each
+//     axis S never overshoots its neighbouring nodes: the one-node-wide
+//     ridge of the grid world stays one cell wide and gets no spurious
+//     valley beside it. Cross derivatives are Steffen slopes of the axis-0
+//     slopes along axis 1. The patches are only C1: the Christoffel symbols
+//     are continuous but have kinks at every cell edge, and the curvature
+//     jumps there.
+//   - kSpline: the tensor-product cubic spline of S (not-a-knot ends):
+//     C2, so the Christoffel symbols are C1 and the geodesic equation has a
+//     Lipschitz Jacobian, what an ODE integrator and Newton's method on the
+//     shooting map need; error O(h^4) on a smooth metric. It may overshoot
+//     next to a wall (a sampled ridge rings), so it suits smooth fields.
+//     Slopes: the spline's along axis 0 and along axis 1, and the axis-1
+//     spline slopes of the axis-0 slopes (the bicubic Hermite patch with
+//     these nodal data is the tensor-product spline).
+// d^2 g: in closed form for the spline (EvaluateSecond costs one
+// evaluation); the monotone patches keep Metric's forward differences of
+// dg (3 evaluations): with the closed form, whose d^2 g jumps at every cell
+// edge, relaxation's Newton iteration on the 101 x 101 grid-world field
+// took 50 steps instead of 23 (docs/solvers.md).
 //
 // Eigenvalue floor (the only change made to the data): each node's
 // eigenvalues are raised to max(relative_floor * lambda_max, absolute_floor)
@@ -37,7 +52,13 @@
 
 namespace taskgeo::geometry {
 
+enum class SampledInterpolation { kMonotone, kSpline };
+std::string ToString(SampledInterpolation interpolation);
+// "monotone" or "spline"; throws taskgeo::Error naming the known ones.
+SampledInterpolation SampledInterpolationFromString(const std::string& name);
+
 struct SampledMetricOptions {
+  SampledInterpolation interpolation = SampledInterpolation::kMonotone;
   double relative_floor = 1e-14;
   double absolute_floor = 1e-300;  // keeps log finite for an all-zero node
   bool IsValid(std::string* why) const;
@@ -56,6 +77,8 @@ class SampledMetric : public Metric {
 
   std::string name() const override { return name_; }
   const GridAxes& grid() const { return grid_; }
+  SampledInterpolation interpolation() const { return interpolation_; }
+  int smoothness() const override { return interpolation_ == SampledInterpolation::kSpline ? 2 : 1; }
   // Nodes where at least one eigenvalue was raised to the floor.
   int64_t floored_nodes() const { return floored_nodes_; }
 
@@ -64,17 +87,21 @@ class SampledMetric : public Metric {
   // From the interpolated S alone, without Evaluate's dynamic matrices: the
   // lattice's edge quadrature calls it millions of times.
   double DoSquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const override;
+  void DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
+                        std::vector<std::vector<Eigen::MatrixXd>>* d2g) const override;
 
  private:
   struct Node {
     double s[3], sx[3], sy[3], sxy[3];  // S_00, S_01, S_11 and their derivatives
   };
-  // S(lambda) (components S_00, S_01, S_11) and, when dS is not null,
-  // dS[k] = d S / d lambda_k.
-  void Interpolate(const Eigen::VectorXd& lambda, double S[3], double (*dS)[3]) const;
+  // S(lambda) (components S_00, S_01, S_11); when dS is not null,
+  // dS[k] = d S / d lambda_k, and when d2S is not null too,
+  // d2S[0], d2S[1], d2S[2] = d^2 S / d lambda_0^2, d lambda_0 d lambda_1, d lambda_1^2.
+  void Interpolate(const Eigen::VectorXd& lambda, double S[3], double (*dS)[3], double (*d2S)[3] = nullptr) const;
   GridAxes grid_;
   std::vector<Node> nodes_;
   std::string name_;
+  SampledInterpolation interpolation_;
   int64_t floored_nodes_ = 0;
   bool uniform_[2] = {false, false};
 };

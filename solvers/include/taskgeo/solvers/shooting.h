@@ -1,21 +1,30 @@
 #pragma once
 // Shooting: the geodesic equation as a first-order ODE in y = (lambda, v),
-//   lambda' = v,   v'^k = -Gamma^k_ij(lambda) v^i v^j    (Gamma of g + eps I),
+//   lambda' = v,   v' = a = -(g + eps I)^{-1} c,   c_l = (d_i g)_lj v^i v^j - 1/2 v^T (d_l g) v,
 // integrated over t in [0, 1] by SUNDIALS CVODES, and the boundary-value
-// problem lambda(1) = to solved by SUNDIALS KINSOL (Newton with line
-// search; its Jacobian from CVODES forward sensitivities dy(t)/dy(t_j)).
+// problem lambda(1) = to solved by Newton's method with backtracking on the
+// shooting map (its Jacobian from CVODES forward sensitivities).
 // Multiple shooting (segments > 1) splits [0, 1] into equal segments whose
 // initial states are unknowns too, tied by continuity: each integration is
 // shorter, so a long or stiff path's sensitivities stay bounded.
-// The sensitivity equations s' = (df/dy) s use the exact dv'/dv = -2 Gamma v
-// and a central difference of v' along s_lambda (the metric interface has
-// no second derivatives): they steer Newton only; the boundary residual,
-// hence convergence, is computed from the ODE itself.
+//
+// Variational equations: s' = (df/dy) s with the analytic
+//   da/dlambda_m = -(g + eps I)^{-1} (dc/dlambda_m + d_m g a),   da/dv = -(g + eps I)^{-1} dc/dv,
+// from d^2 g (Metric::EvaluateSecond: closed forms, the sampled field's
+// spline, or differences of dg for the exact MDP metric). The same df/dy is
+// CVODES's Newton Jacobian.
+//
+// Globalisation (why the straight line was not enough, docs/solvers.md):
+//   - a trial whose trajectory leaves the domain (or where the metric fails)
+//     is a rejected step: Newton halves it, it never fails the solve;
+//   - if even the start's trajectory leaves the domain, its velocities are
+//     halved until it stays inside (at v = 0 it stays at `from`);
+//   - each Newton step must decrease |F|_2 (Armijo, 1e-4), else it is halved.
 // Start: the initial path's points and velocities at t_j, else the straight
-// line's, both at constant metric speed (a geodesic's speed is constant; a
-// uniform Euclidean speed on a curved metric gives every segment a wrong
-// start velocity, and multiple shooting's first Newton step then left the
-// half-plane).
+// line's, at constant metric speed (a geodesic's speed is constant).
+// Length and energy: along the solution v^T (g + eps I) v is conserved, so
+// L = |v(0)|_g and E = L^2; the summary's message gives the drift of the
+// speed between t = 0 and 1, the integration's own accuracy check.
 #include <string>
 
 #include "taskgeo/solvers/geodesic_solver.h"
@@ -29,16 +38,29 @@ OdeMethod OdeMethodFromString(const std::string& name);
 struct ShootingOptions {
   int segments = 1;
   OdeMethod method = OdeMethod::kAdams;
-  // CVODES's local error test per step: |e_i| <= rtol |y_i| + atol.
-  double relative_tolerance = 1e-12;
-  double absolute_tolerance = 1e-14;
+  // CVODES's local error test per step: |e_i| <= rtol |y_i| + atol. 1e-11
+  // keeps the global error of lambda(1) below the boundary tolerance on
+  // the closed forms and the sampled fields (tighter costs steps, not accuracy
+  // of the returned 129-sample path, whose own quadrature floor is ~3e-10).
+  double relative_tolerance = 1e-11;
+  double absolute_tolerance = 1e-13;
   long max_steps = 20000;  // CVODES steps per segment
+  // The integrator's largest order (Adams 1..12, BDF 1..5); 0: automatic,
+  // smoothness + 2 of the metric (Metric::smoothness(): g in C^k makes the
+  // acceleration C^{k-1}, and a higher-order method misjudges its local
+  // error where the derivatives jump, at the cell edges of a sampled field:
+  // the monotone field's Newton iteration stalled at a 2-6e-10 residual
+  // floor with order 12, and converges with 3), capped at the method's own.
+  int max_order = 0;
   // Converged when the boundary and continuity mismatch
   //   max_i |F_i| <= boundary_tolerance * max(1, max_k |to_k - from_k|),
   // F = (y_j(t_{j+1}) - y_{j+1})_{j < M-1} and lambda_{M-1}(1) - to.
   double boundary_tolerance = 1e-10;
-  int max_newton_iterations = 30;
-  double sensitivity_step = 1e-7;  // relative step of the directional difference
+  int max_newton_iterations = 40;
+  int max_step_halvings = 40;  // per Newton step (and for the start)
+  // Metric evaluations for the whole solve; beyond it the solve fails
+  // naming the budget (a stuck solve ends instead of hanging).
+  int64_t max_evaluations = 5000000;
   int output_points = 129;         // samples of the returned path
   double regularization = 1e-14;   // eps of g + eps I (absolute)
   bool IsValid(std::string* why) const;
