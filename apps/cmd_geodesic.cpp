@@ -85,7 +85,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
   app.add_option("--terms", *terms, "spectral: Chebyshev terms per coordinate")->capture_default_str();
   app.add_option("--regularization", *eps, "eps of g + eps I, for every solver")->capture_default_str();
   app.add_option("--max-evaluations", *max_evaluations,
-                 "metric evaluations the whole solve may use before it stops with an error (0: 50 million)")
+                 "metric evaluations the whole solve may use before it stops with an error (0: 20 million)")
       ->capture_default_str();
   app.add_option("--out", *out, "path CSV (t, lambda_1..L, s); optional with --json");
   app.add_flag("--json", *json, "print the summary as JSON");
@@ -149,10 +149,18 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
     // MakeSolver checks the options of the solver it makes (and only those:
     // --points 2 is fine for the lattice, not for shooting's output).
     // Every evaluation of the solve, its path integrals included, counts against one budget.
-    const int64_t budget = *max_evaluations > 0 ? *max_evaluations : 50000000;
+    const int64_t budget = *max_evaluations > 0 ? *max_evaluations : 20000000;
     const geometry::BudgetedMetric budgeted(metric, budget, "--max-evaluations");
     o.shooting.max_evaluations = budget;
-    const solvers::GeodesicResult r = solvers::MakeSolver(*solver, o)->Solve(budgeted, va, vb);
+    const auto run = solvers::MakeSolver(*solver, o);
+    solvers::GeodesicResult r;
+    try {
+      r = run->Solve(budgeted, va, vb);
+    } catch (const Error&) {
+      // A solver may take the budget's refusals for rejected steps: name the cause.
+      if (budgeted.exhausted()) throw Error(budgeted.Exhausted());
+      throw;
+    }
     if (!out->empty()) WriteFileAtomically(*out, geometry::PathToCsv(*metric, r.path, r.summary.regularization));
     if (*json) {
       nlohmann::json j = SummaryJson(r.summary);

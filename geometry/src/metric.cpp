@@ -272,10 +272,15 @@ BudgetedMetric::BudgetedMetric(std::shared_ptr<const Metric> inner, int64_t budg
 // Called after CheckAndCount has counted the evaluation being made.
 void BudgetedMetric::Spend() const {
   if (evaluations() <= budget_) return;
-  throw Error("metric " + name() + ": " + std::to_string(budget_) + " evaluations spent (" + flag_ +
-              ") without an answer: the solve or a path integral is stuck, most often because an endpoint lies "
-              "on, or the path runs along, a wall of the field (g jumps by orders of magnitude there and the "
-              "adaptive quadrature keeps bisecting); move the endpoint off the wall or raise the budget");
+  exhausted_.store(true, std::memory_order_relaxed);
+  throw Error(Exhausted());
+}
+
+std::string BudgetedMetric::Exhausted() const {
+  return "metric " + name() + ": " + std::to_string(budget_) + " evaluations spent (" + flag_ +
+         ") without an answer: the solve or a path integral is stuck, most often because an endpoint lies "
+         "on, or the path runs along, a wall of the field (g jumps by orders of magnitude there and the "
+         "adaptive quadrature keeps bisecting); move the endpoint off the wall or raise the budget";
 }
 
 void BudgetedMetric::DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const {

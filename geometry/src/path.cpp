@@ -90,6 +90,10 @@ constexpr double kNodes[4] = {0.0694318442029737, 0.3300094782075719, 0.66999052
 constexpr double kWeights[4] = {0.1739274225687269, 0.3260725774312731, 0.3260725774312731, 0.1739274225687269};
 constexpr double kRelativeTolerance = 1e-10;
 constexpr int kMaxDepth = 30;
+// Pieces one segment's integral may take (a smooth segment needs a few, one
+// crossing a sampled wall ~60): beyond, the integrand is not integrable to
+// the tolerance there and the integral fails instead of bisecting for hours.
+constexpr size_t kMaxPieces = size_t{1} << 16;
 
 template <class F>
 double GaussRule(const F& f, double l, double r) {
@@ -102,11 +106,24 @@ struct Piece {
   double l, r, integral;
 };
 
+// "segment k from (..) to (..)", for the errors of AdaptivePieces.
+std::string DescribeSegment(const Path& path, int k) {
+  std::ostringstream s;
+  s.precision(6);
+  s << "segment " << k << " from (";
+  for (int i = 0; i < path.dimension(); ++i) s << (i ? ", " : "") << path.points(k, i);
+  s << ") to (";
+  for (int i = 0; i < path.dimension(); ++i) s << (i ? ", " : "") << path.points(k + 1, i);
+  s << ")";
+  return s.str();
+}
+
+
 // [lo, hi] cut into pieces, left to right, each bisected until its halves'
 // 4-point Gauss-Legendre sums agree with its own to kRelativeTolerance (of
 // the running total); a piece's integral is its halves' sum.
 template <class F>
-std::vector<Piece> AdaptivePieces(const F& f, double lo, double hi) {
+std::vector<Piece> AdaptivePieces(const F& f, double lo, double hi, const Path& path, int segment) {
   struct Pending {
     double l, r, whole;
     int depth;
@@ -122,6 +139,10 @@ std::vector<Piece> AdaptivePieces(const F& f, double lo, double hi) {
     if (p.depth >= kMaxDepth || std::abs(left + right - p.whole) <= kRelativeTolerance * scale) {
       pieces.push_back({p.l, p.r, left + right});
       total += left + right;
+      if (pieces.size() > kMaxPieces)
+        throw Error("path integral: " + DescribeSegment(path, segment) + " needs more than " +
+                    std::to_string(kMaxPieces) + " Gauss pieces to reach relative 1e-10: the metric is not integrable to that accuracy along it (a wall of the field, or an "
+                    "endpoint on one)");
     } else {
       stack.push_back({m, p.r, right, p.depth + 1});
       stack.push_back({p.l, m, left, p.depth + 1});
@@ -148,7 +169,7 @@ struct SegmentIntegrand {
 
 double SegmentIntegral(const Metric& metric, const Segments& seg, int k, double regularization, bool squared) {
   double total = 0;
-  for (const Piece& p : AdaptivePieces(SegmentIntegrand{metric, seg, k, regularization, squared}, 0.0, 1.0))
+  for (const Piece& p : AdaptivePieces(SegmentIntegrand{metric, seg, k, regularization, squared}, 0.0, 1.0, seg.path, k))
     total += p.integral;
   return total;
 }
@@ -235,7 +256,8 @@ Path ReparameterizeConstantSpeed(const Metric& metric, const Path& path, int poi
   Eigen::VectorXd s(path.size());
   s[0] = 0;
   for (int k = 0; k + 1 < path.size(); ++k) {
-    pieces.push_back(AdaptivePieces(SegmentIntegrand{metric, seg, k, regularization, false}, 0.0, 1.0));
+    pieces.push_back(
+        AdaptivePieces(SegmentIntegrand{metric, seg, k, regularization, false}, 0.0, 1.0, path, k));
     s[k + 1] = s[k];
     for (const Piece& p : pieces.back()) s[k + 1] += p.integral;
   }

@@ -72,7 +72,7 @@ struct Ode {
   int Status(const Eigen::VectorXd& lambda) {
     if (metric.evaluations() >= evaluation_limit) {
       out_of_budget = true;
-      failure = "the budget of metric evaluations is exhausted";
+      failure = "the budget of metric evaluations (max_evaluations, --max-evaluations) is spent";
       return -1;
     }
     return metric.domain().Contains(lambda) ? 0 : 1;

@@ -23,7 +23,7 @@ bool SpectralOptions::IsValid(std::string* why) const {
     return fail("spectral: unknown NLopt algorithm '" + algorithm + "'");
   }
   if (!(energy_tolerance > 0) || !(gradient_tolerance > 0)) return fail("spectral: tolerances must be positive");
-  if (max_evaluations < 1) return fail("spectral: max_evaluations must be >= 1");
+  if (max_evaluations < 1 || restarts < 0) return fail("spectral: max_evaluations must be >= 1, restarts >= 0");
   if (output_points < 3) return fail("spectral: output_points must be >= 3");
   if (!(regularization >= 0) || !std::isfinite(regularization)) return fail("spectral: regularization must be >= 0");
   return true;
@@ -174,22 +174,33 @@ GeodesicResult SpectralSolver::Solve(const geometry::Metric& metric, const Eigen
   double energy = 0;
   nlopt::result result = nlopt::FAILURE;
   std::string stop;
-  try {
-    result = opt.optimize(x, energy);
-  } catch (const nlopt::roundoff_limited&) {
-    result = nlopt::ROUNDOFF_LIMITED;
-  } catch (const Error& e) {
-    stop = e.what();
-  } catch (const std::exception& e) {
-    stop = e.what();
-  }
   std::vector<double> grad(x.size());
-  energy = obj.Energy(x, grad);
+  int evaluations_used = 0, restarts = 0;
+  // NLopt's tolerances also stop a stalled L-BFGS short of stationarity; a
+  // fresh start (its curvature memory dropped) often goes on, while E falls.
+  for (double previous = INFINITY;; ++restarts) {
+    try {
+      result = opt.optimize(x, energy);
+    } catch (const nlopt::roundoff_limited&) {
+      result = nlopt::ROUNDOFF_LIMITED;
+    } catch (const Error& e) {
+      stop = e.what();
+    } catch (const std::exception& e) {
+      stop = e.what();
+    }
+    evaluations_used += opt.get_numevals();
+    energy = obj.Energy(x, grad);
+    const bool stalled = result == nlopt::SUCCESS || result == nlopt::FTOL_REACHED || result == nlopt::XTOL_REACHED ||
+                         result == nlopt::ROUNDOFF_LIMITED;
+    const bool stationary = std::isfinite(energy) && obj.last_gradient_norm <= o.gradient_tolerance * energy;
+    if (!stop.empty() || !stalled || stationary || restarts >= o.restarts || !(energy < previous)) break;
+    previous = energy;
+  }
 
   SolverSummary s;
   s.solver = name();
   s.regularization = o.regularization;
-  s.iterations = opt.get_numevals();
+  s.iterations = evaluations_used;
   s.tolerance = o.gradient_tolerance;
   s.residual = std::isfinite(energy) && energy > 0 ? obj.last_gradient_norm / energy : INFINITY;
   const bool stopped_on_tolerance =
@@ -197,13 +208,14 @@ GeodesicResult SpectralSolver::Solve(const geometry::Metric& metric, const Eigen
   // NLopt's tolerances also stop a stalled line search: stationarity decides.
   s.tolerance_met = std::isfinite(energy) && (stopped_on_tolerance || result == nlopt::ROUNDOFF_LIMITED) &&
                     s.residual <= o.gradient_tolerance;
+  // A run that ended (on NLopt's tolerances or its evaluation limit) short
+  // of stationarity did not converge; one stopped by an error failed.
   s.termination = s.tolerance_met ? TerminationType::kConverged
-                                  : (result == nlopt::MAXEVAL_REACHED || result == nlopt::ROUNDOFF_LIMITED
-                                         ? TerminationType::kNoConvergence
-                                         : TerminationType::kFailure);
+                                  : (stop.empty() && std::isfinite(energy) ? TerminationType::kNoConvergence
+                                                                           : TerminationType::kFailure);
   std::ostringstream msg;
-  msg << "NLopt " << opt.get_algorithm_name() << " result " << int(result) << ", " << M << " Chebyshev terms, " << Q
-      << " Gauss nodes, relative gradient " << s.residual;
+  msg << "NLopt " << opt.get_algorithm_name() << " result " << int(result) << " after " << restarts << " restarts, " << M
+      << " Chebyshev terms, " << Q << " Gauss nodes, relative gradient " << s.residual;
   if (!stop.empty()) msg << "; stopped: " << stop;
   s.message = msg.str();
 

@@ -116,10 +116,15 @@ TEST(Registry, NamesEnumsAndBadInput) {
   EXPECT_THROW(solvers::MakeSolver("relax")->Solve(*m, Eigen::Vector2d(0, 1), Eigen::Vector2d(0, 1)), Error);
 }
 
-TEST(Shooting, FailsLoudlyWhereTheTrajectoryLeavesTheDomain) {
-  // Single shooting from the straight line leaves the half-plane on a long, low pair.
+TEST(Shooting, ConvergesWhereTheStraightLinesTrajectoryLeavesTheDomain) {
+  // On a long, low pair the straight line's start velocity shoots out of
+  // the half-plane (this used to fail): it is halved, and Newton's steps
+  // that leave the domain are rejected, until the semicircle is found.
   const auto m = geometry::PoincareHalfPlane();
-  EXPECT_THROW(solvers::ShootingSolver().Solve(*m, Eigen::Vector2d(-3.0, 0.05), Eigen::Vector2d(3.0, 0.05)), Error);
+  const Eigen::Vector2d a(-1.0, 0.1), b(1.0, 0.1);
+  const auto r = solvers::ShootingSolver().Solve(*m, a, b);
+  EXPECT_NEAR(r.summary.length / geometry::PoincareDistance(a, b), 1.0, 1e-9) << r.summary.message;
+  EXPECT_NE(r.summary.message.find("halved"), std::string::npos);
 }
 
 }  // namespace

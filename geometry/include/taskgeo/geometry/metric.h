@@ -141,11 +141,15 @@ class CallbackMetric : public Metric {
 // integral that would run for hours ends with a message naming the budget
 // and its flag instead. The message says what usually causes it (an
 // endpoint on, or a path along, a wall of the field, where the quadrature
-// keeps bisecting).
+// keeps bisecting). Solvers treat a failed evaluation as a rejected step,
+// so their own error may not name the budget: exhausted() tells, and
+// Exhausted() is the message to report instead.
 class BudgetedMetric : public Metric {
  public:
   BudgetedMetric(std::shared_ptr<const Metric> inner, int64_t budget, std::string flag = "the evaluation budget");
   std::string name() const override { return inner_->name(); }
+  bool exhausted() const { return exhausted_.load(std::memory_order_relaxed); }
+  std::string Exhausted() const;
   int smoothness() const override { return inner_->smoothness(); }
 
  protected:
@@ -159,6 +163,7 @@ class BudgetedMetric : public Metric {
   std::shared_ptr<const Metric> inner_;
   int64_t budget_;
   std::string flag_;
+  mutable std::atomic<bool> exhausted_{false};
 };
 
 // ---- Closed-form manifolds (SPEC 3) ----------------------------------------

@@ -14,7 +14,10 @@
 // Every integral is adaptive Gauss-Legendre: 4 nodes per piece, each
 // segment's pieces bisected until the halves agree with the whole to 1e-10
 // relative. A fixed rule would misjudge a segment that crosses a sampled
-// wall (SPEC 2: g changes by e^40 within one cell of the grid world).
+// wall (SPEC 2: g changes by e^40 within one cell of the grid world). A
+// segment that needs more than 65536 pieces throws taskgeo::Error naming
+// it (the integrand is not integrable to 1e-10 there: a wall, or an endpoint
+// on one) instead of bisecting for minutes.
 #include <Eigen/Dense>
 #include <string>
 

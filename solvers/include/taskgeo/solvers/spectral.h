@@ -26,7 +26,10 @@ struct SpectralOptions {
   // 16 terms: the length exact to 7e-15 at a relative gradient of 1.2e-8).
   double energy_tolerance = 1e-15;
   double gradient_tolerance = 1e-7;
-  int max_evaluations = 20000;    // objective evaluations
+  int max_evaluations = 20000;    // objective evaluations per NLopt run
+  // NLopt runs started again from where the last stopped on its own
+  // tolerances above the gradient tolerance, while the energy still falls.
+  int restarts = 4;
   int output_points = 129;
   double regularization = 1e-14;  // eps of g + eps I (absolute)
   bool IsValid(std::string* why) const;
