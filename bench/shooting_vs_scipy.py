@@ -1,15 +1,16 @@
 #!/usr/bin/python3
 """Half-plane geodesic: taskgeo's shooting against SciPy's solve_bvp, in one run.
 
-usage: /usr/bin/python3 bench/shooting_vs_scipy.py build/apps/taskgeo [--repeats 15]
+usage: /usr/bin/python3 bench/shooting_vs_scipy.py build/bench/bench_solvers_compare [--repeats 15]
 
 The problem is the closed-form test's: the Poincare half-plane, (-1, 0.5) ->
 (1.2, 1.5), distance arccosh(1 + |p - q|^2 / (2 p_y q_y)). solve_bvp solves
 lambda'' = -Gamma(lambda)(lambda', lambda') on t in [0, 1] from the straight
 line (its default collocation, tol 1e-4 to 1e-10, analytic Jacobian of the
 right-hand side); its length is |v(0)|_g, the speed being constant. The C++
-time is the solver's own wall_ms from `taskgeo geodesic --json` (process
-start-up excluded, as Python's is). Medians over the repeats.
+time is the median wall_ms of as many warm solves in one process
+(`bench_solvers_compare --halfplane-shooting N`), as solve_bvp's are warm
+calls in this one. Medians over the repeats.
 """
 import json
 import math
@@ -62,24 +63,23 @@ def scipy_run(tol):
     return ms, abs(length / EXACT - 1), sol.status
 
 
-def cpp_run(taskgeo):
-    out = subprocess.run([taskgeo, "geodesic", "--metric", "poincare", "--from", "-1,0.5", "--to", "1.2,1.5",
-                          "--solver", "shooting", "--json"], check=True, capture_output=True, text=True).stdout
+def cpp_run(bench, repeats):
+    out = subprocess.run([bench, "--halfplane-shooting", str(repeats)], check=True, capture_output=True, text=True).stdout
     j = json.loads(out)
-    return j["wall_ms"], abs(j["length"] / EXACT - 1)
+    return j["median_ms"], j["relative_error"]
 
 
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
-    taskgeo = sys.argv[1]
+    bench = sys.argv[1]
     repeats = int(sys.argv[sys.argv.index("--repeats") + 1]) if "--repeats" in sys.argv else 15
     rows = []
     for tol in (1e-4, 1e-6, 1e-8, 1e-10):
         runs = [scipy_run(tol) for _ in range(repeats)]
         rows.append((f"scipy solve_bvp tol {tol:g}", statistics.median(r[0] for r in runs), runs[-1][1], runs[-1][2]))
-    runs = [cpp_run(taskgeo) for _ in range(repeats)]
-    rows.append(("taskgeo shooting (defaults)", statistics.median(r[0] for r in runs), runs[-1][1], 0))
+    ms, err = cpp_run(bench, repeats)
+    rows.append(("taskgeo shooting (defaults)", ms, err, 0))
     print("| solver | median ms | relative length error | status |")
     print("|---|---|---|---|")
     for name, ms, err, status in rows:

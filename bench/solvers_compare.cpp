@@ -4,6 +4,8 @@
 // sampled field. Prints a markdown table and writes CSV.
 //
 //   bench_solvers_compare [--out solvers.csv] [--repeats 3] [--field F.npy] [--quick] [--no-gridworld]
+//   bench_solvers_compare --halfplane-shooting N   (only: N warm half-plane shooting solves, median
+//                                                   wall ms and error as JSON, for bench/shooting_vs_scipy.py)
 //
 // Metric families: the closed forms; random-MDP fields (12 states, 3
 // actions, 2 features, alpha 0.3, 41 x 41 over [-1, 1]^2, spline of log g)
@@ -69,7 +71,7 @@ Row Run(const std::string& problem, const geometry::Metric& m, const Eigen::Vect
 
 int main(int argc, char** argv) {
   std::string out = "solvers.csv", field_path;
-  int repeats = 3;
+  int repeats = 3, halfplane_shooting = 0;
   bool quick = false, gridworld = true;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
@@ -77,11 +79,27 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--field") && i + 1 < argc) field_path = argv[++i];
     else if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--no-gridworld")) gridworld = false;
+    else if (!std::strcmp(argv[i], "--halfplane-shooting") && i + 1 < argc) halfplane_shooting = std::atoi(argv[++i]);
     else {
       std::fprintf(stderr, "usage: %s [--out solvers.csv] [--repeats 3] [--field F.npy] [--quick] [--no-gridworld]\n",
                    argv[0]);
       return 2;
     }
+  }
+  if (halfplane_shooting > 0) {
+    const Eigen::Vector2d p(-1.0, 0.5), q(1.2, 1.5);
+    const auto metric = geometry::PoincareHalfPlane();
+    const auto solver = solvers::MakeSolver("shooting");
+    std::vector<double> ms;
+    double length = 0;
+    for (int r = 0; r < halfplane_shooting; ++r) {
+      const auto result = solver->Solve(*metric, p, q);
+      ms.push_back(result.summary.wall_ms);
+      length = result.summary.length;
+    }
+    std::printf("{\"median_ms\": %.6f, \"relative_error\": %.3e, \"repeats\": %d}\n", Median(ms),
+                std::abs(length / geometry::PoincareDistance(p, q) - 1), halfplane_shooting);
+    return 0;
   }
   std::vector<Row> rows;
   struct Closed {
