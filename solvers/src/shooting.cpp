@@ -510,6 +510,11 @@ GeodesicResult ShootingSolver::Solve(const geometry::Metric& metric, const Eigen
       << newton.halvings << " step halvings; CVODES "
       << ToString(o.method) << " order <= " << order << ", " << M << " segment" << (M > 1 ? "s" : "");
   if (!s.tolerance_met) msg << "; stopped on " << (ode.out_of_budget ? ode.failure : newton.stop);
+  // Near a conjugate point the boundary-value problem is ill-posed: the
+  // geodesic is (nearly) not unique there, which the summary says.
+  if (newton.smallest_singular_value < 1e-8)
+    msg << "; the shooting Jacobian's singular values span " << 1 / newton.smallest_singular_value
+        << ": near a conjugate point, the geodesic is not locally unique";
   if (!ode.failure.empty() && !ode.out_of_budget) msg << "; last metric failure: " << ode.failure;
 
   geometry::Path path = geometry::StraightPath(from, to, o.output_points);
