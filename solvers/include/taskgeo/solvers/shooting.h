@@ -49,8 +49,9 @@ struct ShootingOptions {
   // smoothness + 2 of the metric (Metric::smoothness(): g in C^k makes the
   // acceleration C^{k-1}, and a higher-order method misjudges its local
   // error where the derivatives jump, at the cell edges of a sampled field:
-  // the monotone field's Newton iteration stalled at a 2-6e-10 residual
-  // floor with order 12, and converges with 3), capped at the method's own.
+  // with order 12 the Newton iteration stalled at a 1-6e-10 residual floor
+  // on the monotone C1 fields of docs/solvers.md, and the spline field took
+  // 2-3x more steps than with order 4), capped at the method's own.
   int max_order = 0;
   // Converged when the boundary and continuity mismatch
   //   max_i |F_i| <= boundary_tolerance * max(1, max_k |to_k - from_k|),
