@@ -36,7 +36,9 @@ void BindSolvers(py::module_& m) {
       .def_readwrite("max_steps", &solvers::ShootingOptions::max_steps)
       .def_readwrite("boundary_tolerance", &solvers::ShootingOptions::boundary_tolerance)
       .def_readwrite("max_newton_iterations", &solvers::ShootingOptions::max_newton_iterations)
-      .def_readwrite("sensitivity_step", &solvers::ShootingOptions::sensitivity_step)
+      .def_readwrite("max_order", &solvers::ShootingOptions::max_order)
+      .def_readwrite("max_step_halvings", &solvers::ShootingOptions::max_step_halvings)
+      .def_readwrite("max_evaluations", &solvers::ShootingOptions::max_evaluations)
       .def_readwrite("output_points", &solvers::ShootingOptions::output_points)
       .def_readwrite("regularization", &solvers::ShootingOptions::regularization);
 

@@ -119,7 +119,8 @@ def test_errors_carry_the_cli_message(cli, tmp_path):
         cli("solve", "--env", "json", "--mdp", missing)
     with pytest.raises(taskgeo.Error) as from_python:
         taskgeo.Mdp.load(missing)
-    assert from_cli.value.args[0] == "taskgeo: " + str(from_python.value)
+    # The CLI names the flag the value came from; the library's message follows it unchanged.
+    assert from_cli.value.args[0] == "taskgeo: --mdp " + missing + ": " + str(from_python.value)
 
 
 def test_field_equals_the_cli_files(cli, tmp_path):
