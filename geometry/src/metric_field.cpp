@@ -334,7 +334,7 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
   const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int64_t chunks = NumChunks(grid, o), size = ChunkSize(grid, o);
   const int threads = static_cast<int>(std::min<int64_t>(o.threads > 0 ? o.threads : hardware, chunks));
-  RequireMemory(points * RecordLength(grid.dimension()) * 8.0 * 6.0 + threads * 2.0 * mdp::DenseChainBytes(mdp.num_states()),
+  RequireMemory(points * RecordLength(grid.dimension()) * 8.0 * 6.0 + threads * 2.0 * mdp::ChainFactorBytes(mdp, o.maxent.chain),
                 "metric field on a " + shape_text + " grid (" + FormatNumber(points) + " points, " +
                     std::to_string(threads) + " threads)");
   const auto start = std::chrono::steady_clock::now();

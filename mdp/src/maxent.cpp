@@ -315,6 +315,23 @@ MaxEntSolution Perron(const Mdp& mdp, const Eigen::VectorXd& r, const MaxEntOpti
 
 }  // namespace
 
+double ChainFactorBytes(const Mdp& mdp, const ChainOptions& chain) {
+  const int64_t S = mdp.num_states();
+  const bool dense = chain.solver == ChainSolver::kStateReduction ||
+                     (chain.solver == ChainSolver::kAuto && S <= std::max(chain.dense_state_limit, chain.dense_fallback_limit));
+  if (dense) return DenseChainBytes(S);
+  // The LU of a matrix of bandwidth b (|s' - s| <= b for every transition)
+  // fits in S (3b + 1) entries even with row pivoting; COLAMD's ordering does
+  // no worse in practice. 16 bytes (value and index) an entry, for the chain,
+  // B and the factors.
+  int64_t bandwidth = 0;
+  for (int s = 0; s < mdp.num_states(); ++s)
+    for (int a = 0; a < mdp.num_actions(); ++a)
+      for (const Transition* t = mdp.begin(mdp.Pair(s, a)); t != mdp.end(mdp.Pair(s, a)); ++t)
+        bandwidth = std::max<int64_t>(bandwidth, std::abs(t->next_state - s));
+  return 16.0 * static_cast<double>(S) * (3.0 * static_cast<double>(bandwidth) + 4.0);
+}
+
 MaxEntSolution SolveMaxEntForReward(const Mdp& mdp, const Eigen::VectorXd& reward, const MaxEntOptions& options) {
   RequireValid(options, "MaxEnt options");
   Require(reward.size() == mdp.num_pairs() && reward.allFinite(),
@@ -322,8 +339,9 @@ MaxEntSolution SolveMaxEntForReward(const Mdp& mdp, const Eigen::VectorXd& rewar
   Require(options.initial_bias.size() == 0 || options.initial_bias.size() == mdp.num_states(),
           "MaxEnt: initial_bias must have one entry per state");
   const int period = CheckUnichain(mdp);
-  RequireMemory(DenseChainBytes(mdp.num_states()),
-                "MaxEnt on MDP '" + mdp.name() + "' (" + std::to_string(mdp.num_states()) + " states, dense chain)");
+  RequireMemory(ChainFactorBytes(mdp, options.chain),
+                "MaxEnt on MDP '" + mdp.name() + "' (" + std::to_string(mdp.num_states()) + " states, " +
+                    ToString(options.chain.solver) + " chain factorisation)");
   // A failure deep in a method (a policy whose probabilities underflowed to
   // 0 makes a decomposable chain at a tiny alpha, say) is reported with the
   // method and alpha that led to it.

@@ -286,7 +286,8 @@ bad_mdp "unichain" "{\"num_states\": 2, \"num_actions\": 1, \"transitions\": [[0
 section "oversize and out-of-range requests"
 refused "--size 30000" "30000" "$taskgeo" solve --size 30000
 refused "--size 100000" "100000" "$taskgeo" solve --size 100000
-refused "--size 1000 (dense chain)" "memory" "$taskgeo" solve --size 1000
+refused "--size 1000 (dense chain)" "memory" "$taskgeo" solve --size 1000 --chain state-reduction
+refused "--size 1500 (sparse LU)" "memory" "$taskgeo" solve --size 1500
 refused "--states 100000" "memory" "$taskgeo" solve --env random --states 100000
 refused "--states 3000000000" "--states" "$taskgeo" solve --env random --states 3000000000
 refused "--resolution 100000" "100000 x 100000" "$taskgeo" metric-field --size 5 --resolution 100000 --out "$tmp/x.npy"

@@ -67,6 +67,12 @@ struct MaxEntSolution {
   std::string BriefReport() const;
 };
 
+// Bytes one solve holds for its chain factorisation: 3 S^2 doubles where
+// state reduction may run (forced, or S <= dense_fallback_limit under auto),
+// otherwise a sparse LU, bounded through the MDP's bandwidth (a random MDP's
+// is ~S, so its bound is dense; a grid world's is its side).
+double ChainFactorBytes(const Mdp& mdp, const ChainOptions& chain);
+
 // Solves at reward r_lambda = r0 + Phi lambda. Throws taskgeo::Error on bad
 // options, on a non-unichain MDP, or when the tolerance is not met within
 // max_iterations (the message says how far it got).
