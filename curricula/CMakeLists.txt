@@ -1,5 +1,5 @@
 # taskgeo::curricula: schedules through task space, agent relaxation models
-# and their exact regret on tabular MDPs (SPEC 4). Every src/*.cpp is part of
+# and their exact regret on tabular MDPs (definitions §4). Every src/*.cpp is part of
 # the layer, so adding a component touches no build file.
 file(GLOB TASKGEO_CURRICULA_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 # Ceres refines the regret-optimal schedule off the lattice.

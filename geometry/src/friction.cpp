@@ -105,9 +105,7 @@ FrictionTensor Exact(const Mdp& mdp, const MaxEntSolution& sol, const Eigen::Mat
 FrictionTensor Truncated(const Mdp& mdp, const MaxEntSolution& sol, const Eigen::MatrixXd& phi,
                          const FrictionOptions& o) {
   FrictionTensor out;
-  // Sparse: a chain's rows hold a handful of successors, and the T products
-  // below are the whole cost of the paper's recipe.
-  const mdp::SparseChain P = mdp::SparseStateChain(mdp, sol.policy);
+  const Eigen::MatrixXd P = mdp::StateChain(mdp, sol.policy);
   Eigen::VectorXd mu = sol.stationary;
   double change = 0;
   if (o.power_iteration_stationary) {

@@ -2,7 +2,7 @@
 // The relaxation's discrete energy of an N-point polyline,
 //   E_N = (N - 1) sum_k int_0^1 d_k^T (g(x_k + s d_k) + eps I) d_k ds,  d_k = x_{k+1} - x_k,
 // each integral by 2-point Gauss-Legendre on pieces bisected adaptively. Why not the midpoint
-// rule: on a sampled ridge (the grid world's one-cell wall, SPEC 2) a long
+// rule: on a sampled ridge (the grid world's one-cell wall, definitions §2) a long
 // segment whose midpoint sits off the wall "jumps" it, and the minimiser of
 // a midpoint energy is such a cheating path (measured: a midpoint length
 // 1e-3 for a segment whose true length is 5e2). With the pieces refined

@@ -1,4 +1,4 @@
-// Agent relaxation models (SPEC 4): exact regret identities and limits.
+// Agent relaxation models (definitions §4): exact regret identities and limits.
 #include <gtest/gtest.h>
 
 #include "taskgeo/core/error.h"

@@ -70,7 +70,7 @@ TEST(Friction, TruncatedConvergesToExact) {
 }
 
 TEST(Friction, TruncationSaturatesOnTheRidge) {
-  // SPEC 2: at (0.3, 0.3) the T = 2000 sum saturates near T * Var (~2.2e3)
+  // definitions §2: at (0.3, 0.3) the T = 2000 sum saturates near T * Var (~2.2e3)
   // while the exact friction is 2.6e9.
   const mdp::Mdp m = mdp::GridWorld();
   const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, Eigen::Vector2d(0.3, 0.3), {});
@@ -120,7 +120,7 @@ TEST(Friction, MetricSymmetricPositiveSemiDefinite) {
 }
 
 TEST(Friction, FluctuationDissipationOnTheDeterministicGridWorld) {
-  // SPEC 2: Hess theta* = zeta + zeta^T - beta C(0) (deterministic dynamics).
+  // definitions §2: Hess theta* = zeta + zeta^T - beta C(0) (deterministic dynamics).
   const mdp::Mdp m = mdp::GridWorld();
   const double h = 1e-4;
   for (const Eigen::Vector2d& lambda : {Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(0.0, 0.8),

@@ -40,7 +40,7 @@ TEST(MdpMetric, MatchesTheFrictionTensor) {
   const Eigen::Vector2d x(-0.5, -0.5);
   const geometry::FrictionTensor z = geometry::ComputeFriction(world, mdp::SolveMaxEnt(world, x));
   EXPECT_LE((m.G(x) - z.metric).cwiseAbs().maxCoeff(), 1e-12 * z.metric.cwiseAbs().maxCoeff());
-  // SPEC 2's reference value.
+  // definitions §2's reference value.
   EXPECT_NEAR(m.G(x)(0, 0) / 4.71873357882e-4, 1.0, 1e-8);
 }
 

@@ -1,4 +1,4 @@
-// SPEC 2's reference table (60-digit arithmetic), 7x7 grid world, alpha 0.2.
+// definitions §2's reference table (60-digit arithmetic), 7x7 grid world, alpha 0.2.
 #include <gtest/gtest.h>
 
 #include "taskgeo/geometry/friction.h"
@@ -12,7 +12,7 @@ struct Reference {
   double l1, l2, gain, z11, z12, z22;
 };
 
-// zeta entries given as "~x" in SPEC are numerically zero relative to the
+// zeta entries given as "~x" in docs/definitions.md are numerically zero relative to the
 // largest entry; they are checked only to be negligible.
 const Reference kTable[] = {
     {-0.5, -0.5, 0.320114402028763, 4.71873357882e-4, -1.26797100963e-6, 4.71873357882e-4},

@@ -1,4 +1,4 @@
-// The grid world's sampled metric (SPEC 2): 7 x 7, alpha = 0.2, the exact
+// The grid world's sampled metric (definitions §2): 7 x 7, alpha = 0.2, the exact
 // field on a 41 x 41 grid over [-1, 1]^2, from (0.0, 0.8) to (0.8, 0.0).
 // The nodes on lambda_1 = lambda_2 > 0 carry the ridge (up to ~1e16), so
 // the interpolated field has a one-cell-wide wall across which g changes

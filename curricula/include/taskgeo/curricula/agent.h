@@ -1,5 +1,5 @@
 #pragma once
-// Agent relaxation models (SPEC 4): how a learning agent's policy follows a
+// Agent relaxation models (definitions §4): how a learning agent's policy follows a
 // sequence of tasks, and its exact regret on a tabular MDP.
 //
 // A stage is a task: a reward vector (one entry per pair) and a temperature.

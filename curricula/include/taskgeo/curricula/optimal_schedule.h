@@ -2,7 +2,7 @@
 // The regret-optimal K-stage schedule of the one-stage-lag agent.
 //
 // The lag agent's regret at stage k depends only on lambda_{k-1} and lambda_k:
-// it is the Bregman divergence of the convex gain theta* (SPEC 4),
+// it is the Bregman divergence of the convex gain theta* (definitions §4),
 //
 //   B(l -> l') = theta*(l') - theta*(l) - (l' - l) . E_{rho*(l)}[phi],
 //

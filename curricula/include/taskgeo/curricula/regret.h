@@ -3,7 +3,7 @@
 // schedule, its per-stage and cumulative regret, and the excess work the
 // friction metric predicts for the same steps (the linear-response check).
 //
-// Predicted excess work (SPEC 3, W = E / tau, discretised over the K stages):
+// Predicted excess work (definitions §3, W = E / tau, discretised over the K stages):
 //
 //   W_k = Delta lambda_k^T g(lambda_{k-1}) Delta lambda_k,   Delta lambda_k = lambda_k - lambda_{k-1},
 //   W   = sum_{k=1}^{K} W_k,
@@ -13,7 +13,7 @@
 // step from. For a smooth schedule lambda(k / K), W = E / K + O(1 / K^2): W
 // and the lag regret both fall like 1 / K, and their ratio tends to a
 // constant (the linear-response regime); across the first-order line
-// lambda_1 = lambda_2 > 0 (SPEC 2) they do not.
+// lambda_1 = lambda_2 > 0 (definitions §2) they do not.
 #include <string>
 #include <vector>
 

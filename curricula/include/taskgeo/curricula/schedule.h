@@ -1,5 +1,5 @@
 #pragma once
-// Curricula through reward-parameter space (SPEC 4): a K-stage schedule is
+// Curricula through reward-parameter space (definitions §4): a K-stage schedule is
 // the sequence lambda_0..lambda_K (K + 1 points; stage 0 is where the agent
 // starts, solved exactly). Ways to make one:
 //   linear               the straight line at constant Euclidean speed

@@ -1,6 +1,6 @@
 #pragma once
 // Autocovariance of a recorded sequence and sums over its lags: what an RL
-// agent can compute from its own rewards or features (SPEC 2, SPEC 5).
+// agent can compute from its own rewards or features (definitions §2, §5).
 //
 //   C(k) = 1/(n-k) sum_{t=0}^{n-1-k} (x_{t+k} - xbar)(x_t - xbar),
 //
@@ -27,7 +27,7 @@ struct LagSumOptions {
 };
 
 struct LagSum {
-  double one_sided = 0;       // sum_{k=0}^{M} C(k): the friction's sum (SPEC 2)
+  double one_sided = 0;       // sum_{k=0}^{M} C(k): the friction's sum (definitions §2)
   double two_sided = 0;       // C(0) + 2 sum_{k=1}^{M} C(k)
   double variance = 0;        // C(0)
   int window = 0;             // M, the last lag summed

@@ -1,5 +1,5 @@
 #pragma once
-// The friction tensor (SPEC 2): with x = (s,a) the pair chain of the optimal
+// The friction tensor (definitions §2): with x = (s,a) the pair chain of the optimal
 // policy, rho its stationary law and phi~ = phi - E_rho[phi],
 //
 //   C_ij(t)  = E_rho[ phi~_i(x_t) phi~_j(x_0) ],
@@ -67,7 +67,7 @@ struct FrictionTensor {
 
 // sum_t C(t) (no beta prefactor) for an arbitrary set of pair features
 // (S*A x m) under a solved policy: the shared kernel of the friction tensor
-// and of the 1-D temperature friction (SPEC 5, features = the reward).
+// and of the 1-D temperature friction (definitions §5, features = the reward).
 FrictionTensor IntegratedCorrelation(const mdp::Mdp& mdp, const mdp::MaxEntSolution& solution,
                                      const Eigen::MatrixXd& pair_features, const FrictionOptions& options = {});
 

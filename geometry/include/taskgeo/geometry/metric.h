@@ -1,5 +1,5 @@
 #pragma once
-// The Metric interface (SPEC 3): a Riemannian metric g(lambda) on a box of
+// The Metric interface (definitions §3): a Riemannian metric g(lambda) on a box of
 // reward parameters, with its first derivatives, from which every geodesic
 // solver works. Implementations:
 //   - closed-form manifolds (this header): the Poincare half-plane, the unit
@@ -10,7 +10,7 @@
 //     evaluated on the fly with exact derivatives.
 //
 // Degenerate (semi-definite) and huge metrics are normal in RL task spaces
-// (SPEC 2: rank one where a corner is never visited, ~1e9 on the grid
+// (definitions §2: rank one where a corner is never visited, ~1e9 on the grid
 // world's ridge). A Metric returns g as it is; a solver that needs g to be
 // invertible works with the regularised g + eps I (Regularized()) and
 // reports the eps it used.
@@ -166,7 +166,7 @@ class BudgetedMetric : public Metric {
   mutable std::atomic<bool> exhausted_{false};
 };
 
-// ---- Closed-form manifolds (SPEC 3) ----------------------------------------
+// ---- Closed-form manifolds (definitions §3) ----------------------------------------
 // Poincare half-plane, (x, y), y > 0: g = (dx^2 + dy^2) / y^2, K = -1.
 std::shared_ptr<const Metric> PoincareHalfPlane();
 // arccosh(1 + |p - q|^2 / (2 p_y q_y)).

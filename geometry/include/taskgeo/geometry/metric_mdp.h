@@ -1,5 +1,5 @@
 #pragma once
-// The exact friction metric of an MDP (SPEC 2, T = infinity), evaluated on
+// The exact friction metric of an MDP (definitions §2, T = infinity), evaluated on
 // the fly at any lambda, with exact derivatives by implicit differentiation.
 //
 // At lambda: the MaxEnt solution (pi, mu, rho), f = phi - E_rho[phi],

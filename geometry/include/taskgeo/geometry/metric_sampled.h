@@ -10,7 +10,7 @@
 //   - exp of a symmetric matrix is positive definite, so g is positive
 //     definite everywhere by construction (no clipping, no sign flips);
 //   - the grid-world metric spans > 12 orders of magnitude between
-//     neighbouring nodes (SPEC 2); interpolating log g keeps each order of
+//     neighbouring nodes (definitions §2); interpolating log g keeps each order of
 //     magnitude its share of the cell instead of letting the largest node
 //     dominate the whole cell, as interpolating g itself would;
 //   - unlike log-Cholesky it does not depend on the ordering of the

@@ -1,6 +1,6 @@
 #pragma once
 // A path lambda(t), t in [0, 1], as plain data (points + times), and its
-// functionals under a metric (SPEC 3):
+// functionals under a metric (definitions §3):
 //   length       L = int_0^1 sqrt(lambda'^T g lambda') dt
 //   energy       E = int_0^1 lambda'^T g lambda' dt  >=  L^2  (equality at constant metric speed)
 //   excess work  W = E / tau   (linear response, driven over a duration tau)
@@ -14,7 +14,7 @@
 // Every integral is adaptive Gauss-Legendre: 4 nodes per piece, each
 // segment's pieces bisected until the halves agree with the whole to 1e-10
 // relative. A fixed rule would misjudge a segment that crosses a sampled
-// wall (SPEC 2: g changes by e^40 within one cell of the grid world). A
+// wall (definitions §2: g changes by e^40 within one cell of the grid world). A
 // segment that needs more than 65536 pieces throws taskgeo::Error naming
 // it (the integrand is not integrable to 1e-10 there: a wall, or an endpoint
 // on one) instead of bisecting for minutes.

@@ -13,7 +13,7 @@ struct GridWorldOptions {
                          // by a uniformly random one of the 5 actions.
 };
 
-// The paper's grid world (SPEC 1): actions right, left, down, up, stay (in
+// The paper's grid world (definitions §1): actions right, left, down, up, stay (in
 // that order); moves into a wall leave the agent in place. phi_1 = one-hot
 // of the top-right corner (row 0, column N-1), phi_2 = one-hot of the
 // bottom-left corner (row N-1, column 0); state-only; no base reward.

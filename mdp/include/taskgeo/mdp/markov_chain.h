@@ -6,7 +6,7 @@
 // Why: in the grid world's metastable region the chain mixes in ~1e10 steps
 // and (I - P + 1 mu^T) is so ill-conditioned that a plain double-precision
 // inverse is wrong in the 7th digit, and plain garbage at lambda = (0.9, 0.9)
-// (SPEC 2). Eliminating states one by one while computing every pivot as a
+// (definitions §2). Eliminating states one by one while computing every pivot as a
 // sum of non-negative off-diagonal rates (never as 1 - P_kk) avoids the
 // subtraction that destroys those digits.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// The MaxEnt average-reward solution of a tabular MDP (SPEC 1):
+// The MaxEnt average-reward solution of a tabular MDP (definitions §1):
 //
 //   theta + h(s) = alpha log sum_a exp( (r(s,a) + sum_s' P(s'|s,a) h(s')) / alpha ),
 //   pi*(a|s) = exp( (Q(s,a) - theta - h(s)) / alpha ),  Q = r + P h,
@@ -55,7 +55,7 @@ struct MaxEntSolution {
   double residual = 0;              // Bellman residual reached
   // Newton iterations carried out in float128: policy iteration switches to
   // it when double precision stalls, as it does in metastable chains (the
-  // optimal policy is conditioned like the mixing time there; SPEC 2).
+  // optimal policy is conditioned like the mixing time there; definitions §2).
   int extended_iterations = 0;
   int iterations = 0;
   MaxEntMethod method = MaxEntMethod::kPolicyIteration;

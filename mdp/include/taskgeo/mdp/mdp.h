@@ -4,7 +4,7 @@
 //   states s = 0..S-1, actions a = 0..A-1 (the same set in every state),
 //   kernel P(s'|s,a) stored sparse (CSR over state-action pairs),
 //   features phi(s,a) in R^L and a base reward r0(s,a), so that
-//   r_lambda(s,a) = r0(s,a) + lambda . phi(s,a)            (SPEC 1).
+//   r_lambda(s,a) = r0(s,a) + lambda . phi(s,a)            (definitions §1).
 //
 // A pair (s,a) has the flat index s*A + a everywhere in taskgeo.
 #include <Eigen/Dense>

@@ -13,7 +13,7 @@
 //
 // Regularisation: a solver works with g + eps I, eps = its options'
 // `regularization` (absolute, in metric units; default 1e-14, ~ the rounding
-// of an O(1e-2) metric). It makes a semi-definite metric (SPEC 2: rank one
+// of an O(1e-2) metric). It makes a semi-definite metric (definitions §2: rank one
 // where a corner is never visited) invertible for the shooting equations
 // and factorisable for the relaxation's residuals, and adds at most
 // sqrt(eps) |d lambda| to a length. The summary reports the eps used, and

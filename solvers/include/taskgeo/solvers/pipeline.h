@@ -8,7 +8,7 @@
 // The polish is skipped (and the summary says why) where g + eps I has a
 // condition number above polish_max_condition somewhere on the relaxed
 // path: the geodesic equation needs g^-1, and a (nearly) rank-one metric,
-// like the grid world's triangles off the ridge (SPEC 2), makes it singular
+// like the grid world's triangles off the ridge (definitions §2), makes it singular
 // and its geodesics non-unique, so shooting cannot converge there.
 #include <string>
 

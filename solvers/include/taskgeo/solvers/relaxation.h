@@ -21,7 +21,7 @@
 //      129-point path resampled to 257 points took Ceres its 500 iterations,
 //      2.8 s; Newton from it converges in 15 steps, ~60 ms). Gauss-Newton
 //      drops the residuals' own curvature, which is what holds a path at
-//      a mountain pass of a ridge (the grid world's sampled wall, SPEC 2); there it
+//      a mountain pass of a ridge (the grid world's sampled wall, definitions §2); there it
 //      crawls at trust-region ratios ~1e-6, while Newton converges in ~10
 //      steps. d^2 g come from Metric::EvaluateSecond (forward differences
 //      of dg, L more evaluations, unless a metric overrides it).
