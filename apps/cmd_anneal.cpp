@@ -57,7 +57,7 @@ Registration anneal_command({"anneal", "Temperature annealing on an exact tabula
   app.add_option("--friction", o->friction, "mew: exact, or sampled (FFT estimate from --samples rewards per stage)")
       ->capture_default_str();
   app.add_option("--samples", o->samples, "mew, sampled: rewards per stage (recency N)")->capture_default_str();
-  app.add_option("--window", o->window, "mew, sampled: lag window, sokal or full")->capture_default_str();
+  app.add_option("--window", o->window, "mew, sampled: friction estimator, sokal | geyer | geyer-ips | batch-means | reference-code")->capture_default_str();
   app.add_option("--sokal-c", o->sokal_c, "mew, sampled, sokal: window constant c (M >= c tau_int)")
       ->capture_default_str();
   app.add_option("--seed", o->seed, "mew, sampled: random seed")->capture_default_str();
@@ -83,7 +83,7 @@ Registration anneal_command({"anneal", "Temperature annealing on an exact tabula
     a.convention = rl::MewConventionFromString(o->convention);
     a.friction = rl::FrictionSourceFromString(o->friction);
     a.samples = o->samples;
-    a.window = geometry::LagWindowFromString(o->window);
+    a.window = rl::FrictionWindowFromString(o->window);
     a.seed = o->seed;
     a.sokal_c = o->sokal_c;
     a.eps = o->eps;

@@ -21,7 +21,7 @@ struct TrainCli {
   bool no_progress = false;
 
   void Add(CLI::App& app) {
-    app.add_option("--env", env, "humanoid | pendulum | cartpole | FILE.xml (a generic locomotion task)")
+    app.add_option("--env", env, "humanoid | hopper | half-cheetah | pendulum | cartpole | FILE.xml (a generic locomotion task)")
         ->capture_default_str();
     app.add_option("--model", o.env.model_path, "humanoid MJCF to use instead of MuJoCo's humanoid.xml");
     app.add_option("--frame-skip", o.env.frame_skip, "physics steps per action (0: the task's default)")
@@ -36,8 +36,19 @@ struct TrainCli {
     app.add_option("--recency", o.temperature.recency, "MEW: rewards in the friction window")->capture_default_str();
     app.add_option("--convention", o.temperature.convention, "MEW: text | algorithm1 | reference-code | bregman")
         ->capture_default_str();
-    app.add_option("--window", o.temperature.window, "MEW lag window: full (reference code) | sokal")
+    app.add_option("--window", o.temperature.window,
+                   "MEW friction estimator: sokal | geyer | geyer-ips | batch-means | reference-code (degenerate)")
         ->capture_default_str();
+    app.add_option("--sokal-c", o.temperature.sokal_c, "MEW, sokal: window constant c (M >= c tau_int(M))")
+        ->capture_default_str();
+    app.add_option("--max-relative-stderr", o.temperature.max_relative_stderr,
+                   "MEW: hold beta when the friction's standard error exceeds this fraction of it")
+        ->capture_default_str();
+    app.add_option("--max-relative-step", o.temperature.max_relative_step,
+                   "MEW: cap on |d beta| / beta per update (0: none)")
+        ->capture_default_str();
+    app.add_flag("!--no-hold", o.temperature.hold_unresolved,
+                 "MEW: step even on a non-positive or unresolved friction estimate");
     app.add_option("--estimator", o.temperature.estimator, "MEW friction estimator: fft | rolling")
         ->capture_default_str();
     app.add_option("--variant", variant, "average (ASAC, gamma = 1) | discounted (SAC)")->capture_default_str();

@@ -1,4 +1,5 @@
-// ASAC training throughput on Humanoid (issue 3's speed target): env steps
+// ASAC training throughput on Humanoid (issue 3's speed target) and the
+// planar hopper and half-cheetah tasks, one row each: env steps
 // per second with one gradient step (batch 256, 256-256 MLPs) per env step,
 // and where the time goes: simulation (env.Step), acting (the policy's
 // sample), replay (store + sample a batch), the update, the scheduler (MEW,
@@ -8,6 +9,7 @@
 // that forced its kernels). Each figure is the median over blocks.
 //
 //   bench_asac_throughput [--blocks 5] [--steps 100] [--threads 1,2] [--mode mew]
+//                         [--tasks humanoid,hopper,half-cheetah]
 #include <time.h>
 
 #include <algorithm>
@@ -60,10 +62,11 @@ double Median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
   int blocks = 5, steps = 100;
-  std::string threads_text = "1,2", mode = "mew";
+  std::string threads_text = "1,2", mode = "mew", tasks_text = "humanoid,hopper,half-cheetah";
   const char* usage =
       "usage: bench_asac_throughput [--blocks 5] [--steps 100] [--threads 1,2] [--mode mew]\n"
-      "  Humanoid env steps/s with one update per step, and the time split, for each thread count (the\n"
+      "                             [--tasks humanoid,hopper,half-cheetah]\n"
+      "  Env steps/s of each task with one update per step, and the time split, for each thread count (the\n"
       "  agent's --threads: OpenBLAS's threads). OPENBLAS_CORETYPE picks OpenBLAS's kernels.\n";
   for (int i = 1; i < argc; i += 2) {
     const std::string key = argv[i];
@@ -79,14 +82,24 @@ int main(int argc, char** argv) {
     else if (key == "--steps") steps = static_cast<int>(ParseFinite(argv[i + 1], "--steps"));
     else if (key == "--threads") threads_text = argv[i + 1];
     else if (key == "--mode") mode = argv[i + 1];
+    else if (key == "--tasks") tasks_text = argv[i + 1];
     else {
       std::fprintf(stderr, "bench_asac_throughput: unknown option '%s'\n%s", key.c_str(), usage);
       return 2;
     }
   }
-  Env env(EnvOptions{});
-  std::printf("%s\nBLAS: %s\nmachine: %u hardware threads, load average %s\n", env.Describe().c_str(),
-              DescribeBlas().c_str(), std::thread::hardware_concurrency(), LoadAverage().c_str());
+  std::vector<std::string> tasks;
+  for (size_t a = 0, b; a <= tasks_text.size(); a = b + 1) {
+    b = std::min(tasks_text.find(',', a), tasks_text.size());
+    tasks.push_back(tasks_text.substr(a, b - a));
+  }
+  std::printf("BLAS: %s\nmachine: %u hardware threads, load average %s\n", DescribeBlas().c_str(),
+              std::thread::hardware_concurrency(), LoadAverage().c_str());
+  for (const std::string& task : tasks) {
+  EnvOptions env_options;
+  env_options.task = TaskKindFromString(task);
+  Env env(env_options);
+  std::printf("\n%s\n", env.Describe().c_str());
   std::printf("update: batch 256, 256-256 MLPs, one gradient step per env step; scheduler %s\n", mode.c_str());
   const int obs_dim = env.obs_dim(), act_dim = env.act_dim();
   std::vector<float> obs(static_cast<size_t>(obs_dim)), next(obs.size()), action(static_cast<size_t>(act_dim));
@@ -169,14 +182,15 @@ int main(int argc, char** argv) {
     const double per_step = 1e3 / Median(rate);
     const double outside = Median(sim) + Median(act) + Median(rep) + Median(sch);
     std::printf(
-        "threads %d: %.1f env steps/s (median of %d blocks of %d); per step %.2f ms = simulation %.3f + acting %.3f "
+        "%s, threads %d: %.1f env steps/s (median of %d blocks of %d); per step %.2f ms = simulation %.3f + acting %.3f "
         "+ replay %.3f + update %.2f + scheduler %.3f ms; outside the update %.1f%%; steps per CPU second %.1f "
         "(the rate with the cores to itself, for 1 thread)\n",
-        t, Median(rate), blocks, steps, per_step, Median(sim), Median(act), Median(rep),
+        task.c_str(), t, Median(rate), blocks, steps, per_step, Median(sim), Median(act), Median(rep),
         Median(upd), Median(sch), 100.0 * outside / per_step, Median(cpu_rate));
     std::printf("  update %.2f ms = critic target %.2f + critic step %.2f + actor step %.2f + Polyak %.3f ms\n",
                 Median(upd), Median(target), Median(critic), Median(actor), Median(polyak));
   }
-  std::printf("targets (issue 3): >= 60 env steps/s end to end; outside the update < 10%% of the step\n");
+  }
+  std::printf("targets (issue 3): Humanoid >= 60 env steps/s end to end; outside the update < 10%% of the step\n");
   return 0;
 }

@@ -58,7 +58,7 @@ int main() {
   std::printf("%-44s %12s\n", "full FFT recompute (reference behaviour)", "per update");
   double full50k = 0;
   for (int64_t N : {500, 5000, 50000}) {
-    for (const char* window : {"full", "sokal"}) {
+    for (const char* window : {"reference-code", "sokal"}) {
       TemperatureOptions o;
       o.recency = N;
       o.window = window;
@@ -70,7 +70,7 @@ int main() {
         in.num_rewards = N;
         s.Update(in);
       });
-      if (N == 50000 && std::string(window) == "full") full50k = t;
+      if (N == 50000 && std::string(window) == "reference-code") full50k = t;
       std::printf("  N = %6lld, %-5s window %26.3f us\n", static_cast<long long>(N), window, t * 1e6);
     }
   }
@@ -94,7 +94,7 @@ int main() {
       total += s;
       ++blocks;
     }
-    const taskgeo::geometry::LagSumOptions sokal{taskgeo::geometry::LagWindow::kSokal, 5.0};
+    const taskgeo::rl::FrictionOptions sokal{taskgeo::rl::FrictionWindow::kSokal, 5.0};
     const double query = MedianSeconds(2000, [&] {
       r.Push(stream[t++ % stream.size()]);
       r.Estimate(sokal);
@@ -124,9 +124,9 @@ int main() {
     std::printf("%s, beta = %g: exact zeta %.6g, C(0) %.6g, S2 %.6g, theta_s'' %.6g\n", c.mdp->name().c_str(), c.beta,
                 p.friction, p.variance, p.two_sided, p.curvature);
     for (int64_t N : {500, 5000, 50000}) {
-      for (const auto& [window, sokal_c] : {std::pair{taskgeo::geometry::LagWindow::kFull, 5.0},
-                                            std::pair{taskgeo::geometry::LagWindow::kSokal, 5.0},
-                                            std::pair{taskgeo::geometry::LagWindow::kSokal, 50.0}}) {
+      for (const auto& [window, sokal_c] : {std::pair{taskgeo::rl::FrictionWindow::kReferenceCode, 5.0},
+                                            std::pair{taskgeo::rl::FrictionWindow::kSokal, 5.0},
+                                            std::pair{taskgeo::rl::FrictionWindow::kSokal, 50.0}}) {
         RewardFrictionEstimator est({window, sokal_c});
         std::vector<double> v, se;
         for (int i = 0; i < 16; ++i) {
@@ -140,7 +140,7 @@ int main() {
         for (double x : v) mean += x / 16;
         for (double x : v) var += (x - mean) * (x - mean) / 15;
         const double spread = std::sqrt(var);
-        const std::string label = window == taskgeo::geometry::LagWindow::kFull
+        const std::string label = window == taskgeo::rl::FrictionWindow::kReferenceCode
                                       ? std::string("full")
                                       : "sokal c=" + std::to_string(static_cast<int>(sokal_c));
         std::printf("  N = %6lld %-11s: mean %11.4e  spread %10.3e  error bar (median) %10.3e  z %7.2f\n",

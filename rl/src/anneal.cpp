@@ -448,7 +448,7 @@ AnnealResult RunAnnealing(const Mdp& mdp, const Eigen::VectorXd& reward, const A
       break;
     }
     case AnnealSchedule::kMew: {
-      RewardFrictionEstimator estimator({options.window, options.sokal_c});
+      RewardFrictionEstimator estimator(FrictionOptions{options.window, options.sokal_c});
       // The friction the scheduler sees at beta (stage k): exact, or the FFT
       // estimate from N fresh rewards of pi*(beta).
       auto friction_at = [&](double beta, int k, const TemperaturePoint* near) {
@@ -457,7 +457,9 @@ AnnealResult RunAnnealing(const Mdp& mdp, const Eigen::VectorXd& reward, const A
                                                    near ? near->solution.bias : Eigen::VectorXd());
         RewardFriction f;
         if (exact) {
-          f = {p.friction, p.two_sided, p.variance, 0, 0, 0};
+          f.one_sided = p.friction;
+          f.two_sided = p.two_sided;
+          f.variance = p.variance;
         } else {
           const std::vector<double> r = SampleRewardSeries(mdp, p.solution.policy, p.solution.pair_distribution, reward,
                                                            options.samples, options.seed + uint64_t(k));
@@ -475,6 +477,10 @@ AnnealResult RunAnnealing(const Mdp& mdp, const Eigen::VectorXd& reward, const A
         t.convention = ToString(options.convention);
         t.eta = eta;
         t.eps = options.eps;
+        // The tabular experiments take every step the rule gives (the
+        // published tables; exact friction has no error bar): no hold, no cap.
+        t.hold_unresolved = false;
+        t.max_relative_step = 0;
         MewScheduler scheduler(t);
         Trial trial;
         trial.betas.push_back(beta0);

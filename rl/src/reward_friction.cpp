@@ -2,28 +2,125 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "taskgeo/core/error.h"
 
 namespace taskgeo::rl {
 
+std::string ToString(FrictionWindow window) {
+  switch (window) {
+    case FrictionWindow::kSokal: return "sokal";
+    case FrictionWindow::kGeyerMonotone: return "geyer";
+    case FrictionWindow::kGeyerPositive: return "geyer-ips";
+    case FrictionWindow::kBatchMeans: return "batch-means";
+    case FrictionWindow::kReferenceCode: return "reference-code";
+  }
+  return "unknown";
+}
+
+FrictionWindow FrictionWindowFromString(const std::string& name) {
+  for (FrictionWindow w : {FrictionWindow::kSokal, FrictionWindow::kGeyerMonotone, FrictionWindow::kGeyerPositive,
+                           FrictionWindow::kBatchMeans, FrictionWindow::kReferenceCode})
+    if (ToString(w) == name) return w;
+  throw Error("unknown friction window '" + name +
+              "' (expected sokal, geyer, geyer-ips, batch-means or reference-code)");
+}
+
 namespace {
 
-RewardFriction FromLagSum(const geometry::LagSum& s, int64_t n) {
-  RewardFriction f;
-  f.one_sided = s.one_sided;
-  f.two_sided = s.two_sided;
-  f.variance = s.variance;
-  f.standard_error = s.standard_error;
-  f.window = s.window;
-  f.samples = n;
-  return f;
+// Bartlett's standard error of sum_{k=0}^{M} C(k) (see RewardFriction).
+double LagWindowStandardError(const std::vector<double>& c, int M, double two_sided, int64_t n) {
+  double g0 = c[0] * c[0];
+  for (int k = 1; k <= M; ++k) g0 += 2 * c[static_cast<size_t>(k)] * c[static_cast<size_t>(k)];
+  return std::sqrt(((M + 1.5) * two_sided * two_sided + 0.5 * g0) / double(n));
 }
 
 }  // namespace
 
-RewardFrictionEstimator::RewardFrictionEstimator(geometry::LagSumOptions lags) : lags_(lags) {}
+RewardFriction SumFriction(const std::vector<double>& c, int64_t n, const FrictionOptions& options) {
+  Require(!c.empty(), "friction: empty autocovariance");
+  Require(options.window != FrictionWindow::kBatchMeans, "friction: batch means needs the series, not its lags");
+  const int L = static_cast<int>(c.size()) - 1;
+  RewardFriction f;
+  f.variance = c[0];
+  f.samples = n;
+  if (!(c[0] > 0)) return f;  // a constant series: no fluctuation, zeta = 0 exactly
+  double one = c[0];
+  int M = 0;
+  switch (options.window) {
+    case FrictionWindow::kSokal: {
+      f.resolved = false;
+      double tau = 0.5;  // tau_int(M)
+      for (int k = 1; k <= L; ++k) {
+        tau += c[static_cast<size_t>(k)] / c[0];
+        one += c[static_cast<size_t>(k)];
+        M = k;
+        if (k >= options.sokal_c * tau) {
+          f.resolved = true;
+          break;
+        }
+      }
+      break;
+    }
+    case FrictionWindow::kGeyerMonotone:
+    case FrictionWindow::kGeyerPositive: {
+      f.resolved = false;
+      one = 0;
+      double previous = std::numeric_limits<double>::infinity();
+      for (int m = 0; 2 * m + 1 <= L; ++m) {
+        double pair = c[static_cast<size_t>(2 * m)] + c[static_cast<size_t>(2 * m + 1)];
+        if (pair <= 0) {
+          f.resolved = true;
+          break;
+        }
+        if (options.window == FrictionWindow::kGeyerMonotone) pair = std::min(pair, previous);
+        previous = pair;
+        one += pair;
+        M = 2 * m + 1;
+      }
+      break;
+    }
+    case FrictionWindow::kReferenceCode:
+      for (int k = 1; k <= L; ++k) one += c[static_cast<size_t>(k)];
+      M = L;
+      break;
+    case FrictionWindow::kBatchMeans: break;  // refused above
+  }
+  f.one_sided = one;
+  f.two_sided = 2 * one - c[0];
+  f.window = M;
+  f.standard_error = LagWindowStandardError(c, M, f.two_sided, n);
+  return f;
+}
+
+RewardFriction BatchMeansFriction(const double* x, int64_t n, double variance) {
+  Require(n >= 8, "friction: batch means needs at least 8 rewards, got " + std::to_string(n));
+  const int64_t b = static_cast<int64_t>(std::floor(std::sqrt(double(n)))), B = n / b;
+  // The most recent B * b rewards.
+  const double* first = x + (n - B * b);
+  std::vector<double> means(static_cast<size_t>(B));
+  double grand = 0;
+  for (int64_t j = 0; j < B; ++j) {
+    double s = 0;
+    for (int64_t i = 0; i < b; ++i) s += first[j * b + i];
+    grand += (means[static_cast<size_t>(j)] = s / double(b));
+  }
+  grand /= double(B);
+  double ss = 0;
+  for (double m : means) ss += (m - grand) * (m - grand);
+  RewardFriction f;
+  f.variance = variance;
+  f.samples = n;
+  f.window = static_cast<int>(b);
+  f.two_sided = double(b) * ss / double(B - 1);
+  f.one_sided = 0.5 * (f.two_sided + variance);
+  f.standard_error = 0.5 * f.two_sided * std::sqrt(2.0 / double(B - 1));
+  return f;
+}
+
+RewardFrictionEstimator::RewardFrictionEstimator(FrictionOptions options) : options_(options) {}
 
 RewardFriction RewardFrictionEstimator::Estimate(const double* rewards, int64_t n) {
   Require(n >= 2, "reward friction: needs at least 2 rewards, got " + std::to_string(n));
@@ -31,7 +128,9 @@ RewardFriction RewardFrictionEstimator::Estimate(const double* rewards, int64_t 
   for (int64_t i = 0; i < n; ++i)
     if (!std::isfinite(rewards[i])) throw Error("reward friction: reward " + std::to_string(i) + " is not finite");
   if (!fft_ || fft_->length() != n) fft_ = std::make_unique<geometry::AutocovarianceFft>(static_cast<int>(n));
-  return FromLagSum(geometry::SumLags(fft_->Autocovariance(rewards), lags_), n);
+  const std::vector<double> c = fft_->Autocovariance(rewards);
+  if (options_.window == FrictionWindow::kBatchMeans) return BatchMeansFriction(rewards, n, c[0]);
+  return SumFriction(c, n, options_);
 }
 
 RollingAutocovariance::RollingAutocovariance(int64_t capacity, int max_lag)
@@ -101,13 +200,13 @@ std::vector<double> RollingAutocovariance::Autocovariance() const {
   return c;
 }
 
-RewardFriction RollingAutocovariance::Estimate(const geometry::LagSumOptions& lags) const {
-  std::vector<double> c = Autocovariance();
-  geometry::LagSum s = geometry::SumLags(c, lags);
-  // SumLags scales its error by the number of lags it was given; the series
-  // behind them is the whole window.
-  s.standard_error = std::sqrt(2.0 * (2.0 * s.window + 1.0) / double(size_)) * std::abs(s.two_sided);
-  return FromLagSum(s, size_);
+RewardFriction RollingAutocovariance::Estimate(const FrictionOptions& options) const {
+  const std::vector<double> c = Autocovariance();
+  if (options.window == FrictionWindow::kBatchMeans) {
+    const std::vector<double> w = Window();
+    return BatchMeansFriction(w.data(), size_, c[0]);
+  }
+  return SumFriction(c, size_, options);
 }
 
 std::vector<double> RollingAutocovariance::Window() const {

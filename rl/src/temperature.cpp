@@ -83,7 +83,7 @@ bool TemperatureOptions::IsValid(std::string* why) const {
   try {
     m = TemperatureModeFromString(mode);
     MewConventionFromString(convention);
-    geometry::LagWindowFromString(window);
+    FrictionWindowFromString(window);
     FrictionEstimatorKindFromString(estimator);
   } catch (const Error& e) {
     return fail(e.what());
@@ -98,6 +98,10 @@ bool TemperatureOptions::IsValid(std::string* why) const {
     if (recency < 2) return fail("recency N must be >= 2, got " + std::to_string(recency));
     if (!(std::isfinite(eps) && eps >= 0)) return fail("eps must be >= 0, got " + std::to_string(eps));
     if (!(sokal_c > 0)) return fail("sokal_c must be positive, got " + std::to_string(sokal_c));
+    if (!(max_relative_stderr > 0))
+      return fail("max_relative_stderr must be positive, got " + std::to_string(max_relative_stderr));
+    if (!(std::isfinite(max_relative_step) && max_relative_step >= 0))
+      return fail("max_relative_step must be >= 0, got " + std::to_string(max_relative_step));
     if (estimator == "rolling" && (max_lag < 0 || max_lag >= recency))
       return fail("max_lag must lie in [0, recency - 1], got " + std::to_string(max_lag));
   }
@@ -246,11 +250,11 @@ class EntropyTargetScheduler : public TemperatureScheduler {
   int64_t adam_steps_ = 0, updates_ = 0;
 };
 
-geometry::LagSumOptions LagsOf(const TemperatureOptions& o) {
-  geometry::LagSumOptions lags;
-  lags.window = geometry::LagWindowFromString(o.window);
-  lags.sokal_c = o.sokal_c;
-  return lags;
+FrictionOptions FrictionOptionsOf(const TemperatureOptions& o) {
+  FrictionOptions f;
+  f.window = FrictionWindowFromString(o.window);
+  f.sokal_c = o.sokal_c;
+  return f;
 }
 
 }  // namespace
@@ -259,9 +263,9 @@ MewScheduler::MewScheduler(const TemperatureOptions& options)
     : options_(options),
       convention_(MewConventionFromString(options.convention)),
       estimator_kind_(FrictionEstimatorKindFromString(options.estimator)),
-      lags_(LagsOf(options)),
+      friction_options_(FrictionOptionsOf(options)),
       beta_(1.0 / options.alpha0),
-      fft_(lags_) {
+      fft_(friction_options_) {
   RequireValid(options, "temperature options");
   if (estimator_kind_ == FrictionEstimatorKind::kRolling)
     rolling_ = std::make_unique<RollingAutocovariance>(options.recency, options.max_lag);
@@ -289,7 +293,7 @@ RewardFriction MewScheduler::EstimateFriction(const SchedulerInput& input) {
     for (int64_t i = input.num_rewards - input.num_new_rewards; i < input.num_rewards; ++i)
       rolling_->Push(input.rewards[i]);
   }
-  return rolling_->Estimate(lags_);
+  return rolling_->Estimate(friction_options_);
 }
 
 SchedulerReport MewScheduler::Update(const SchedulerInput& input) {
@@ -306,19 +310,34 @@ SchedulerReport MewScheduler::Step(const RewardFriction& f) {
   r.lag_window = f.window;
   r.num_rewards = f.samples;
   if (updates_ > options_.warmup) {
-    const double before = beta_;
-    beta_ += MewStep(convention_, beta_, options_.eta, options_.eps, f.one_sided, f.two_sided);
-    r.floored = Floor(beta_, options_.alpha_min);
-    r.delta_beta = beta_ - before;
-    r.updated = true;
+    const bool unresolved = !(f.one_sided > 0) || !f.resolved ||
+                            f.standard_error > options_.max_relative_stderr * f.one_sided;
+    if (options_.hold_unresolved && unresolved) {
+      r.held = true;
+      ++held_;
+    } else {
+      const double before = beta_;
+      double step = MewStep(convention_, beta_, options_.eta, options_.eps, f.one_sided, f.two_sided);
+      if (options_.max_relative_step > 0 && std::abs(step) > options_.max_relative_step * beta_) {
+        step = std::copysign(options_.max_relative_step * beta_, step);
+        r.capped = true;
+        ++capped_;
+      }
+      beta_ += step;
+      r.floored = Floor(beta_, options_.alpha_min);
+      r.delta_beta = beta_ - before;
+      r.updated = true;
+    }
   }
+  r.held_updates = held_;
+  r.capped_updates = capped_;
   r.beta = beta_;
   r.alpha = 1.0 / beta_;
   return r;
 }
 
 std::string MewScheduler::SaveState() const {
-  json j = {{"scheduler", name()}, {"beta", beta_}, {"updates", updates_}};
+  json j = {{"scheduler", name()}, {"beta", beta_}, {"updates", updates_}, {"held", held_}, {"capped", capped_}};
   if (rolling_) {
     const RollingAutocovariance::State s = rolling_->GetState();
     j["rolling"] = {{"capacity", s.capacity},   {"max_lag", s.max_lag}, {"shift", s.shift},
@@ -332,6 +351,8 @@ void MewScheduler::LoadState(const std::string& state) {
   const json j = Parse(state, name());
   beta_ = j.at("beta").get<double>();
   updates_ = j.at("updates").get<int64_t>();
+  held_ = j.value("held", int64_t{0});
+  capped_ = j.value("capped", int64_t{0});
   Require(std::isfinite(beta_) && beta_ > 0, "MEW scheduler: saved beta " + std::to_string(beta_) + " is not positive");
   if (rolling_) {
     Require(j.contains("rolling"), "MEW scheduler: saved state has no rolling estimator");

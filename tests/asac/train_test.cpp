@@ -62,7 +62,7 @@ TEST(Train, ShortHumanoidRunLogsEveryColumn) {
     ASSERT_EQ(rows[r].size(), kLogColumns.size()) << "row " << r;
     EXPECT_EQ(std::stoll(rows[r][0]), 500 * static_cast<long long>(r));
     for (size_t c = 1; c < rows[r].size(); ++c) {
-      const bool may_be_nan = (c == 1 && r % 2 == 1) || ((c == 7 || c == 8) && r <= 3);
+      const bool may_be_nan = (c == 1 && r % 2 == 1) || ((c == 11 || c == 12) && r <= 3);
       if (!may_be_nan) {
         EXPECT_TRUE(std::isfinite(std::stod(rows[r][c]))) << kLogColumns[c] << " in row " << r;
       }

@@ -13,15 +13,17 @@ source "$(dirname "$0")/common.bash"
 
 expect_error_naming walker train --env walker --run-dir "$tmp/x"
 expect_error_naming hot train --env pendulum --temperature hot --run-dir "$tmp/x"
-expect_error_naming 1001 train --env pendulum --steps 1001 --log-every 1000 --run-dir "$tmp/x"
+expect_error_naming full train --env pendulum --window full --run-dir "$tmp/x"
 expect_error_naming nowhere.xml train --env /nowhere.xml --steps 1000 --run-dir "$tmp/x"
 expect_error_naming run.json train --resume "$tmp/none"
 
-args=(--env pendulum --temperature mew --eta 1e-3 --recency 500 --steps 3000 --warmup 500 --hidden 32,32
+args=(--env pendulum --temperature mew --eta 1e-3 --recency 500 --steps 3050 --warmup 500 --hidden 32,32
       --batch 64 --log-every 100 --eval-every 500 --eval-episodes 1 --checkpoint-every 500 --threads 1
       --seed 7 --no-progress)
 "$taskgeo" train "${args[@]}" --run-dir "$tmp/a" > /dev/null || fail "reference run exited $?"
-[ "$(wc -l < "$tmp/a/log.csv")" -eq 31 ] || fail "reference log has $(wc -l < "$tmp/a/log.csv") lines, not 31"
+# 30 rows of 100 steps and the last, partial one at step 3050.
+[ "$(wc -l < "$tmp/a/log.csv")" -eq 32 ] || fail "reference log has $(wc -l < "$tmp/a/log.csv") lines, not 32"
+[ "$(tail -1 "$tmp/a/log.csv" | cut -d, -f1)" = 3050 ] || fail "the last row is not step 3050"
 expect_error_naming "holds a run" train "${args[@]}" --run-dir "$tmp/a"
 
 "$taskgeo" train "${args[@]}" --run-dir "$tmp/b" > /dev/null 2>&1 &
@@ -37,12 +39,17 @@ kill -9 "$pid" 2> /dev/null
 wait "$pid" 2> /dev/null
 [ -f "$tmp/b/summary.json" ] && fail "the run finished before it was killed; the test proves nothing"
 rows=$(($(wc -l < "$tmp/b/log.csv") - 1))
-[ "$rows" -ge 10 ] && [ "$rows" -lt 30 ] || fail "killed at $rows log rows, outside the window the test needs"
+[ "$rows" -ge 10 ] && [ "$rows" -lt 31 ] || fail "killed at $rows log rows, outside the window the test needs"
 "$taskgeo" train --resume "$tmp/b" > /dev/null || fail "resume exited $?"
-cut -d, -f1-9 "$tmp/a/log.csv" > "$tmp/a.cut"
-cut -d, -f1-9 "$tmp/b/log.csv" > "$tmp/b.cut"
+cut -d, -f1-13 "$tmp/a/log.csv" > "$tmp/a.cut"
+cut -d, -f1-13 "$tmp/b/log.csv" > "$tmp/b.cut"
 diff "$tmp/a.cut" "$tmp/b.cut" > "$tmp/diff" || fail "resumed log differs from the uninterrupted one (killed at $rows rows): $(head -5 "$tmp/diff")"
 expect_error_naming "only --steps" train --resume "$tmp/b" --seed 3
+# Extended past its end, a run continues from its last checkpoint (step 3050).
+"$taskgeo" train --resume "$tmp/b" --steps 3120 > /dev/null || fail "extension exited $?"
+[ "$(tail -2 "$tmp/b/log.csv" | cut -d, -f1 | tr '\n' ' ')" = "3100 3120 " ] || fail "extended rows: $(tail -2 "$tmp/b/log.csv" | cut -d, -f1 | tr '\n' ' ')"
+head -32 "$tmp/b/log.csv" | cut -d, -f1-13 | diff - "$tmp/a.cut" > /dev/null || fail "the extension rewrote earlier rows"
+grep -q '"held_updates"' "$tmp/b/summary.json" || fail "summary.json lacks held_updates"
 
 # A sweep of two methods, two processes; started again it skips both.
 cat > "$tmp/sweep.json" <<JSON

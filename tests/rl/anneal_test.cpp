@@ -77,7 +77,8 @@ void CheckEstimator(const mdp::Mdp& m, const Eigen::VectorXd& r, double beta, do
     SCOPED_TRACE(testing::Message() << m.name() << ", N = " << N);
     double spread[2];
     for (int w = 0; w < 2; ++w) {
-      RewardFrictionEstimator est({w == 0 ? geometry::LagWindow::kSokal : geometry::LagWindow::kFull, sokal_c});
+      RewardFrictionEstimator est(
+          FrictionOptions{w == 0 ? FrictionWindow::kSokal : FrictionWindow::kReferenceCode, sokal_c});
       double sum = 0, sum2 = 0;
       for (int i = 0; i < R; ++i) {
         const std::vector<double> x =

@@ -2,7 +2,9 @@
 // friction estimators against exact values.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "taskgeo/core/error.h"
@@ -23,6 +25,125 @@ std::vector<double> Ar1(int64_t n, double phi, uint64_t seed, double mean = 0) {
   double y = 0;
   for (auto& v : x) v = mean + (y = phi * y + normal(rng));
   return x;
+}
+
+// AR(1) x_t = phi x_{t-1} + e_t, Var e = 1: C(k) = phi^k / (1 - phi^2), so
+// the exact friction is zeta = C(0) / (1 - phi) and S2 = C(0) (1+phi)/(1-phi).
+double Ar1Zeta(double phi) { return 1.0 / ((1 - phi * phi) * (1 - phi)); }
+
+// A stationary AR(1) series (x_0 drawn from the stationary law).
+std::vector<double> StationaryAr1(int64_t n, double phi, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal;
+  std::vector<double> x(static_cast<size_t>(n));
+  double y = normal(rng) / std::sqrt(1 - phi * phi);
+  for (auto& v : x) {
+    v = y;
+    y = phi * y + normal(rng);
+  }
+  return x;
+}
+
+struct Replicas {
+  double mean = 0, sd = 0, coverage = 0, median_stderr = 0;
+};
+
+Replicas RunReplicas(FrictionWindow window, double phi, int64_t n, int R) {
+  RewardFrictionEstimator est(FrictionOptions{window, 5.0});
+  const double zeta = Ar1Zeta(phi);
+  double sum = 0, sum2 = 0;
+  int inside = 0;
+  std::vector<double> se;
+  for (int i = 0; i < R; ++i) {
+    const std::vector<double> x = StationaryAr1(n, phi, 5000 + uint64_t(i));
+    const RewardFriction f = est.Estimate(x.data(), n);
+    EXPECT_TRUE(f.resolved);
+    sum += f.one_sided;
+    sum2 += f.one_sided * f.one_sided;
+    inside += std::abs(f.one_sided - zeta) <= 2 * f.standard_error;
+    se.push_back(f.standard_error);
+  }
+  std::sort(se.begin(), se.end());
+  Replicas r;
+  r.mean = sum / R;
+  r.sd = std::sqrt(std::max(0.0, sum2 / R - r.mean * r.mean) * R / (R - 1));
+  r.coverage = double(inside) / R;
+  r.median_stderr = se[se.size() / 2];
+  return r;
+}
+
+// Bias and error bars of each consistent estimator against the exact
+// integrated autocovariance over R = 400 replicas of n = 20000 (a binomial
+// sd of the coverage is 1.1%):
+//  - the mean within 3 of its own standard errors plus the estimator's
+//    known bias bound: O(tau / n) for Sokal's window, O(tau / b) for batch
+//    means of batches of b; Geyer's sequences stop at the first
+//    non-positive pair, so positive noise lengthens them (an upward
+//    selection bias, measured 1-2% for geyer, 2-3.4% for geyer-ips): 2.5%
+//    and 5%;
+//  - sokal and geyer: the median error bar within 15% of the replicas'
+//    spread and 2-standard-error bars covering 92-98% (95% expected);
+//  - geyer-ips: its data-chosen window adds spread that Bartlett's formula
+//    (for a fixed window) does not see: error bar 0.6-1.15 of the spread,
+//    coverage >= 90%;
+//  - batch means: its O(tau / b) bias lowers the coverage at phi = 0.9
+//    (measured 0.88): >= 85%.
+TEST(FrictionEstimators, MatchTheExactAr1FrictionWithCalibratedErrorBars) {
+  const int R = 400;
+  const int64_t n = 20000;
+  for (double phi : {0.5, 0.9}) {
+    const double zeta = Ar1Zeta(phi), tau = (1 + phi) / (1 - phi);
+    for (FrictionWindow w : {FrictionWindow::kSokal, FrictionWindow::kGeyerMonotone, FrictionWindow::kGeyerPositive,
+                             FrictionWindow::kBatchMeans}) {
+      SCOPED_TRACE(ToString(w) + ", phi = " + std::to_string(phi));
+      const Replicas r = RunReplicas(w, phi, n, R);
+      const bool batch = w == FrictionWindow::kBatchMeans, ips = w == FrictionWindow::kGeyerPositive;
+      const double systematic = batch                                 ? tau / std::floor(std::sqrt(double(n)))
+                                : w == FrictionWindow::kGeyerMonotone ? 0.025
+                                : ips                                 ? 0.05
+                                                                      : 10 * tau / double(n);
+      EXPECT_LT(std::abs(r.mean - zeta), 3 * r.sd / std::sqrt(double(R)) + systematic * zeta)
+          << "mean " << r.mean << " exact " << zeta;
+      const double ratio = r.median_stderr / r.sd;
+      EXPECT_GE(ratio, ips ? 0.6 : 0.85) << "median error bar " << r.median_stderr << ", spread " << r.sd;
+      EXPECT_LE(ratio, 1.15) << "median error bar " << r.median_stderr << ", spread " << r.sd;
+      EXPECT_GE(r.coverage, batch ? 0.85 : ips ? 0.90 : 0.92);
+      EXPECT_LE(r.coverage, 0.98);
+      std::printf("  %-12s phi %.1f: mean/exact %.4f, spread/exact %.4f, median se/spread %.3f, coverage %.3f\n",
+                  ToString(w).c_str(), phi, r.mean / zeta, r.sd / zeta, ratio, r.coverage);
+    }
+  }
+}
+
+// The full lag sum is an identity, not an estimate: with 1/n normalisation
+// the lags of a mean-centred series satisfy C(0) + 2 sum_{k>=1} C(k) = 0, so
+// the one-sided sum is C(0)/2 whatever the data.
+TEST(FrictionEstimators, FullLagSumOfACentredSeriesIsHalfTheVariance) {
+  for (int64_t n : {17, 1000, 4096}) {
+    for (uint64_t seed : {1, 2, 3}) {
+      const std::vector<double> x = seed == 3 ? StationaryAr1(n, 0.99, seed) : Ar1(n, 0.3 * double(seed), seed, 4.0);
+      geometry::AutocovarianceFft fft(static_cast<int>(n));
+      const std::vector<double> c = fft.Autocovariance(x.data());  // (n - k)-normalised
+      double full = 0;
+      for (int64_t k = 0; k < n; ++k) full += c[size_t(k)] * double(n - k) / double(n);
+      EXPECT_NEAR(full, 0.5 * c[0], 1e-12 * c[0] * double(n)) << "n = " << n;
+      // reference-code sums the (n - k)-normalised lags: the same degenerate
+      // sum with the last lags magnified.
+      RewardFrictionEstimator reference(FrictionOptions{FrictionWindow::kReferenceCode, 5});
+      EXPECT_EQ(reference.Estimate(x.data(), n).window, n - 1);
+    }
+  }
+}
+
+TEST(FrictionEstimators, NamesRoundTripAndConstantSeriesHasNoFriction) {
+  for (FrictionWindow w : {FrictionWindow::kSokal, FrictionWindow::kGeyerMonotone, FrictionWindow::kGeyerPositive,
+                           FrictionWindow::kBatchMeans, FrictionWindow::kReferenceCode})
+    EXPECT_EQ(FrictionWindowFromString(ToString(w)), w);
+  EXPECT_THROW(FrictionWindowFromString("full"), Error);
+  const std::vector<double> flat(100, 3.0);
+  const RewardFriction f = RewardFrictionEstimator().Estimate(flat.data(), 100);
+  EXPECT_EQ(f.one_sided, 0.0);
+  EXPECT_EQ(f.standard_error, 0.0);
 }
 
 TEST(MewStep, FourConventions) {
@@ -163,7 +284,7 @@ TEST(Rolling, MatchesTheFftRecomputeOnASlidingWindow) {
   // A large mean: the shift keeps the lagged products of fluctuation size.
   const std::vector<double> x = Ar1(7 * N + 123, 0.9, 3, 1000.0);
   RollingAutocovariance rolling(N, L);
-  RewardFrictionEstimator fft({geometry::LagWindow::kFull, 5.0});
+  RewardFrictionEstimator fft(FrictionOptions{FrictionWindow::kReferenceCode, 5.0});
   geometry::AutocovarianceFft plan(static_cast<int>(N));
   double worst = 0;
   for (size_t t = 0; t < x.size(); ++t) {

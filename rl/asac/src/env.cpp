@@ -19,6 +19,8 @@ const std::map<std::string, std::string>& BuiltinModels();  // generated models.
 std::string ToString(TaskKind kind) {
   switch (kind) {
     case TaskKind::kHumanoid: return "humanoid";
+    case TaskKind::kHopper: return "hopper";
+    case TaskKind::kHalfCheetah: return "half-cheetah";
     case TaskKind::kPendulum: return "pendulum";
     case TaskKind::kCartPole: return "cartpole";
     case TaskKind::kFile: return "file";
@@ -27,9 +29,10 @@ std::string ToString(TaskKind kind) {
 }
 
 TaskKind TaskKindFromString(const std::string& text) {
-  for (TaskKind k : {TaskKind::kHumanoid, TaskKind::kPendulum, TaskKind::kCartPole, TaskKind::kFile})
+  for (TaskKind k : {TaskKind::kHumanoid, TaskKind::kHopper, TaskKind::kHalfCheetah, TaskKind::kPendulum,
+                     TaskKind::kCartPole, TaskKind::kFile})
     if (ToString(k) == text) return k;
-  throw Error("unknown task '" + text + "' (expected humanoid, pendulum, cartpole or file)");
+  throw Error("unknown task '" + text + "' (expected humanoid, hopper, half-cheetah, pendulum, cartpole or file)");
 }
 
 bool EnvOptions::IsValid(std::string* why) const {
@@ -55,6 +58,12 @@ constexpr double kContactCostWeight = 5e-7;
 constexpr double kContactCostMax = 10.0;
 constexpr double kHealthyZMin = 1.0, kHealthyZMax = 2.0;
 constexpr double kLocomotionControlDt = 0.015;
+
+// Gymnasium Hopper-v5 and HalfCheetah-v5 constants.
+constexpr double kHopperCtrlCostWeight = 1e-3, kHopperHealthyReward = 1.0;
+constexpr double kHopperHealthyZMin = 0.7, kHopperHealthyAngle = 0.2, kHopperHealthyState = 100.0;
+constexpr double kHopperVelocityClip = 10.0;
+constexpr double kCheetahCtrlCostWeight = 0.1;
 
 // Cart-pole: the classic failure thresholds. A fall costs 100, the order of
 // what it costs a discounted agent (1 / (1 - 0.99) steps of reward); with
@@ -101,7 +110,7 @@ mjModel* LoadModel(const EnvOptions& o) {
   char error[1000] = "";
   mjModel* m = nullptr;
   std::string label;
-  if (o.model_path.empty() && (o.task == TaskKind::kPendulum || o.task == TaskKind::kCartPole)) {
+  if (o.model_path.empty() && o.task != TaskKind::kHumanoid) {
     const std::string name = ToString(o.task);
     const std::string& xml = detail::BuiltinModels().at(name);
     label = "built-in " + name + ".xml";
@@ -174,6 +183,17 @@ struct Env::Impl {
         put(d->qfrc_actuator + 6, m->nv - 6);
         put(d->cfrc_ext + 6, 6 * (m->nbody - 1));
         break;
+      case TaskKind::kHopper:
+        // Gymnasium v5: qpos[1:], clip(qvel, -10, 10).
+        put(d->qpos + 1, m->nq - 1);
+        for (int i = 0; i < m->nv; ++i)
+          obs[k++] = static_cast<float>(std::clamp(d->qvel[i], -kHopperVelocityClip, kHopperVelocityClip));
+        break;
+      case TaskKind::kHalfCheetah:
+        // Gymnasium v5: qpos[1:], qvel.
+        put(d->qpos + 1, m->nq - 1);
+        put(d->qvel, m->nv);
+        break;
       case TaskKind::kPendulum:
         obs[k++] = static_cast<float>(std::cos(d->qpos[0]));
         obs[k++] = static_cast<float>(std::sin(d->qpos[0]));
@@ -190,6 +210,8 @@ struct Env::Impl {
   int ObsDim() const {
     switch (options.task) {
       case TaskKind::kHumanoid: return (m->nq - 2) + m->nv + 22 * (m->nbody - 1) + (m->nv - 6);
+      case TaskKind::kHopper:
+      case TaskKind::kHalfCheetah: return (m->nq - 1) + m->nv;
       case TaskKind::kPendulum: return 3;
       case TaskKind::kCartPole:
       case TaskKind::kFile: return m->nq - (free_root ? 2 : 0) + m->nv;
@@ -211,6 +233,17 @@ struct Env::Impl {
     // mj_step leaves cacc/cfrc_ext stale unless a sensor needs them; Gymnasium
     // refreshes them the same way before observing.
     mj_rnePostConstraint(m, d);
+  }
+
+  // Gymnasium's Hopper health: z > 0.7, |pitch| < 0.2 and every other
+  // coordinate and velocity (state_vector()[2:]) inside (-100, 100).
+  bool HopperHealthy() const {
+    const double z = d->qpos[1], angle = d->qpos[2];
+    for (int i = 2; i < m->nq; ++i)
+      if (std::abs(d->qpos[i]) >= kHopperHealthyState) return false;
+    for (int i = 0; i < m->nv; ++i)
+      if (std::abs(d->qvel[i]) >= kHopperHealthyState) return false;
+    return z > kHopperHealthyZMin && std::abs(angle) < kHopperHealthyAngle;
   }
 
   double CtrlSquared() const {
@@ -241,6 +274,19 @@ Env::Env(const EnvOptions& options) : impl_(std::make_unique<Impl>()) {
       s.noise = 0.01;
       s.term_names = {"forward", "healthy", "-ctrl_cost", "-contact_cost"};
       break;
+    case TaskKind::kHopper:
+    case TaskKind::kHalfCheetah: {
+      const bool hopper = options.task == TaskKind::kHopper;
+      Require(s.m->njnt >= 3 && s.m->jnt_type[0] == mjJNT_SLIDE && s.m->jnt_type[1] == mjJNT_SLIDE &&
+                  s.m->jnt_type[2] == mjJNT_HINGE,
+              ToString(options.task) + " model must start with a planar root (slide x, slide z, hinge)");
+      s.frame_skip = hopper ? 4 : 5;
+      s.max_steps = 1000;
+      s.noise = hopper ? 5e-3 : 0.1;
+      s.term_names = hopper ? std::vector<std::string>{"forward", "healthy", "-ctrl_cost"}
+                            : std::vector<std::string>{"forward", "-ctrl_cost"};
+      break;
+    }
     case TaskKind::kPendulum:
       Require(s.m->nq == 1 && s.m->nv == 1 && s.m->nu == 1, "pendulum model must have one hinge and one actuator");
       s.frame_skip = skip_for(0.05);
@@ -307,6 +353,11 @@ void Env::Reset(float* obs) {
   if (s.options.task == TaskKind::kPendulum) {
     s.d->qpos[0] = M_PI * s.noise * u(s.rng);
     s.d->qvel[0] = s.noise * u(s.rng);
+  } else if (s.options.task == TaskKind::kHalfCheetah) {
+    // Gymnasium: uniform position noise, normal velocity noise.
+    std::normal_distribution<double> normal;
+    for (int i = 0; i < s.m->nq; ++i) s.d->qpos[i] = s.m->qpos0[i] + s.noise * u(s.rng);
+    for (int i = 0; i < s.m->nv; ++i) s.d->qvel[i] = s.noise * normal(s.rng);
   } else {
     for (int i = 0; i < s.m->nq; ++i) s.d->qpos[i] = s.m->qpos0[i] + s.noise * u(s.rng);
     for (int i = 0; i < s.m->nv; ++i) s.d->qvel[i] = s.noise * u(s.rng);
@@ -334,6 +385,27 @@ StepResult Env::Step(const float* action, float* obs) {
       s.terms[2] = -kCtrlCostWeight * s.CtrlSquared();
       s.terms[3] = -std::min(kContactCostWeight * contact, kContactCostMax);
       r.terminated = !healthy;
+      break;
+    }
+    case TaskKind::kHopper:
+    case TaskKind::kHalfCheetah: {
+      const bool hopper = s.options.task == TaskKind::kHopper;
+      const double x_before = s.d->qpos[0];
+      s.Simulate(action);
+      double action_squared = 0;  // Gymnasium's control cost is on the action
+      for (int i = 0; i < s.m->nu; ++i) {
+        const double a = std::clamp(static_cast<double>(action[i]), -1.0, 1.0);
+        action_squared += a * a;
+      }
+      s.terms[0] = (s.d->qpos[0] - x_before) / s.dt();
+      if (hopper) {
+        const bool healthy = s.HopperHealthy();
+        s.terms[1] = healthy ? kHopperHealthyReward : 0.0;
+        s.terms[2] = -kHopperCtrlCostWeight * action_squared;
+        r.terminated = !healthy;
+      } else {
+        s.terms[1] = -kCheetahCtrlCostWeight * action_squared;
+      }
       break;
     }
     case TaskKind::kPendulum: {

@@ -22,9 +22,10 @@
 
 namespace taskgeo::asac {
 
-const std::vector<std::string> kLogColumns = {"step",  "eval_return", "reward_rate", "episode_length",
-                                              "alpha", "friction",    "rho",         "critic_loss",
-                                              "actor_loss", "steps_per_s"};
+const std::vector<std::string> kLogColumns = {
+    "step",        "eval_return", "reward_rate",  "episode_length", "alpha",          "friction",
+    "friction_stderr", "window",  "held_updates", "capped_updates", "rho",            "critic_loss",
+    "actor_loss",  "steps_per_s"};
 
 namespace {
 
@@ -188,6 +189,9 @@ json TemperatureToJson(const rl::TemperatureOptions& t) {
           {"warmup", t.warmup},
           {"alpha_min", t.alpha_min},
           {"window", t.window},
+          {"hold_unresolved", t.hold_unresolved},
+          {"max_relative_stderr", t.max_relative_stderr},
+          {"max_relative_step", t.max_relative_step},
           {"target_entropy", t.target_entropy},
           {"learning_rate", t.learning_rate},
           {"total_steps", t.total_steps},
@@ -217,8 +221,7 @@ bool TrainOptions::IsValid(std::string* why) const {
   if (!agent.IsValid(&sub)) return fail(sub);
   if (!temperature.IsValid(&sub)) return fail(sub);
   if (steps < 1) return fail("steps " + std::to_string(steps) + " is below 1");
-  if (log_every < 1 || steps % log_every != 0)
-    return fail("steps " + std::to_string(steps) + " is not a multiple of log_every " + std::to_string(log_every));
+  if (log_every < 1) return fail("log_every " + std::to_string(log_every) + " is below 1");
   if (warmup < 0) return fail("warmup " + std::to_string(warmup) + " is negative");
   if (buffer < 1) return fail("buffer " + std::to_string(buffer) + " is below 1");
   if (batch < 1) return fail("batch " + std::to_string(batch) + " is below 1");
@@ -288,6 +291,9 @@ TrainOptions TrainOptions::FromJson(const std::string& text) {
       Get(t, "warmup", &o.temperature.warmup);
       Get(t, "alpha_min", &o.temperature.alpha_min);
       Get(t, "window", &o.temperature.window);
+      Get(t, "hold_unresolved", &o.temperature.hold_unresolved);
+      Get(t, "max_relative_stderr", &o.temperature.max_relative_stderr);
+      Get(t, "max_relative_step", &o.temperature.max_relative_step);
       Get(t, "target_entropy", &o.temperature.target_entropy);
       Get(t, "learning_rate", &o.temperature.learning_rate);
       Get(t, "total_steps", &o.temperature.total_steps);
@@ -391,7 +397,11 @@ class Run {
     step_ = meta.at("step").get<int64_t>();
     episodes_ = meta.at("episodes").get<int64_t>();
     last_eval_ = meta.at("last_eval").is_null() ? kNaN : meta.at("last_eval").get<double>();
-    friction_ = meta.at("friction").get<double>();
+    last_.friction = meta.at("friction").get<double>();
+    last_.friction_stderr = meta.value("friction_stderr", 0.0);
+    last_.lag_window = meta.value("window", 0);
+    last_.held_updates = meta.value("held_updates", int64_t{0});
+    last_.capped_updates = meta.value("capped_updates", int64_t{0});
     window_.Load(meta.at("rewards"));
     std::istringstream rng(meta.at("rng").get<std::string>());
     rng >> rng_;
@@ -418,7 +428,7 @@ class Run {
     // Accumulators of the current log window; zero at every checkpoint,
     // which falls on a row.
     double reward_sum = 0, length_sum = 0, critic_sum = 0, actor_sum = 0;
-    int64_t ended = 0, updates = 0;
+    int64_t ended = 0, updates = 0, row_start = step_;
     auto window_start = Clock::now();
     while (step_ < o_.steps) {
       if (step_ < o_.warmup) {
@@ -450,26 +460,30 @@ class Run {
           in.num_rewards = window_.size();
           in.mean_log_pi = u.mean_log_pi;
           in.step = agent_.updates();
-          friction_ = scheduler_->Update(in).friction;
+          last_ = scheduler_->Update(in);
           critic_sum += u.critic_loss;
           actor_sum += u.actor_loss;
           ++updates;
         }
       }
-      if (step_ % o_.log_every == 0) {
+      // A row every log_every steps and one for the last, partial interval.
+      if (step_ % o_.log_every == 0 || step_ == o_.steps) {
         const double seconds = std::chrono::duration<double>(Clock::now() - window_start).count();
         double eval = kNaN;
-        if (step_ % o_.eval_every == 0 && o_.eval_episodes > 0) {
+        if ((step_ % o_.eval_every == 0 || step_ == o_.steps) && o_.eval_episodes > 0) {
           eval = Evaluate(agent_, o_.env, o_.eval_episodes, Mix(o_.seed, 2));
           last_eval_ = eval;
         }
-        const double n = static_cast<double>(o_.log_every);
+        const double n = static_cast<double>(step_ - row_start);
         log.Write(FormatRow({static_cast<double>(step_), eval, reward_sum / n,
-                             ended ? length_sum / static_cast<double>(ended) : kNaN, scheduler_->alpha(), friction_,
+                             ended ? length_sum / static_cast<double>(ended) : kNaN, scheduler_->alpha(),
+                             last_.friction, last_.friction_stderr, static_cast<double>(last_.lag_window),
+                             static_cast<double>(last_.held_updates), static_cast<double>(last_.capped_updates),
                              agent_.rho(), updates ? critic_sum / static_cast<double>(updates) : kNaN,
                              updates ? actor_sum / static_cast<double>(updates) : kNaN, n / seconds}));
         reward_sum = length_sum = critic_sum = actor_sum = 0;
         ended = updates = 0;
+        row_start = step_;
         if (step_ % o_.checkpoint_every == 0 || step_ == o_.steps) SaveCheckpoint();
         window_start = Clock::now();
       }
@@ -495,6 +509,12 @@ class Run {
                     {"episodes", s.episodes},
                     {"last_eval_return", std::isnan(s.last_eval_return) ? json() : json(s.last_eval_return)},
                     {"final_alpha", s.final_alpha},
+                    {"temperature", TemperatureToJson(o_.temperature)},
+                    {"held_updates", last_.held_updates},
+                    {"capped_updates", last_.capped_updates},
+                    {"last_friction", last_.friction},
+                    {"last_friction_stderr", last_.friction_stderr},
+                    {"last_window", last_.lag_window},
                     {"rho", s.rho},
                     {"seconds", s.seconds},
                     {"scheduler", s.scheduler},
@@ -511,7 +531,11 @@ class Run {
     const json meta = {{"step", step_},
                        {"episodes", episodes_},
                        {"last_eval", std::isnan(last_eval_) ? json() : json(last_eval_)},
-                       {"friction", friction_},
+                       {"friction", last_.friction},
+                       {"friction_stderr", last_.friction_stderr},
+                       {"window", last_.lag_window},
+                       {"held_updates", last_.held_updates},
+                       {"capped_updates", last_.capped_updates},
                        {"rewards", window_.Save()},
                        {"rng", rng.str()},
                        {"scheduler", scheduler_->SaveState()}};
@@ -533,7 +557,8 @@ class Run {
   std::unique_ptr<rl::TemperatureScheduler> scheduler_;
   std::vector<float> obs_;
   int64_t step_ = 0, episodes_ = 0;
-  double last_eval_ = kNaN, friction_ = 0;
+  double last_eval_ = kNaN;
+  rl::SchedulerReport last_;  // the scheduler's last report (friction, its error, holds)
 };
 
 }  // namespace

@@ -24,7 +24,6 @@
 #include <vector>
 
 #include "taskgeo/curricula/agent.h"
-#include "taskgeo/geometry/autocovariance.h"
 #include "taskgeo/mdp/maxent.h"
 #include "taskgeo/mdp/mdp.h"
 #include "taskgeo/rl/temperature.h"
@@ -122,7 +121,7 @@ struct AnnealOptions {
   double eps = 1e-8;
   FrictionSource friction = FrictionSource::kExact;
   int64_t samples = 5000;  // sampled: N rewards per stage (the recency window)
-  geometry::LagWindow window = geometry::LagWindow::kSokal;
+  FrictionWindow window = FrictionWindow::kSokal;
   double sokal_c = 5.0;  // sampled, Sokal window: M >= c tau_int(M)
   uint64_t seed = 1;  // sampled: stage k uses seed + k, for every trial speed alike
   // mew (eta) and entropy-target (learning rate) are calibrated so that the

@@ -1,16 +1,25 @@
 #pragma once
 // The 1-D friction of the inverse temperature, estimated from a recorded
-// reward sequence (SPEC 5):
+// reward sequence (docs/mew.md):
 //
 //   zeta(beta) = sum_{k>=0} C(k),  C(k) = E[dr_{t+k} dr_t],  dr = r - E[r]
 //
-// (no beta prefactor). Two estimators, both normalising lag k by (n - k):
-//   - RewardFrictionEstimator: the whole window at once by FFT (what the
-//     reference code recomputes at every gradient step);
+// (no beta prefactor), i.e. the one-sided integrated autocovariance. The
+// sample autocovariance normalises lag k by (n - k). Summing it over every
+// lag (what the authors' code does) is not an estimate: with 1/n
+// normalisation the full one-sided sum of a mean-centred series is exactly
+// C(0)/2 whatever the data, and with 1/(n - k) its variance grows like
+// log n. The consistent estimators here cut the lags off (Sokal's window,
+// Geyer's initial sequences) or replace them by batch means, and each
+// returns a standard error.
+//
+// Two ways to get the autocovariance:
+//   - RewardFrictionEstimator: the whole window at once by FFT;
 //   - RollingAutocovariance: lagged sums for lags 0..L kept up to date as
 //     rewards arrive and leave a sliding window, O(L) per reward.
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "taskgeo/geometry/autocovariance.h"
@@ -18,26 +27,73 @@
 
 namespace taskgeo::rl {
 
+// Which estimator of zeta a window of rewards gets.
+enum class FrictionWindow {
+  // "sokal" (default): sum C(k) over k <= M, M the smallest lag with
+  // M >= c tau_int(M), tau_int(M) = 1/2 + sum_{k=1}^{M} C(k)/C(0): the fixed
+  // point of M <- c tau_int(M) (Sokal 1989), so the window adapts to the
+  // correlation time it measures.
+  kSokal,
+  // "geyer": Geyer's (1992) initial monotone sequence. G_m = C(2m) + C(2m+1)
+  // summed while positive, each G_m lowered to min(G_m, G_{m-1});
+  // zeta = sum G_m, the last lag 2m+1. Needs no constant; for reversible
+  // chains the sequence it truncates is positive and decreasing.
+  kGeyerMonotone,
+  // "geyer-ips": the initial positive sequence (the same without the
+  // monotone lowering).
+  kGeyerPositive,
+  // "batch-means": S2 = b * (sample variance of the means of B = n / b
+  // batches of b = floor(sqrt n) rewards), zeta = (S2 + C(0)) / 2. A check
+  // on the lag sums that never looks at single lags.
+  kBatchMeans,
+  // "reference-code": every lag, k = 0..n-1. Degenerate (see above); kept to
+  // reproduce the authors' code only.
+  kReferenceCode,
+};
+std::string ToString(FrictionWindow window);
+FrictionWindow FrictionWindowFromString(const std::string& name);  // throws Error naming the text
+
+struct FrictionOptions {
+  FrictionWindow window = FrictionWindow::kSokal;
+  double sokal_c = 5.0;  // sokal: window constant c (Sokal suggests 4..10)
+};
+
 struct RewardFriction {
   double one_sided = 0;       // zeta = sum_{k=0}^{M} C(k): the MEW friction
   double two_sided = 0;       // S2 = C(0) + 2 sum_{k=1}^{M} C(k): the bregman metric's sum
   double variance = 0;        // C(0)
-  double standard_error = 0;  // of one_sided (geometry::SumLags: Madras-Sokal)
-  int window = 0;             // M, the last lag summed
+  // Standard error of one_sided. Lag windows: Bartlett's large-n variance of
+  // a lag-window sum, sum_{|k|<=M} w_k C(k) with w_0 = 1, w_k = 1/2:
+  //   n Var = 2 sum_{k,l} w_k w_l g(l - k),  g(d) = sum_m C(m) C(m + d),
+  // which for M beyond the correlation time is (M + 3/2) S2^2 + g(0)/2
+  // (g(0) from the lags summed). Batch means: S2 sqrt(2/(B-1)) / 2.
+  double standard_error = 0;
+  int window = 0;             // M, the last lag summed (batch means: the batch length)
+  // The window rule was met within the lags available (sokal: some M with
+  // M >= c tau_int(M); geyer: a non-positive pair ended the sequence). When
+  // false the estimate is a lower bound of unknown quality.
+  bool resolved = true;
   int64_t samples = 0;        // n
 };
+
+// zeta from the autocovariance c[0..L] of a series of n samples (L <= n-1;
+// lags beyond L count as unavailable). Lag windows only: batch means needs
+// the series (BatchMeansFriction). Throws on an empty c.
+RewardFriction SumFriction(const std::vector<double>& c, int64_t n, const FrictionOptions& options);
+// zeta by batch means of x[0..n-1] (n >= 8).
+RewardFriction BatchMeansFriction(const double* x, int64_t n, double variance);
 
 // FFT estimate over a whole window; keeps the FFTW plan of the last length.
 class RewardFrictionEstimator {
  public:
-  explicit RewardFrictionEstimator(geometry::LagSumOptions lags = {});
-  // rewards[0..n-1], oldest first; n >= 2. Throws taskgeo::Error on n < 2
-  // or a non-finite reward (naming its index).
+  explicit RewardFrictionEstimator(FrictionOptions options = {});
+  // rewards[0..n-1], oldest first; n >= 2 (batch means: n >= 8). Throws
+  // taskgeo::Error on too few rewards or a non-finite one (naming its index).
   RewardFriction Estimate(const double* rewards, int64_t n);
-  const geometry::LagSumOptions& lags() const { return lags_; }
+  const FrictionOptions& options() const { return options_; }
 
  private:
-  geometry::LagSumOptions lags_;
+  FrictionOptions options_;
   std::unique_ptr<geometry::AutocovarianceFft> fft_;
 };
 
@@ -65,8 +121,9 @@ class RollingAutocovariance {
   int max_lag() const { return max_lag_; }
   // C(k) for k = 0..min(max_lag, size - 1); needs size >= 2.
   std::vector<double> Autocovariance() const;
-  // The friction from the lags held (window rule of `lags`, within max_lag).
-  RewardFriction Estimate(const geometry::LagSumOptions& lags) const;
+  // The friction from the lags held (window rule of `options` within
+  // max_lag; batch means from the window's rewards).
+  RewardFriction Estimate(const FrictionOptions& options) const;
   // The window's rewards, oldest first.
   std::vector<double> Window() const;
 

@@ -7,7 +7,6 @@
 #include <memory>
 #include <string>
 
-#include "taskgeo/geometry/autocovariance.h"
 #include "taskgeo/rl/reward_friction.h"
 
 namespace taskgeo::rl {
@@ -36,6 +35,10 @@ struct SchedulerReport {
   int lag_window = 0;             // lags summed by the estimator
   int64_t num_rewards = 0;        // rewards the estimate used
   bool floored = false;           // alpha was held at alpha_min
+  bool held = false;              // mew: beta held, the estimate being unresolved
+  bool capped = false;            // mew: the step was cut to max_relative_step * beta
+  int64_t held_updates = 0;       // mew: held updates so far (after warm-up)
+  int64_t capped_updates = 0;     // mew: capped updates so far
 };
 
 class TemperatureScheduler {
@@ -80,8 +83,8 @@ std::string ToString(FrictionEstimatorKind kind);
 FrictionEstimatorKind FrictionEstimatorKindFromString(const std::string& name);
 
 // The step in beta of one MEW update, given the friction. A negative
-// estimate (the full window can give one) is clipped to 0 before eps is
-// added; reference-code floors beta * zeta at 1e-3 as the authors' code does.
+// estimate (reference-code's full window gives them) is clipped to 0 before
+// eps is added; reference-code floors beta * zeta at 1e-3 as the authors' code does.
 // Throws taskgeo::Error when the step is not finite (eps = 0 with zero friction).
 double MewStep(MewConvention convention, double beta, double eta, double eps, double one_sided, double two_sided);
 
@@ -95,7 +98,18 @@ struct TemperatureOptions {
   double eps = 1e-8;                   // mew: zeta + eps under the root
   int64_t warmup = 0;                  // updates before the first change
   double alpha_min = 0;                // optional floor (0: none)
-  std::string window = "full";         // mew: lag window, full (reference) | sokal
+  std::string window = "sokal";        // mew: friction estimator, sokal | geyer | geyer-ips |
+                                       // batch-means | reference-code (degenerate; the authors' code)
+  // mew: no step from an unresolved estimate. With hold_unresolved, beta is
+  // held (and the update counted as held) when
+  //   zeta <= 0,  or the window rule was not met,  or  se(zeta) / zeta > max_relative_stderr.
+  // 0.5 keeps zeta's 2-standard-error interval clear of 0.
+  bool hold_unresolved = true;
+  double max_relative_stderr = 0.5;
+  // mew: |d beta| / beta <= max_relative_step per update (0: no cap), so no
+  // single estimate moves alpha by more than 0.1% (the default); a thousand
+  // capped updates in a row change alpha by at most a factor e.
+  double max_relative_step = 1e-3;
   double target_entropy = 0;           // auto: usually -dim(A)
   double learning_rate = 3e-4;         // auto: Adam step on log alpha (SAC's default)
   int64_t total_steps = 0;             // linear-beta / exp: steps from alpha0 to alpha_final
@@ -119,7 +133,8 @@ class MewScheduler : public TemperatureScheduler {
   std::string name() const override;
   double alpha() const override;
   SchedulerReport Update(const SchedulerInput& input) override;
-  // One update with a given friction (warm-up and alpha_min apply as in Update).
+  // One update with a given friction (warm-up, the hold rule, the cap and
+  // alpha_min apply as in Update).
   SchedulerReport Step(const RewardFriction& friction);
   std::string SaveState() const override;
   void LoadState(const std::string& state) override;
@@ -130,9 +145,9 @@ class MewScheduler : public TemperatureScheduler {
   TemperatureOptions options_;
   MewConvention convention_;
   FrictionEstimatorKind estimator_kind_;
-  geometry::LagSumOptions lags_;
+  FrictionOptions friction_options_;
   double beta_;
-  int64_t updates_ = 0;
+  int64_t updates_ = 0, held_ = 0, capped_ = 0;
   RewardFrictionEstimator fft_;
   std::unique_ptr<RollingAutocovariance> rolling_;
 };

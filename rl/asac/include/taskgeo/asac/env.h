@@ -7,6 +7,10 @@
 // Tasks:
 //   humanoid  Humanoid-v5 of Gymnasium (SPEC 5) on MuJoCo's own humanoid.xml
 //             or any humanoid MJCF given as the model file.
+//   hopper    Hopper-v5 of Gymnasium on the project's models/hopper.xml:
+//             forward velocity + 1 while healthy - 1e-3 |a|^2; a fall ends it.
+//   half-cheetah  HalfCheetah-v5 on models/half-cheetah.xml: forward
+//             velocity - 0.1 |a|^2; no termination.
 //   pendulum  the project's swing-up (models/pendulum.xml), Gym's costs.
 //   cartpole  the project's balance task (models/cartpole.xml).
 //   file      any MJCF: a generic locomotion task (see env.cpp).
@@ -17,7 +21,7 @@
 
 namespace taskgeo::asac {
 
-enum class TaskKind { kHumanoid, kPendulum, kCartPole, kFile };
+enum class TaskKind { kHumanoid, kHopper, kHalfCheetah, kPendulum, kCartPole, kFile };
 std::string ToString(TaskKind kind);
 TaskKind TaskKindFromString(const std::string& text);  // throws Error naming the text
 
@@ -29,15 +33,16 @@ struct EnvOptions {
   std::string model_path;
   // Physics steps per control step. 0: the task's default; the humanoid's
   // is the one that makes the control step 0.015 s (Gymnasium's 5 x 0.003 s),
-  // i.e. 3 on MuJoCo's humanoid.xml with its 0.005 s timestep.
+  // i.e. 3 on MuJoCo's humanoid.xml with its 0.005 s timestep; hopper 4 x
+  // 0.002 s, half-cheetah 5 x 0.01 s (Gymnasium's).
   int frame_skip = 0;
   // Half-width of the uniform noise added to qpos0 and qvel = 0 at reset.
-  // Negative: the task's default (humanoid 0.01 as Gymnasium; cartpole 0.05;
-  // file 0.01; pendulum 1, where the angle's half-width is pi times it, so
+  // Negative: the task's default (humanoid 0.01, hopper 0.005, half-cheetah
+  // 0.1 as Gymnasium; cartpole 0.05; file 0.01; pendulum 1, where the angle's half-width is pi times it, so
   // by default every start angle is equally likely, as in Gym).
   double reset_noise = -1;
   // Control steps before an episode is truncated. 0: the task's default
-  // (humanoid and file 1000, pendulum 200, cartpole 1000).
+  // (humanoid, hopper, half-cheetah and file 1000, pendulum 200, cartpole 1000).
   int64_t max_episode_steps = 0;
 
   bool IsValid(std::string* why) const;
@@ -76,7 +81,9 @@ class Env {
   StepResult Step(const float* action, float* obs);
 
   // The named reward terms of the last step, in term_names() order, such that
-  // their sum is the reward (humanoid: forward, healthy, -ctrl_cost, -contact_cost).
+  // their sum is the reward (humanoid: forward, healthy, -ctrl_cost,
+  // -contact_cost; hopper: forward, healthy, -ctrl_cost; half-cheetah:
+  // forward, -ctrl_cost).
   const std::vector<std::string>& term_names() const;
   const std::vector<double>& last_terms() const;
   // Height of the root body (qpos[2]) for free-floating models, else 0.

@@ -5,11 +5,13 @@
 //
 // Run directory:
 //   run.json        the options (written once; --resume reads them back)
-//   log.csv         one row every log_every steps (columns in kLogColumns),
+//   log.csv         one row every log_every steps and one at the last step
+//                   (columns in kLogColumns),
 //                   each row written and flushed whole, so a kill -9 leaves
 //                   complete rows only; a resume cuts it back to the checkpoint
 //   checkpoint.bin  everything needed to continue, replaced atomically
-//   summary.json    written atomically when the run completes
+//   summary.json    written atomically when the run completes (with the
+//                   temperature options and the held / capped counts)
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -22,10 +24,13 @@ namespace taskgeo::asac {
 
 // step, eval_return (nan between evaluations), reward_rate (mean training
 // reward over the row's window), episode_length (mean over episodes ended in
-// the window; nan if none), alpha, friction (the scheduler's estimate, 0 when
-// it has none), rho, critic_loss, actor_loss (means over the window's
-// updates; nan before the first), steps_per_s (wall clock: the only column
-// a resumed run does not reproduce).
+// the window; nan if none), alpha, friction, friction_stderr and window (the
+// MEW scheduler's last estimate, its standard error and the last lag summed;
+// 0 for the other schedulers), held_updates and capped_updates (MEW updates
+// so far that held beta on an unresolved estimate / were cut to the step
+// cap), rho, critic_loss, actor_loss (means over the window's updates; nan
+// before the first), steps_per_s (wall clock: the only column a resumed run
+// does not reproduce).
 extern const std::vector<std::string> kLogColumns;
 
 struct TrainOptions {

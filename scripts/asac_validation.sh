@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# The deep-RL validation runs of docs/results/asac/README.md, one sweep after
+# another, one training process at a time. Restart it to resume: finished
+# runs are skipped and interrupted ones continue from their checkpoints.
+#
+#   scripts/asac_validation.sh freeze   copy build/apps/taskgeo and the sweep
+#                                       configs to $ASAC_BIN (with the commit)
+#   scripts/asac_validation.sh run      run (or resume) every sweep from the
+#                                       frozen copy; logs in $ASAC_RUNS
+#   scripts/asac_validation.sh collect  copy log.csv, run.json, summary.json
+#                                       of every run into docs/results/asac/
+#
+# Started in the background as
+#   setsid nohup scripts/asac_validation.sh run > "$ASAC_RUNS/driver.out" 2>&1 &
+# it holds $ASAC_RUNS/driver.lock while it runs (a second copy refuses to
+# start), and $ASAC_RUNS/driver.pgid names its process group: stop it with
+#   kill -- -"$(cat "$ASAC_RUNS/driver.pgid")"
+# (the group includes the sweep and its training child).
+set -euo pipefail
+repo="$(cd "$(dirname "$0")/.." && pwd)"
+bin="${ASAC_BIN:-/work/runs/bin}"
+runs="${ASAC_RUNS:-/work/runs/asac}"
+# In priority order: Figure 2 on the small task seed by seed, Humanoid, then
+# the speed (Figure 3) and recency (Figure 4) sweeps.
+sweeps=(half-cheetah_fig2_seed0 half-cheetah_fig2_seed1 half-cheetah_fig2_seed2 humanoid_200k
+        half-cheetah_fig3 half-cheetah_fig4)
+
+case "${1:-}" in
+  freeze)
+    mkdir -p "$bin/sweeps"
+    [ -z "$(git -C "$repo" status --porcelain)" ] || { echo "asac_validation: commit first (the worktree is not clean)" >&2; exit 1; }
+    cp "$repo/build/apps/taskgeo" "$bin/taskgeo.new" && mv "$bin/taskgeo.new" "$bin/taskgeo"
+    for s in "${sweeps[@]}"; do cp "$repo/rl/asac/sweeps/$s.json" "$bin/sweeps/"; done
+    git -C "$repo" rev-parse HEAD > "$bin/COMMIT"
+    echo "frozen $(cat "$bin/COMMIT") into $bin"
+    ;;
+  run)
+    mkdir -p "$runs"
+    exec 9> "$runs/driver.lock"
+    flock -n 9 || { echo "asac_validation: already running (lock $runs/driver.lock)" >&2; exit 1; }
+    ps -o pgid= $$ | tr -d ' ' > "$runs/driver.pgid"
+    cd "$runs"
+    for s in "${sweeps[@]}"; do
+      out=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["out"])' "$bin/sweeps/$s.json")
+      mkdir -p "$out"
+      cp "$bin/COMMIT" "$out/COMMIT"
+      echo "$(date -u +%FT%TZ) sweep $s (binary of commit $(cat "$bin/COMMIT"))"
+      nice -n 5 "$bin/taskgeo" sweep "$bin/sweeps/$s.json"
+    done
+    echo "$(date -u +%FT%TZ) all sweeps done"
+    ;;
+  collect)
+    for dir in "$runs"/*/*/; do
+      [ -f "$dir/run.json" ] || continue
+      task=$(basename "$(dirname "$dir")")
+      name=$(basename "$dir")
+      dest="$repo/docs/results/asac/$task/$name"
+      mkdir -p "$dest"
+      for f in log.csv run.json summary.json; do
+        [ -f "$dir/$f" ] && cp "$dir/$f" "$dest/"
+      done
+      [ -f "$runs/$task/COMMIT" ] && cp "$runs/$task/COMMIT" "$dest/COMMIT"
+    done
+    echo "collected into $repo/docs/results/asac/"
+    ;;
+  *)
+    echo "usage: $0 freeze | run | collect" >&2
+    exit 2
+    ;;
+esac
