@@ -101,6 +101,90 @@ TEST(HumanoidEnv, TruncatesAtEpisodeLimit) {
   EXPECT_FALSE(r.terminated);
 }
 
+// Hopper-v5: obs = qpos[1:] (5) + clip(qvel, -10, 10) (6); reward =
+// dx/dt + 1 (healthy) - 1e-3 |a|^2; a fall (z <= 0.7 or |pitch| >= 0.2) ends
+// the episode with no healthy reward.
+TEST(HopperEnv, ObservationRewardAndFall) {
+  EnvOptions o;
+  o.task = TaskKind::kHopper;
+  Env env(o);
+  ASSERT_EQ(env.obs_dim(), 11);
+  ASSERT_EQ(env.act_dim(), 3);
+  EXPECT_EQ(env.frame_skip(), 4);
+  EXPECT_DOUBLE_EQ(env.control_dt(), 0.008);
+  EXPECT_EQ(env.term_names(), (std::vector<std::string>{"forward", "healthy", "-ctrl_cost"}));
+  std::vector<float> obs(11);
+  env.Seed(4);
+  env.Reset(obs.data());
+  // The first entry is the torso height qpos[1] (1.25 m, reset noise 0.005).
+  EXPECT_NEAR(obs[0], 1.25, 0.005 + 1e-6);
+  EXPECT_NEAR(obs[1], 0.0, 0.005 + 1e-6);
+  std::vector<float> action{0.3f, -0.5f, 2.0f};  // the last is clipped to 1
+  const StepResult r = env.Step(action.data(), obs.data());
+  const std::vector<double>& t = env.last_terms();
+  EXPECT_DOUBLE_EQ(t[1], 1.0);
+  EXPECT_NEAR(t[2], -1e-3 * (0.09 + 0.25 + 1.0), 1e-9);
+  EXPECT_NEAR(r.reward, t[0] + t[1] + t[2], 1e-12);
+  EXPECT_FALSE(r.terminated);
+  // Velocities in the observation are clipped at 10.
+  for (int i = 5; i < 11; ++i) EXPECT_LE(std::abs(obs[size_t(i)]), 10.0f);
+  // Passive, it topples: the pitch leaves (-0.2, 0.2) or the torso drops.
+  std::vector<float> zero(3, 0.0f);
+  StepResult last;
+  int steps = 1;
+  double z = 0, pitch = 0;
+  do {
+    last = env.Step(zero.data(), obs.data());
+    z = obs[0];
+    pitch = obs[1];
+    ++steps;
+  } while (!last.terminated && steps < 1000);
+  ASSERT_TRUE(last.terminated);
+  EXPECT_TRUE(z <= 0.7 || std::abs(pitch) >= 0.2) << "z " << z << ", pitch " << pitch;
+  EXPECT_DOUBLE_EQ(env.last_terms()[1], 0.0);
+}
+
+// HalfCheetah-v5: obs = qpos[1:] (8) + qvel (9); reward = dx/dt - 0.1 |a|^2;
+// never terminates, truncated at 1000 steps.
+TEST(HalfCheetahEnv, ObservationRewardAndNoTermination) {
+  EnvOptions o;
+  o.task = TaskKind::kHalfCheetah;
+  o.max_episode_steps = 300;
+  Env env(o);
+  ASSERT_EQ(env.obs_dim(), 17);
+  ASSERT_EQ(env.act_dim(), 6);
+  EXPECT_EQ(env.frame_skip(), 5);
+  EXPECT_DOUBLE_EQ(env.control_dt(), 0.05);
+  EXPECT_EQ(env.term_names(), (std::vector<std::string>{"forward", "-ctrl_cost"}));
+  std::vector<float> obs(17), action(6);
+  env.Seed(5);
+  env.Reset(obs.data());
+  for (int i = 0; i < 8; ++i) EXPECT_LE(std::abs(obs[size_t(i)]), 0.1f + 1e-6f);  // qpos0 = 0 plus U(-0.1, 0.1)
+  // obs[8] is qvel[0], the root's forward speed: the trapezoid rule over the
+  // speeds at the control steps must give the distance the forward terms sum to.
+  double x_sum = 0, trapezoid = 0, path = 0;
+  for (int step = 1; step <= 300; ++step) {
+    const double v_before = obs[8];
+    double squared = 0;  // a periodic gait, over-driven to test the clipping
+    for (int i = 0; i < 6; ++i) {
+      action[size_t(i)] = 1.2f * std::sin(0.6f * float(step) + float(i));
+      const double a = std::clamp(double(action[size_t(i)]), -1.0, 1.0);
+      squared += a * a;
+    }
+    const StepResult r = env.Step(action.data(), obs.data());
+    const std::vector<double>& t = env.last_terms();
+    EXPECT_NEAR(t[1], -0.1 * squared, 1e-9);
+    EXPECT_NEAR(r.reward, t[0] + t[1], 1e-12);
+    x_sum += t[0] * env.control_dt();
+    trapezoid += 0.5 * (v_before + obs[8]) * env.control_dt();
+    path += std::abs(t[0]) * env.control_dt();
+    EXPECT_FALSE(r.terminated);
+    EXPECT_EQ(r.truncated, step == 300);
+  }
+  EXPECT_GT(path, 0.5);  // the legs' torques move the body
+  EXPECT_NEAR(x_sum, trapezoid, 0.05 * path) << "path " << path;
+}
+
 TEST(PendulumEnv, GymCostsAtKnownStates) {
   EnvOptions o;
   o.task = TaskKind::kPendulum;
@@ -150,7 +234,7 @@ TEST(CartPoleEnv, AliveRewardAndFallPenalty) {
 }
 
 TEST(Env, SaveAndLoadStateContinueExactly) {
-  for (TaskKind task : {TaskKind::kHumanoid, TaskKind::kCartPole}) {
+  for (TaskKind task : {TaskKind::kHumanoid, TaskKind::kCartPole, TaskKind::kHopper, TaskKind::kHalfCheetah}) {
     EnvOptions o;
     o.task = task;
     Env env(o);
@@ -189,6 +273,8 @@ TEST(Env, BadInputNamesTheValue) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/robot.xml"), std::string::npos);
   }
   EXPECT_THROW(TaskKindFromString("walker"), Error);
+  EXPECT_EQ(TaskKindFromString("half-cheetah"), TaskKind::kHalfCheetah);
+  EXPECT_EQ(TaskKindFromString("hopper"), TaskKind::kHopper);
 }
 
 TEST(Env, AnyMjcfFileAsGenericTask) {

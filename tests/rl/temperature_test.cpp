@@ -160,6 +160,53 @@ TEST(MewStep, FourConventions) {
     EXPECT_EQ(MewConventionFromString(ToString(c)), c);
 }
 
+// No step from an unresolved estimate; no step beyond the cap.
+TEST(MewScheduler, HoldsOnUnresolvedEstimatesAndCapsTheStep) {
+  TemperatureOptions o;
+  o.eta = 1e-3;
+  MewScheduler s(o);
+  RewardFriction f;
+  f.one_sided = 2.0;
+  f.standard_error = 0.1;
+  SchedulerReport r = s.Step(f);  // resolved: the text rule's step
+  EXPECT_FALSE(r.held);
+  EXPECT_NEAR(r.delta_beta, 1e-3 / std::sqrt(2.0 + 1e-8), 1e-14);  // (beta + d) - beta rounds
+  for (double zeta : {0.0, -3.0}) {  // non-positive
+    f.one_sided = zeta;
+    r = s.Step(f);
+    EXPECT_TRUE(r.held);
+    EXPECT_EQ(r.delta_beta, 0.0);
+  }
+  f.one_sided = 2.0;
+  f.standard_error = 1.01;  // relative error above 0.5
+  EXPECT_TRUE(s.Step(f).held);
+  f.standard_error = 0.1;
+  f.resolved = false;  // the window rule was not met
+  r = s.Step(f);
+  EXPECT_TRUE(r.held);
+  EXPECT_EQ(r.held_updates, 4);
+  EXPECT_DOUBLE_EQ(r.beta, 5.0 + 1e-3 / std::sqrt(2.0 + 1e-8));
+  // A tiny friction asks for a huge step: cut to 0.1% of beta.
+  f.resolved = true;
+  f.one_sided = 1e-12;
+  f.standard_error = 0;
+  const double before = s.beta();
+  r = s.Step(f);
+  EXPECT_TRUE(r.capped);
+  EXPECT_DOUBLE_EQ(r.beta, before * 1.001);
+  EXPECT_EQ(r.capped_updates, 1);
+  // Both survive a checkpoint.
+  MewScheduler t(o);
+  t.LoadState(s.SaveState());
+  EXPECT_EQ(t.Step(f).capped_updates, 2);
+  // Without the hold (the tabular experiments), a zero friction steps eta / sqrt(eps).
+  o.hold_unresolved = false;
+  o.max_relative_step = 0;
+  MewScheduler u(o);
+  f.one_sided = 0;
+  EXPECT_NEAR(u.Step(f).delta_beta, 1e-3 / std::sqrt(1e-8), 1e-12);
+}
+
 TEST(TemperatureOptions, RejectsBadValuesByName) {
   TemperatureOptions o;
   std::string why;
