@@ -2,10 +2,19 @@
 """Figures 2-4 of the paper from `taskgeo train` / `taskgeo sweep` run directories.
 
     /usr/bin/python3 scripts/plot_asac.py RUNS_DIR [--out DIR]
+    /usr/bin/python3 scripts/plot_asac.py --results docs/results/asac
 
 Every RUNS_DIR/*/ holding run.json and log.csv is one run; runs that differ
 only in their seed are one method, drawn as mean +- std over seeds (at the
-steps all of them reached).
+steps all of them reached). A run without summary.json is still in progress:
+the figure's title then says "partial" and how many runs are complete.
+
+With --results, every RESULTS/<task>/ is such a RUNS_DIR (the committed
+logs); the PNGs go to RESULTS/<task>_fig*.png, and RESULTS/summary.md gets,
+per task and method, the final evaluation return and the area under the
+evaluation-return curve (the trapezoid over steps, divided by the steps:
+the mean return over training), each as the mean and a 95% t-interval over
+seeds.
 
   fig2_methods.png  eval return and alpha vs steps: MEW, SAC-auto, constant 0.05 and 0.2
   fig3_speed.png    MEW at each speed eta: alpha vs steps on log-log axes, and eval return
@@ -41,7 +50,8 @@ def load_runs(root):
         data = np.atleast_1d(data)
         t = options["temperature"]
         runs.append({"dir": d, "mode": t["mode"], "alpha0": t["alpha0"], "eta": t["eta"],
-                     "recency": t["recency"], "seed": options["seed"], "log": data})
+                     "recency": t["recency"], "seed": options["seed"], "log": data,
+                     "steps": options["steps"], "complete": os.path.isfile(os.path.join(d, "summary.json"))})
     return runs
 
 
@@ -85,7 +95,14 @@ def most_common(runs, key):
     return collections.Counter(key(r) for r in runs).most_common(1)[0][0]
 
 
+def status(runs):
+    """'' when every run is complete, else the partial-data label."""
+    done = sum(r["complete"] for r in runs)
+    return "" if done == len(runs) else " [partial: %d of %d runs complete]" % (done, len(runs))
+
+
 def figure(path, title, groups, names, alpha_loglog):
+    title += status([r for runs in groups.values() for r in runs])
     fig, (ax_r, ax_a) = plt.subplots(1, 2, figsize=(11, 4))
     for key, runs in groups.items():
         band(ax_r, runs, "eval_return", names(key))
@@ -105,44 +122,111 @@ def figure(path, title, groups, names, alpha_loglog):
     print("wrote", path)
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("runs", help="directory whose subdirectories are run directories")
-    parser.add_argument("--out", default=None, help="where the PNGs go (default: RUNS_DIR)")
-    args = parser.parse_args()
-    runs = load_runs(args.runs)
-    if not runs:
-        sys.exit("plot_asac: no run directories (run.json + log.csv) under %s" % args.runs)
-    out = args.out or args.runs
-    os.makedirs(out, exist_ok=True)
-
+def plot_runs(runs, out, prefix=""):
     mew = [r for r in runs if r["mode"] == "mew"]
-    # Figure 2: one MEW setting (the most common) against the baselines.
+    # Figure 2: one MEW setting (the one with the most seeds) against the baselines.
     fig2 = [r for r in runs if r["mode"] in ("auto", "const")]
     if mew:
         eta, n = most_common(mew, lambda r: (r["eta"], r["recency"]))
         fig2 += [r for r in mew if r["eta"] == eta and r["recency"] == n]
     if fig2:
-        figure(os.path.join(out, "fig2_methods.png"), "Figure 2: MEW vs SAC-auto vs constant temperature",
+        figure(os.path.join(out, prefix + "fig2_methods.png"), "Figure 2: MEW vs SAC-auto vs constant temperature",
                group(fig2, label), lambda k: k, alpha_loglog=False)
     else:
         print("plot_asac: no runs for figure 2")
 
-    # Figures 3 and 4: MEW's speed at the common recency, MEW's recency at the common speed.
+    # Figures 3 and 4: MEW's speed at a fixed recency, MEW's recency at a
+    # fixed speed; the fixed value is the one with the most distinct values
+    # of the other.
     for path, title, fixed, varied, fmt in (
             ("fig3_speed.png", "Figure 3: MEW speed sweep", "recency", "eta", "eta = %g"),
             ("fig4_recency.png", "Figure 4: MEW recency sweep", "eta", "recency", "N = %d")):
         if not mew:
             print("plot_asac: no MEW runs for", path)
             continue
-        value = most_common(mew, lambda r: r[fixed])
+        spread = collections.defaultdict(set)
+        for r in mew:
+            spread[r[fixed]].add(r[varied])
+        value = max(spread, key=lambda v: len(spread[v]))
         chosen = sorted([r for r in mew if r[fixed] == value], key=lambda r: r[varied])
         groups = group(chosen, lambda r: r[varied])
         if len(groups) < 2:
             print("plot_asac: %s needs MEW runs at two or more values of %s (%s = %g)" % (path, varied, fixed, value))
             continue
-        figure(os.path.join(out, path), "%s (%s = %g)" % (title, fixed, value), groups, lambda k: fmt % k,
-               alpha_loglog=True)
+        figure(os.path.join(out, prefix + path), "%s (%s = %g)" % (title, fixed, value), groups,
+               lambda k: fmt % k, alpha_loglog=True)
+
+
+# Two-sided 95% Student t quantiles by degrees of freedom.
+T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228}
+
+
+def interval(values):
+    values = np.asarray(values, dtype=float)
+    m = values.mean()
+    if len(values) < 2:
+        return "%.1f (1 seed)" % m
+    half = T95.get(len(values) - 1, 1.96) * values.std(ddof=1) / np.sqrt(len(values))
+    return "%.1f [%.1f, %.1f]" % (m, m - half, m + half)
+
+
+def summary_rows(task, runs):
+    rows = []
+    for name, members in group(sorted(runs, key=label), label).items():
+        final, area, reached = [], [], []
+        for r in members:
+            log = r["log"]
+            ok = ~np.isnan(log["eval_return"])
+            if not ok.any():
+                continue
+            steps, ret = log["step"][ok], log["eval_return"][ok]
+            final.append(ret[-1])
+            area.append(np.trapz(ret, steps) / steps[-1] if len(steps) > 1 else ret[-1])
+            reached.append(int(log["step"][-1]))
+        if not final:
+            continue
+        done = sum(r["complete"] for r in members)
+        rows.append("| %s | %s | %d of %d | %s | %s | %s |" % (
+            task, name, done, len(members), ", ".join(str(s) for s in reached), interval(final), interval(area)))
+    return rows
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", nargs="?", help="directory whose subdirectories are run directories")
+    parser.add_argument("--out", default=None, help="where the PNGs go (default: RUNS_DIR)")
+    parser.add_argument("--results", default=None, help="a results tree RESULTS/<task>/<run>/ (see above)")
+    args = parser.parse_args()
+    if args.results:
+        lines = ["# ASAC validation runs: summary (generated by scripts/plot_asac.py --results)", "",
+                 "Final = the last evaluation return logged; area = the trapezoid of the evaluation return over",
+                 "steps divided by the last step. Mean and 95% t-interval over seeds; runs in progress count",
+                 "at the step they reached (listed).", "",
+                 "| task | method | complete | steps reached | final return | area / steps |",
+                 "|---|---|---|---|---|---|"]
+        for task in sorted(os.listdir(args.results)):
+            root = os.path.join(args.results, task)
+            if not os.path.isdir(root):
+                continue
+            runs = load_runs(root)
+            if not runs:
+                continue
+            plot_runs(runs, args.results, prefix=task + "_")
+            lines += summary_rows(task, runs)
+        path = os.path.join(args.results, "summary.md")
+        with open(path + ".tmp", "w") as f:
+            f.write("\n".join(lines) + "\n")
+        os.replace(path + ".tmp", path)
+        print("wrote", path)
+        return
+    if not args.runs:
+        parser.error("give RUNS_DIR or --results DIR")
+    runs = load_runs(args.runs)
+    if not runs:
+        sys.exit("plot_asac: no run directories (run.json + log.csv) under %s" % args.runs)
+    out = args.out or args.runs
+    os.makedirs(out, exist_ok=True)
+    plot_runs(runs, out)
 
 
 if __name__ == "__main__":
