@@ -44,6 +44,9 @@ if(NOT TASKGEO_OPENBLAS)
   message(WARNING "OpenBLAS not found (libopenblas0-pthread): libtorch may run on a slower BLAS")
 endif()
 
+# zlib's crc32 checks checkpoints on resume.
+find_package(ZLIB REQUIRED)
+
 taskgeo_add_layer(asac
   SOURCES
     ${CMAKE_CURRENT_BINARY_DIR}/models.cpp
@@ -54,7 +57,7 @@ taskgeo_add_layer(asac
     ${CMAKE_CURRENT_SOURCE_DIR}/src/train.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/sweep.cpp
   PUBLIC_DEPS taskgeo::core ${TORCH_LIBRARIES}
-  PRIVATE_DEPS mujoco::mujoco nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+  PRIVATE_DEPS mujoco::mujoco nlohmann_json::nlohmann_json ZLIB::ZLIB ${CMAKE_DL_LIBS})
 # The scheduler library lands separately; until it does the interface header
 # is all there is, and executables linking taskgeo::asac cannot link yet.
 if(TARGET taskgeo_rl)

@@ -60,6 +60,48 @@ JSON
 "$taskgeo" sweep "$tmp/sweep.json" 2> /dev/null | grep -q "2 started, 0 failed" || fail "sweep did not run both"
 [ -f "$tmp/sweep/const_0.1_seed1/summary.json" ] && [ -f "$tmp/sweep/mew_eta0.001_N500_seed1/summary.json" ] || fail "sweep run directories"
 "$taskgeo" sweep "$tmp/sweep.json" 2> /dev/null | grep -q "2 already finished" || fail "sweep repeated finished runs"
+# A sweep killed with SIGKILL takes its training child with it.
+sed -e "s|$tmp/sweep|$tmp/sweep2|" -e 's/"400"/"100000"/' "$tmp/sweep.json" > "$tmp/sweep2.json"
+"$taskgeo" sweep "$tmp/sweep2.json" > /dev/null 2>&1 &
+pid=$!
+child=""
+for _ in $(seq 1 600); do
+  child=$(pgrep -P "$pid" || true)
+  [ -n "$child" ] && break
+  sleep 0.05
+done
+[ -n "$child" ] || fail "the sweep started no child"
+kill -9 "$pid"
+wait "$pid" 2> /dev/null
+for _ in $(seq 1 100); do kill -0 "$child" 2> /dev/null || break; sleep 0.05; done
+kill -0 "$child" 2> /dev/null && { kill -9 "$child"; fail "the sweep's child outlived it"; }
 echo '{"out": "x", "methods": ["mew"], "seeds": [1], "args": ["--seed", "3"]}' > "$tmp/bad.json"
 expect_error_naming "seed" sweep "$tmp/bad.json"
+echo '{"out": "x", "methods": ["mew"], "seeds": [1.5]}' > "$tmp/bad.json"
+expect_error_naming "1.5" sweep "$tmp/bad.json"
+echo '{"out": "x", "methods": ["auto", "auto"], "seeds": [1]}' > "$tmp/bad.json"
+expect_error_naming "twice" sweep "$tmp/bad.json"
+echo '{"out": "x", "methods": ["../auto"], "seeds": [1]}' > "$tmp/bad.json"
+expect_error_naming "../auto" sweep "$tmp/bad.json"
+
+# A corrupted checkpoint is refused on resume, naming the CRC.
+cp -r "$tmp/a" "$tmp/c"
+rm "$tmp/c/summary.json"
+/usr/bin/python3 - "$tmp/c/checkpoint.bin" <<'PY'
+import sys
+with open(sys.argv[1], "r+b") as f:
+    data = bytearray(f.read())
+    data[len(data) // 2] ^= 0x01  # one flipped bit in the payload
+    f.seek(0)
+    f.write(data)
+PY
+expect_error_naming "CRC-32" train --resume "$tmp/c"
+
+# A run directory in use by a training process is refused to a second one.
+"$taskgeo" train "${args[@]}" --run-dir "$tmp/d" > /dev/null 2>&1 &
+pid=$!
+for _ in $(seq 1 600); do [ -f "$tmp/d/run.json" ] && break; sleep 0.05; done
+expect_error_naming "in use" train --resume "$tmp/d"
+kill -9 "$pid" 2> /dev/null
+wait "$pid" 2> /dev/null
 echo "train.sh: all passed"

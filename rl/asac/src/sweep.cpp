@@ -1,19 +1,22 @@
 #include "taskgeo/asac/sweep.h"
 
 #include <fcntl.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
-
-extern char** environ;
+#include "directory_lock.h"
 
 namespace taskgeo::asac {
 namespace {
@@ -39,6 +42,16 @@ bool SweepConfig::IsValid(std::string* why) const {
   for (const std::string& a : args)
     for (const char* reserved : {"--seed", "--run-dir", "--temperature", "--eta", "--recency", "--resume"})
       if (a == reserved) return fail("sweep 'args' may not contain " + a + " (the sweep sets it)");
+  // A method becomes part of a directory name: no path separators, no
+  // leading dot (".." would leave 'out').
+  for (const std::string& m : methods)
+    if (m.empty() || m.find('/') != std::string::npos || m[0] == '.' || m.find('\0') != std::string::npos)
+      return fail("sweep method '" + m + "' cannot name a run directory (no '/', no leading '.')");
+  for (int64_t seed : seeds)
+    if (seed < 0) return fail("sweep seed " + std::to_string(seed) + " is negative");
+  std::set<std::string> names;
+  for (const SweepRun& r : Expand())
+    if (!names.insert(r.name).second) return fail("sweep lists run '" + r.name + "' twice");
   return true;
 }
 
@@ -54,7 +67,10 @@ SweepConfig SweepConfig::FromJson(const std::string& text) {
     if (j.contains("processes")) c.processes = j.at("processes").get<int>();
     if (j.contains("args")) c.args = j.at("args").get<std::vector<std::string>>();
     c.methods = j.at("methods").get<std::vector<std::string>>();
-    c.seeds = j.at("seeds").get<std::vector<int64_t>>();
+    for (const nlohmann::json& seed : j.at("seeds")) {
+      if (!seed.is_number_integer()) throw Error("sweep seed " + seed.dump() + " is not an integer");
+      c.seeds.push_back(seed.get<int64_t>());
+    }
     if (j.contains("eta")) c.eta = j.at("eta").get<std::vector<double>>();
     if (j.contains("recency")) c.recency = j.at("recency").get<std::vector<int64_t>>();
   } catch (const nlohmann::json::exception& e) {
@@ -98,6 +114,29 @@ std::string SweepSummary::Brief() const {
   return o.str();
 }
 
+namespace {
+
+// Starts `argv` with stdout and stderr appended to `log`; the child gets
+// SIGTERM when the sweep dies, so no run outlives it.
+pid_t Spawn(const std::string& executable, std::vector<std::string> argv, const std::string& log) {
+  std::vector<char*> cargv;
+  for (std::string& a : argv) cargv.push_back(a.data());
+  cargv.push_back(nullptr);
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) throw Error(std::string("sweep: fork failed: ") + std::strerror(errno));
+  if (pid == 0) {  // only async-signal-safe calls until exec
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd < 0 || ::dup2(fd, STDOUT_FILENO) < 0 || ::dup2(fd, STDERR_FILENO) < 0) ::_exit(127);
+    if (::prctl(PR_SET_PDEATHSIG, SIGTERM) != 0 || ::getppid() != parent) ::_exit(127);
+    ::execv(executable.c_str(), cargv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+}  // namespace
+
 SweepSummary RunSweep(const SweepConfig& config, const std::string& executable) {
   std::string why;
   if (!config.IsValid(&why)) throw Error(why);
@@ -105,6 +144,7 @@ SweepSummary RunSweep(const SweepConfig& config, const std::string& executable) 
   const std::vector<SweepRun> runs = config.Expand();
   summary.runs = static_cast<int64_t>(runs.size());
   MakeDirectories(config.out);
+  const DirectoryLock lock(config.out, ".sweep.lock", "sweep output directory");
   std::map<pid_t, std::string> running;
   auto wait_one = [&]() {
     int status = 0;
@@ -135,19 +175,7 @@ SweepSummary RunSweep(const SweepConfig& config, const std::string& executable) 
     }
     while (static_cast<int>(running.size()) >= config.processes) wait_one();
     MakeDirectories(run.dir);
-    posix_spawn_file_actions_t files;
-    posix_spawn_file_actions_init(&files);
-    const std::string out = run.dir + "/train.out";
-    posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, out.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    posix_spawn_file_actions_adddup2(&files, STDOUT_FILENO, STDERR_FILENO);
-    std::vector<char*> cargv;
-    for (std::string& a : argv) cargv.push_back(a.data());
-    cargv.push_back(nullptr);
-    pid_t pid = 0;
-    const int rc = ::posix_spawn(&pid, executable.c_str(), &files, nullptr, cargv.data(), environ);
-    posix_spawn_file_actions_destroy(&files);
-    if (rc != 0) throw Error("sweep: cannot start '" + executable + "' for run " + run.name);
-    running[pid] = run.name;
+    running[Spawn(executable, argv, run.dir + "/train.out")] = run.name;
     std::fprintf(stderr, "sweep: %s %s (%zu running)\n", argv[2] == "--resume" ? "resuming" : "starting",
                  run.name.c_str(), running.size());
   }

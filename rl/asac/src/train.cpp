@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <chrono>
 #include <cmath>
@@ -19,6 +20,7 @@
 #include "taskgeo/core/files.h"
 #include "taskgeo/core/parse.h"
 #include "taskgeo/core/progress.h"
+#include "directory_lock.h"
 
 namespace taskgeo::asac {
 
@@ -32,7 +34,21 @@ namespace {
 using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr const char* kCheckpointMagic = "taskgeo-asac-checkpoint-1\n";
+// Version 2: the magic, a CRC-32 (zlib) of everything after it, then the
+// sections. Version 1 (no CRC) is still read.
+constexpr const char* kCheckpointMagic = "taskgeo-asac-checkpoint-2\n";
+constexpr const char* kCheckpointMagicV1 = "taskgeo-asac-checkpoint-1\n";
+
+uint32_t Crc32(const char* data, size_t n) {
+  uLong crc = crc32(0L, Z_NULL, 0);
+  while (n > 0) {  // zlib takes a uInt length
+    const uInt chunk = static_cast<uInt>(std::min<size_t>(n, 1u << 30));
+    crc = crc32(crc, reinterpret_cast<const Bytef*>(data), chunk);
+    data += chunk;
+    n -= chunk;
+  }
+  return static_cast<uint32_t>(crc);
+}
 
 // SplitMix64 of (seed, stream): independent seeds for the environment, the
 // evaluation environment and the trainer's RNG from one user seed.
@@ -74,26 +90,41 @@ class RewardWindow {
 };
 
 std::string EncodeSections(const std::map<std::string, std::string>& sections) {
-  std::string out = kCheckpointMagic;
+  std::string payload;
   for (const auto& [name, data] : sections) {
     const uint64_t n = name.size(), d = data.size();
-    out.append(reinterpret_cast<const char*>(&n), sizeof(n)).append(name);
-    out.append(reinterpret_cast<const char*>(&d), sizeof(d)).append(data);
+    payload.append(reinterpret_cast<const char*>(&n), sizeof(n)).append(name);
+    payload.append(reinterpret_cast<const char*>(&d), sizeof(d)).append(data);
   }
-  return out;
+  const uint32_t crc = Crc32(payload.data(), payload.size());
+  std::string out = kCheckpointMagic;
+  out.append(reinterpret_cast<const char*>(&crc), sizeof(crc));
+  return out + payload;
 }
 
 std::map<std::string, std::string> DecodeSections(const std::string& bytes, const std::string& path) {
   const size_t magic = std::strlen(kCheckpointMagic);
-  Require(bytes.compare(0, magic, kCheckpointMagic) == 0, "'" + path + "' is not a taskgeo ASAC checkpoint");
-  std::map<std::string, std::string> out;
   size_t pos = magic;
+  if (bytes.compare(0, magic, kCheckpointMagic) == 0) {
+    uint32_t stored = 0;
+    Require(bytes.size() >= magic + sizeof(stored), "checkpoint '" + path + "' is truncated");
+    std::memcpy(&stored, bytes.data() + magic, sizeof(stored));
+    pos += sizeof(stored);
+    const uint32_t actual = Crc32(bytes.data() + pos, bytes.size() - pos);
+    char hex[64];
+    std::snprintf(hex, sizeof(hex), "stored %08x, computed %08x", stored, actual);
+    Require(stored == actual, "checkpoint '" + path + "' is corrupt (CRC-32 " + hex +
+                                  "); restore it or start the run again");
+  } else {
+    Require(bytes.compare(0, magic, kCheckpointMagicV1) == 0, "'" + path + "' is not a taskgeo ASAC checkpoint");
+  }
+  std::map<std::string, std::string> out;
   auto take = [&](std::string* dst) {
     uint64_t n = 0;
     Require(pos + sizeof(n) <= bytes.size(), "checkpoint '" + path + "' is truncated");
     std::memcpy(&n, bytes.data() + pos, sizeof(n));
     pos += sizeof(n);
-    Require(pos + n <= bytes.size(), "checkpoint '" + path + "' is truncated");
+    Require(n <= bytes.size() - pos, "checkpoint '" + path + "' is truncated");
     dst->assign(bytes, pos, n);
     pos += n;
   };
@@ -570,6 +601,9 @@ TrainSummary Train(const TrainOptions& options) {
   if (FileExists(Path(dir, "run.json")))
     throw Error("run directory '" + dir + "' holds a run already (continue it with --resume)");
   MakeDirectories(dir);
+  DirectoryLock lock(dir, ".lock", "run directory");
+  if (FileExists(Path(dir, "run.json")))  // another process started it meanwhile
+    throw Error("run directory '" + dir + "' holds a run already (continue it with --resume)");
   Run run(options);
   WriteFileAtomically(Path(dir, "run.json"), options.ToJson());
   WriteFileAtomically(Path(dir, "log.csv"), Header());
@@ -579,6 +613,7 @@ TrainSummary Train(const TrainOptions& options) {
 TrainSummary Resume(const std::string& run_dir, int64_t steps, bool progress) {
   const std::string config = Path(run_dir, "run.json");
   Require(FileExists(config), "'" + run_dir + "' holds no run (no run.json)");
+  DirectoryLock lock(run_dir, ".lock", "run directory");
   TrainOptions options = TrainOptions::FromJson(ReadFile(config));
   options.run_dir = run_dir;
   options.progress = progress;

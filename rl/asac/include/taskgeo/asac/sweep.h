@@ -45,7 +45,11 @@ struct SweepSummary {
 };
 
 // Runs `executable train ...` per run; each child's output goes to
-// <dir>/train.out. Throws Error if a run cannot be started.
+// <dir>/train.out; a child gets SIGTERM if the sweep dies. One sweep at a
+// time per `out` (a lock file there). Throws Error if a run cannot be
+// started. A config is refused when it lists a run twice, a method that
+// would leave `out` ('/' or a leading '.'), or a seed that is not a
+// non-negative integer.
 SweepSummary RunSweep(const SweepConfig& config, const std::string& executable);
 
 }  // namespace taskgeo::asac
