@@ -96,100 +96,100 @@ int main(int argc, char** argv) {
   std::printf("BLAS: %s\nmachine: %u hardware threads, load average %s\n", DescribeBlas().c_str(),
               std::thread::hardware_concurrency(), LoadAverage().c_str());
   for (const std::string& task : tasks) {
-  EnvOptions env_options;
-  env_options.task = TaskKindFromString(task);
-  Env env(env_options);
-  std::printf("\n%s\n", env.Describe().c_str());
-  std::printf("update: batch 256, 256-256 MLPs, one gradient step per env step; scheduler %s\n", mode.c_str());
-  const int obs_dim = env.obs_dim(), act_dim = env.act_dim();
-  std::vector<float> obs(static_cast<size_t>(obs_dim)), next(obs.size()), action(static_cast<size_t>(act_dim));
-  std::mt19937_64 rng(1);
-  std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+    EnvOptions env_options;
+    env_options.task = TaskKindFromString(task);
+    Env env(env_options);
+    std::printf("\n%s\n", env.Describe().c_str());
+    std::printf("update: batch 256, 256-256 MLPs, one gradient step per env step; scheduler %s\n", mode.c_str());
+    const int obs_dim = env.obs_dim(), act_dim = env.act_dim();
+    std::vector<float> obs(static_cast<size_t>(obs_dim)), next(obs.size()), action(static_cast<size_t>(act_dim));
+    std::mt19937_64 rng(1);
+    std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
 
-  // A buffer of 10k random transitions, as after ASAC's warm-up.
-  ReplayBuffer replay(1000000, obs_dim, act_dim);
-  std::vector<double> rewards;
-  env.Seed(1);
-  env.Reset(obs.data());
-  for (int i = 0; i < 10000; ++i) {
-    for (float& a : action) a = uniform(rng);
-    const StepResult r = env.Step(action.data(), next.data());
-    rewards.push_back(r.reward);
-    replay.Add(obs.data(), action.data(), static_cast<float>(r.reward), next.data(), false);
-    if (r.terminated || r.truncated) env.Reset(next.data());
-    obs.swap(next);
-  }
-
-  for (double threads : ParseVector(threads_text, "--threads")) {
-    const int t = static_cast<int>(threads);
-    AgentOptions ao;
-    ao.threads = t;
-    Agent agent(obs_dim, act_dim, ao, 1);
-    rl::TemperatureOptions to;
-    to.mode = mode;
-    to.target_entropy = -act_dim;
-    auto scheduler = rl::MakeTemperatureScheduler(to);
-    ReplayBatch batch;
-    std::vector<double> rate, cpu_rate, sim, act, rep, upd, sch, target, critic, actor, polyak;
-    for (int b = -1; b < blocks; ++b) {  // block -1 warms caches and allocators
-      double t_sim = 0, t_act = 0, t_rep = 0, t_upd = 0, t_sch = 0;
-      const auto start = Clock::now();
-      const double cpu_start = ProcessCpuSeconds();
-      const UpdateTimes parts = agent.times();
-      for (int s = 0; s < steps; ++s) {
-        auto t0 = Clock::now();
-        agent.Act(obs.data(), false, action.data());
-        auto t1 = Clock::now();
-        const StepResult r = env.Step(action.data(), next.data());
-        if (r.terminated || r.truncated) env.Reset(next.data());
-        auto t2 = Clock::now();
-        rewards.push_back(r.reward);
-        replay.Add(obs.data(), action.data(), static_cast<float>(r.reward), next.data(), false);
-        obs.swap(next);
-        replay.Sample(256, rng, &batch);
-        auto t3 = Clock::now();
-        const UpdateReport u = agent.Update(batch, scheduler->alpha());
-        auto t4 = Clock::now();
-        rl::SchedulerInput in;
-        const int64_t n = std::min<int64_t>(static_cast<int64_t>(rewards.size()), 5000);
-        in.rewards = rewards.data() + rewards.size() - static_cast<size_t>(n);
-        in.num_rewards = n;
-        in.mean_log_pi = u.mean_log_pi;
-        in.step = agent.updates();
-        scheduler->Update(in);
-        auto t5 = Clock::now();
-        t_act += Seconds(t0, t1);
-        t_sim += Seconds(t1, t2);
-        t_rep += Seconds(t2, t3);
-        t_upd += Seconds(t3, t4);
-        t_sch += Seconds(t4, t5);
-      }
-      const double total = Seconds(start, Clock::now()), cpu = ProcessCpuSeconds() - cpu_start;
-      if (b < 0) continue;
-      rate.push_back(steps / total);
-      cpu_rate.push_back(steps / cpu);
-      sim.push_back(1e3 * t_sim / steps);
-      act.push_back(1e3 * t_act / steps);
-      rep.push_back(1e3 * t_rep / steps);
-      upd.push_back(1e3 * t_upd / steps);
-      sch.push_back(1e3 * t_sch / steps);
-      const UpdateTimes& now = agent.times();
-      target.push_back(1e3 * (now.target - parts.target) / steps);
-      critic.push_back(1e3 * (now.critic - parts.critic) / steps);
-      actor.push_back(1e3 * (now.actor - parts.actor) / steps);
-      polyak.push_back(1e3 * (now.polyak - parts.polyak) / steps);
+    // A buffer of 10k random transitions, as after ASAC's warm-up.
+    ReplayBuffer replay(1000000, obs_dim, act_dim);
+    std::vector<double> rewards;
+    env.Seed(1);
+    env.Reset(obs.data());
+    for (int i = 0; i < 10000; ++i) {
+      for (float& a : action) a = uniform(rng);
+      const StepResult r = env.Step(action.data(), next.data());
+      rewards.push_back(r.reward);
+      replay.Add(obs.data(), action.data(), static_cast<float>(r.reward), next.data(), false);
+      if (r.terminated || r.truncated) env.Reset(next.data());
+      obs.swap(next);
     }
-    const double per_step = 1e3 / Median(rate);
-    const double outside = Median(sim) + Median(act) + Median(rep) + Median(sch);
-    std::printf(
-        "%s, threads %d: %.1f env steps/s (median of %d blocks of %d); per step %.2f ms = simulation %.3f + acting %.3f "
-        "+ replay %.3f + update %.2f + scheduler %.3f ms; outside the update %.1f%%; steps per CPU second %.1f "
-        "(the rate with the cores to itself, for 1 thread)\n",
-        task.c_str(), t, Median(rate), blocks, steps, per_step, Median(sim), Median(act), Median(rep),
-        Median(upd), Median(sch), 100.0 * outside / per_step, Median(cpu_rate));
-    std::printf("  update %.2f ms = critic target %.2f + critic step %.2f + actor step %.2f + Polyak %.3f ms\n",
-                Median(upd), Median(target), Median(critic), Median(actor), Median(polyak));
-  }
+
+    for (double threads : ParseVector(threads_text, "--threads")) {
+      const int t = static_cast<int>(threads);
+      AgentOptions ao;
+      ao.threads = t;
+      Agent agent(obs_dim, act_dim, ao, 1);
+      rl::TemperatureOptions to;
+      to.mode = mode;
+      to.target_entropy = -act_dim;
+      auto scheduler = rl::MakeTemperatureScheduler(to);
+      ReplayBatch batch;
+      std::vector<double> rate, cpu_rate, sim, act, rep, upd, sch, target, critic, actor, polyak;
+      for (int b = -1; b < blocks; ++b) {  // block -1 warms caches and allocators
+        double t_sim = 0, t_act = 0, t_rep = 0, t_upd = 0, t_sch = 0;
+        const auto start = Clock::now();
+        const double cpu_start = ProcessCpuSeconds();
+        const UpdateTimes parts = agent.times();
+        for (int s = 0; s < steps; ++s) {
+          auto t0 = Clock::now();
+          agent.Act(obs.data(), false, action.data());
+          auto t1 = Clock::now();
+          const StepResult r = env.Step(action.data(), next.data());
+          if (r.terminated || r.truncated) env.Reset(next.data());
+          auto t2 = Clock::now();
+          rewards.push_back(r.reward);
+          replay.Add(obs.data(), action.data(), static_cast<float>(r.reward), next.data(), false);
+          obs.swap(next);
+          replay.Sample(256, rng, &batch);
+          auto t3 = Clock::now();
+          const UpdateReport u = agent.Update(batch, scheduler->alpha());
+          auto t4 = Clock::now();
+          rl::SchedulerInput in;
+          const int64_t n = std::min<int64_t>(static_cast<int64_t>(rewards.size()), 5000);
+          in.rewards = rewards.data() + rewards.size() - static_cast<size_t>(n);
+          in.num_rewards = n;
+          in.mean_log_pi = u.mean_log_pi;
+          in.step = agent.updates();
+          scheduler->Update(in);
+          auto t5 = Clock::now();
+          t_act += Seconds(t0, t1);
+          t_sim += Seconds(t1, t2);
+          t_rep += Seconds(t2, t3);
+          t_upd += Seconds(t3, t4);
+          t_sch += Seconds(t4, t5);
+        }
+        const double total = Seconds(start, Clock::now()), cpu = ProcessCpuSeconds() - cpu_start;
+        if (b < 0) continue;
+        rate.push_back(steps / total);
+        cpu_rate.push_back(steps / cpu);
+        sim.push_back(1e3 * t_sim / steps);
+        act.push_back(1e3 * t_act / steps);
+        rep.push_back(1e3 * t_rep / steps);
+        upd.push_back(1e3 * t_upd / steps);
+        sch.push_back(1e3 * t_sch / steps);
+        const UpdateTimes& now = agent.times();
+        target.push_back(1e3 * (now.target - parts.target) / steps);
+        critic.push_back(1e3 * (now.critic - parts.critic) / steps);
+        actor.push_back(1e3 * (now.actor - parts.actor) / steps);
+        polyak.push_back(1e3 * (now.polyak - parts.polyak) / steps);
+      }
+      const double per_step = 1e3 / Median(rate);
+      const double outside = Median(sim) + Median(act) + Median(rep) + Median(sch);
+      std::printf(
+          "%s, threads %d: %.1f env steps/s (median of %d blocks of %d); per step %.2f ms = simulation %.3f + acting %.3f "
+          "+ replay %.3f + update %.2f + scheduler %.3f ms; outside the update %.1f%%; steps per CPU second %.1f "
+          "(the rate with the cores to itself, for 1 thread)\n",
+          task.c_str(), t, Median(rate), blocks, steps, per_step, Median(sim), Median(act), Median(rep),
+          Median(upd), Median(sch), 100.0 * outside / per_step, Median(cpu_rate));
+      std::printf("  update %.2f ms = critic target %.2f + critic step %.2f + actor step %.2f + Polyak %.3f ms\n",
+                  Median(upd), Median(target), Median(critic), Median(actor), Median(polyak));
+    }
   }
   std::printf("targets (issue 3): Humanoid >= 60 env steps/s end to end; outside the update < 10%% of the step\n");
   return 0;
