@@ -414,7 +414,9 @@ TEST(Geodesic, SchedulerDrivenByTheExactMetricReproducesTheClosedForm) {
       int64_t k = 0;
       while (s.beta() < beta_end) {
         const double z = m.Variance(s.beta());
-        s.Step({z, z, z, 0, 0, 0});  // i.i.d.: one-sided = two-sided = C(0)
+        RewardFriction f;  // exact, i.i.d.: one-sided = two-sided = C(0), no error bar
+        f.one_sided = f.two_sided = f.variance = z;
+        s.Step(f);
         ++k;
       }
       // Arrival time from the closed form, at the beta actually reached.
