@@ -68,17 +68,20 @@ TEST(TemperaturePoint, LagAgentRegretIsTheScaledBregmanDivergence) {
 }
 
 // Mean of R independent estimates within 3 of their own standard errors of
-// the exact zeta, for each N; the full window's spread is reported against
-// the windowed one's.
+// the exact zeta, for each N and each consistent estimator (Sokal at the
+// given c, Geyer's initial monotone sequence; batch means at N = 50000,
+// where its batches of 223 outlast the correlations); the full window's
+// spread is reported against Sokal's.
 void CheckEstimator(const mdp::Mdp& m, const Eigen::VectorXd& r, double beta, double sokal_c) {
   const TemperaturePoint p = ExactTemperaturePoint(m, r, beta, {}, true);
   const int R = 16;
+  const FrictionWindow windows[] = {FrictionWindow::kSokal, FrictionWindow::kReferenceCode,
+                                    FrictionWindow::kGeyerMonotone, FrictionWindow::kBatchMeans};
   for (int64_t N : {500, 5000, 50000}) {
     SCOPED_TRACE(testing::Message() << m.name() << ", N = " << N);
-    double spread[2];
-    for (int w = 0; w < 2; ++w) {
-      RewardFrictionEstimator est(
-          FrictionOptions{w == 0 ? FrictionWindow::kSokal : FrictionWindow::kReferenceCode, sokal_c});
+    double spread[4];
+    for (int w = 0; w < 4; ++w) {
+      RewardFrictionEstimator est(FrictionOptions{windows[w], sokal_c});
       double sum = 0, sum2 = 0;
       for (int i = 0; i < R; ++i) {
         const std::vector<double> x =
@@ -89,8 +92,10 @@ void CheckEstimator(const mdp::Mdp& m, const Eigen::VectorXd& r, double beta, do
       }
       const double mean = sum / R, sd = std::sqrt(std::max(0.0, sum2 / R - mean * mean) * R / (R - 1));
       spread[w] = sd;
-      if (w == 0) {
-        EXPECT_LT(std::abs(mean - p.friction), 3 * sd / std::sqrt(R)) << "mean " << mean << " exact " << p.friction;
+      const bool checked = w == 0 || w == 2 || (w == 3 && N == 50000);
+      if (checked) {
+        EXPECT_LT(std::abs(mean - p.friction), 3 * sd / std::sqrt(R))
+            << ToString(windows[w]) << ": mean " << mean << " exact " << p.friction;
       }
     }
     if (N == 50000) {
