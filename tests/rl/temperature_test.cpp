@@ -344,6 +344,17 @@ TEST(Rolling, MatchesTheFftRecomputeOnASlidingWindow) {
     }
   }
   EXPECT_LT(worst, 1e-10);
+  // Every estimator gives the FFT's answer from the rolling window (lags
+  // beyond L do not matter to the windowed ones here: tau_int ~ 10).
+  for (FrictionWindow w : {FrictionWindow::kSokal, FrictionWindow::kGeyerMonotone, FrictionWindow::kGeyerPositive,
+                           FrictionWindow::kBatchMeans}) {
+    const FrictionOptions fo{w, 5.0};
+    const RewardFriction a = rolling.Estimate(fo);
+    const RewardFriction b = RewardFrictionEstimator(fo).Estimate(x.data() + (x.size() - size_t(N)), N);
+    EXPECT_NEAR(a.one_sided, b.one_sided, 1e-9 * b.one_sided) << ToString(w);
+    EXPECT_NEAR(a.standard_error, b.standard_error, 1e-9 * b.standard_error) << ToString(w);
+    EXPECT_EQ(a.window, b.window) << ToString(w);
+  }
   // Before the window fills, the lags held are those the data allow.
   RollingAutocovariance small(100, 50);
   for (int t = 0; t < 10; ++t) small.Push(x[size_t(t)]);
