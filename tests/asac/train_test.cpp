@@ -83,6 +83,8 @@ TEST(Train, OptionsValidateAndRoundTripThroughJson) {
   o.env.task = TaskKind::kCartPole;
   const TrainOptions back = TrainOptions::FromJson(o.ToJson());
   EXPECT_EQ(back.ToJson(), o.ToJson());
+  // A run.json from before the estimator rename still resumes.
+  EXPECT_EQ(TrainOptions::FromJson(R"({"temperature": {"window": "full"}})").temperature.window, "reference-code");
   std::string why;
   o.eval_every = 1500;
   EXPECT_FALSE(o.IsValid(&why));

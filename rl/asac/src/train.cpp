@@ -322,6 +322,8 @@ TrainOptions TrainOptions::FromJson(const std::string& text) {
       Get(t, "warmup", &o.temperature.warmup);
       Get(t, "alpha_min", &o.temperature.alpha_min);
       Get(t, "window", &o.temperature.window);
+      // run.json files written before the rename call the full lag sum "full".
+      if (o.temperature.window == "full") o.temperature.window = "reference-code";
       Get(t, "hold_unresolved", &o.temperature.hold_unresolved);
       Get(t, "max_relative_stderr", &o.temperature.max_relative_stderr);
       Get(t, "max_relative_step", &o.temperature.max_relative_step);
