@@ -62,7 +62,7 @@ TEST(Train, ShortHumanoidRunLogsEveryColumn) {
     ASSERT_EQ(rows[r].size(), kLogColumns.size()) << "row " << r;
     EXPECT_EQ(std::stoll(rows[r][0]), 500 * static_cast<long long>(r));
     for (size_t c = 1; c < rows[r].size(); ++c) {
-      const bool may_be_nan = (c == 1 && r % 2 == 1) || ((c == 7 || c == 8) && r <= 3);
+      const bool may_be_nan = (c == 1 && r % 2 == 1) || ((c == 11 || c == 12) && r <= 3);
       if (!may_be_nan) {
         EXPECT_TRUE(std::isfinite(std::stod(rows[r][c]))) << kLogColumns[c] << " in row " << r;
       }
@@ -83,6 +83,8 @@ TEST(Train, OptionsValidateAndRoundTripThroughJson) {
   o.env.task = TaskKind::kCartPole;
   const TrainOptions back = TrainOptions::FromJson(o.ToJson());
   EXPECT_EQ(back.ToJson(), o.ToJson());
+  // A run.json from before the estimator rename still resumes.
+  EXPECT_EQ(TrainOptions::FromJson(R"({"temperature": {"window": "full"}})").temperature.window, "reference-code");
   std::string why;
   o.eval_every = 1500;
   EXPECT_FALSE(o.IsValid(&why));

@@ -13,15 +13,17 @@ source "$(dirname "$0")/common.bash"
 
 expect_error_naming walker train --env walker --run-dir "$tmp/x"
 expect_error_naming hot train --env pendulum --temperature hot --run-dir "$tmp/x"
-expect_error_naming 1001 train --env pendulum --steps 1001 --log-every 1000 --run-dir "$tmp/x"
+expect_error_naming full train --env pendulum --window full --run-dir "$tmp/x"
 expect_error_naming nowhere.xml train --env /nowhere.xml --steps 1000 --run-dir "$tmp/x"
 expect_error_naming run.json train --resume "$tmp/none"
 
-args=(--env pendulum --temperature mew --eta 1e-3 --recency 500 --steps 3000 --warmup 500 --hidden 32,32
+args=(--env pendulum --temperature mew --eta 1e-3 --recency 500 --steps 3050 --warmup 500 --hidden 32,32
       --batch 64 --log-every 100 --eval-every 500 --eval-episodes 1 --checkpoint-every 500 --threads 1
       --seed 7 --no-progress)
 "$taskgeo" train "${args[@]}" --run-dir "$tmp/a" > /dev/null || fail "reference run exited $?"
-[ "$(wc -l < "$tmp/a/log.csv")" -eq 31 ] || fail "reference log has $(wc -l < "$tmp/a/log.csv") lines, not 31"
+# 30 rows of 100 steps and the last, partial one at step 3050.
+[ "$(wc -l < "$tmp/a/log.csv")" -eq 32 ] || fail "reference log has $(wc -l < "$tmp/a/log.csv") lines, not 32"
+[ "$(tail -1 "$tmp/a/log.csv" | cut -d, -f1)" = 3050 ] || fail "the last row is not step 3050"
 expect_error_naming "holds a run" train "${args[@]}" --run-dir "$tmp/a"
 
 "$taskgeo" train "${args[@]}" --run-dir "$tmp/b" > /dev/null 2>&1 &
@@ -37,12 +39,17 @@ kill -9 "$pid" 2> /dev/null
 wait "$pid" 2> /dev/null
 [ -f "$tmp/b/summary.json" ] && fail "the run finished before it was killed; the test proves nothing"
 rows=$(($(wc -l < "$tmp/b/log.csv") - 1))
-[ "$rows" -ge 10 ] && [ "$rows" -lt 30 ] || fail "killed at $rows log rows, outside the window the test needs"
+[ "$rows" -ge 10 ] && [ "$rows" -lt 31 ] || fail "killed at $rows log rows, outside the window the test needs"
 "$taskgeo" train --resume "$tmp/b" > /dev/null || fail "resume exited $?"
-cut -d, -f1-9 "$tmp/a/log.csv" > "$tmp/a.cut"
-cut -d, -f1-9 "$tmp/b/log.csv" > "$tmp/b.cut"
+cut -d, -f1-13 "$tmp/a/log.csv" > "$tmp/a.cut"
+cut -d, -f1-13 "$tmp/b/log.csv" > "$tmp/b.cut"
 diff "$tmp/a.cut" "$tmp/b.cut" > "$tmp/diff" || fail "resumed log differs from the uninterrupted one (killed at $rows rows): $(head -5 "$tmp/diff")"
 expect_error_naming "only --steps" train --resume "$tmp/b" --seed 3
+# Extended past its end, a run continues from its last checkpoint (step 3050).
+"$taskgeo" train --resume "$tmp/b" --steps 3120 > /dev/null || fail "extension exited $?"
+[ "$(tail -2 "$tmp/b/log.csv" | cut -d, -f1 | tr '\n' ' ')" = "3100 3120 " ] || fail "extended rows: $(tail -2 "$tmp/b/log.csv" | cut -d, -f1 | tr '\n' ' ')"
+head -32 "$tmp/b/log.csv" | cut -d, -f1-13 | diff - "$tmp/a.cut" > /dev/null || fail "the extension rewrote earlier rows"
+grep -q '"held_updates"' "$tmp/b/summary.json" || fail "summary.json lacks held_updates"
 
 # A sweep of two methods, two processes; started again it skips both.
 cat > "$tmp/sweep.json" <<JSON
@@ -53,6 +60,48 @@ JSON
 "$taskgeo" sweep "$tmp/sweep.json" 2> /dev/null | grep -q "2 started, 0 failed" || fail "sweep did not run both"
 [ -f "$tmp/sweep/const_0.1_seed1/summary.json" ] && [ -f "$tmp/sweep/mew_eta0.001_N500_seed1/summary.json" ] || fail "sweep run directories"
 "$taskgeo" sweep "$tmp/sweep.json" 2> /dev/null | grep -q "2 already finished" || fail "sweep repeated finished runs"
+# A sweep killed with SIGKILL takes its training child with it.
+sed -e "s|$tmp/sweep|$tmp/sweep2|" -e 's/"400"/"100000"/' "$tmp/sweep.json" > "$tmp/sweep2.json"
+"$taskgeo" sweep "$tmp/sweep2.json" > /dev/null 2>&1 &
+pid=$!
+child=""
+for _ in $(seq 1 600); do
+  child=$(pgrep -P "$pid" || true)
+  [ -n "$child" ] && break
+  sleep 0.05
+done
+[ -n "$child" ] || fail "the sweep started no child"
+kill -9 "$pid"
+wait "$pid" 2> /dev/null
+for _ in $(seq 1 100); do kill -0 "$child" 2> /dev/null || break; sleep 0.05; done
+kill -0 "$child" 2> /dev/null && { kill -9 "$child"; fail "the sweep's child outlived it"; }
 echo '{"out": "x", "methods": ["mew"], "seeds": [1], "args": ["--seed", "3"]}' > "$tmp/bad.json"
 expect_error_naming "seed" sweep "$tmp/bad.json"
+echo '{"out": "x", "methods": ["mew"], "seeds": [1.5]}' > "$tmp/bad.json"
+expect_error_naming "1.5" sweep "$tmp/bad.json"
+echo '{"out": "x", "methods": ["auto", "auto"], "seeds": [1]}' > "$tmp/bad.json"
+expect_error_naming "twice" sweep "$tmp/bad.json"
+echo '{"out": "x", "methods": ["../auto"], "seeds": [1]}' > "$tmp/bad.json"
+expect_error_naming "../auto" sweep "$tmp/bad.json"
+
+# A corrupted checkpoint is refused on resume, naming the CRC.
+cp -r "$tmp/a" "$tmp/c"
+rm "$tmp/c/summary.json"
+/usr/bin/python3 - "$tmp/c/checkpoint.bin" <<'PY'
+import sys
+with open(sys.argv[1], "r+b") as f:
+    data = bytearray(f.read())
+    data[len(data) // 2] ^= 0x01  # one flipped bit in the payload
+    f.seek(0)
+    f.write(data)
+PY
+expect_error_naming "CRC-32" train --resume "$tmp/c"
+
+# A run directory in use by a training process is refused to a second one.
+"$taskgeo" train "${args[@]}" --run-dir "$tmp/d" > /dev/null 2>&1 &
+pid=$!
+for _ in $(seq 1 600); do [ -f "$tmp/d/run.json" ] && break; sleep 0.05; done
+expect_error_naming "in use" train --resume "$tmp/d"
+kill -9 "$pid" 2> /dev/null
+wait "$pid" 2> /dev/null
 echo "train.sh: all passed"
