@@ -1,4 +1,4 @@
-// Cost of the MEW friction step (issue 6, SPEC 5/6): the reference code's
+// Cost of the MEW friction step (issue 6, definitions §5/§6): the reference code's
 // full FFT recompute of the last N rewards at every gradient step, against
 // the rolling estimator that updates lags 0..L as each reward arrives.
 // Targets: full recompute < 2 ms at N = 50,000; rolling < 20 us per reward

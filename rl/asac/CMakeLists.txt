@@ -34,7 +34,7 @@ const std::map<std::string, std::string>& BuiltinModels() {
 }  // namespace taskgeo::asac::detail
 " @ONLY)
 
-# SPEC 6: libtorch's matrix products go through whichever sgemm_ the process
+# definitions §6: libtorch's matrix products go through whichever sgemm_ the process
 # binds first, and other layers' dependencies (ceres, via solvers) put ATLAS's
 # libf77blas on executables' link lines, ahead of this library's. OpenBLAS
 # is therefore passed as a link option, which comes before every library on

@@ -1,5 +1,5 @@
 // The environment layer against the task definitions: Humanoid-v5's
-// observation layout and reward terms (SPEC 5), termination, truncation, the
+// observation layout and reward terms (definitions §5), termination, truncation, the
 // small tasks' rewards at known states, and exact save/restore.
 #include <gtest/gtest.h>
 

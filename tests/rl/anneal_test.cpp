@@ -1,4 +1,4 @@
-// Exact 1-D annealing on tabular MDPs (SPEC 5): the thermodynamic identities
+// Exact 1-D annealing on tabular MDPs (definitions §5): the thermodynamic identities
 // behind the schedules, the estimator against the exact friction, and what
 // theory guarantees about the regret-optimal schedule.
 #include <gtest/gtest.h>

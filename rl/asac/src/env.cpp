@@ -50,7 +50,7 @@ bool EnvOptions::IsValid(std::string* why) const {
 
 namespace {
 
-// Gymnasium Humanoid-v5 constants (SPEC 5).
+// Gymnasium Humanoid-v5 constants (definitions §5).
 constexpr double kForwardWeight = 1.25;
 constexpr double kHealthyReward = 5.0;
 constexpr double kCtrlCostWeight = 0.1;

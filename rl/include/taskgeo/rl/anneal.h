@@ -1,5 +1,5 @@
 #pragma once
-// Temperature annealing on an exact tabular MDP (SPEC 5): one reward r, the
+// Temperature annealing on an exact tabular MDP (definitions §5): one reward r, the
 // temperature lowered from alpha_0 to alpha_final in S stages, the agent's
 // policy following by one of the relaxation models of curricula/agent.h, and
 // regret counted in the task's own units (r - alpha log pi at the stage's

@@ -1,6 +1,6 @@
 #pragma once
 // Temperature schedulers for MaxEnt RL: the MEW rule (constant
-// thermodynamic speed, SPEC 5) and the baselines, behind one interface so
+// thermodynamic speed, definitions §5) and the baselines, behind one interface so
 // that the tabular annealing experiments and the ASAC agent drive alpha the
 // same way. No neural-network dependency.
 #include <cstdint>
@@ -62,7 +62,7 @@ enum class TemperatureMode {
 std::string ToString(TemperatureMode mode);
 TemperatureMode TemperatureModeFromString(const std::string& name);
 
-// The four update rules of SPEC 5. zeta = the one-sided reward
+// The four update rules of definitions §5. zeta = the one-sided reward
 // autocovariance sum (no beta prefactor), S2 the two-sided sum.
 enum class MewConvention {
   kText,           // "text" (the paper's text, default): d beta = eta / sqrt(zeta + eps)

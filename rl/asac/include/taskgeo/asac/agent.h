@@ -1,5 +1,5 @@
 #pragma once
-// Average-reward soft actor-critic (ASAC, SPEC 5) and, behind
+// Average-reward soft actor-critic (ASAC, definitions §5) and, behind
 // AgentOptions::variant, the discounted SAC it derives from. The temperature
 // is not the agent's: the trainer passes alpha from a TemperatureScheduler
 // and feeds the scheduler the batch mean of log pi this update returns.

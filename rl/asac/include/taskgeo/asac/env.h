@@ -5,7 +5,7 @@
 // callers (the trainer, tests, the CLI) compile without its headers.
 //
 // Tasks:
-//   humanoid  Humanoid-v5 of Gymnasium (SPEC 5) on MuJoCo's own humanoid.xml
+//   humanoid  Humanoid-v5 of Gymnasium (definitions §5) on MuJoCo's own humanoid.xml
 //             or any humanoid MJCF given as the model file.
 //   hopper    Hopper-v5 of Gymnasium on the project's models/hopper.xml:
 //             forward velocity + 1 while healthy - 1e-3 |a|^2; a fall ends it.
