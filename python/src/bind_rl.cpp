@@ -64,7 +64,7 @@ void BindRl(py::module_& m) {
           a.agent = curricula::AgentModelFromString(agent);
           a.convention = rl::MewConventionFromString(convention);
           a.friction = rl::FrictionSourceFromString(friction);
-          a.window = geometry::LagWindowFromString(window);
+          a.window = rl::FrictionWindowFromString(window);
           a.samples = samples;
           a.seed = seed;
           a.eps = eps;
@@ -95,6 +95,9 @@ void BindRl(py::module_& m) {
       .def_readwrite("warmup", &rl::TemperatureOptions::warmup)
       .def_readwrite("alpha_min", &rl::TemperatureOptions::alpha_min)
       .def_readwrite("window", &rl::TemperatureOptions::window)
+      .def_readwrite("hold_unresolved", &rl::TemperatureOptions::hold_unresolved)
+      .def_readwrite("max_relative_stderr", &rl::TemperatureOptions::max_relative_stderr)
+      .def_readwrite("max_relative_step", &rl::TemperatureOptions::max_relative_step)
       .def_readwrite("target_entropy", &rl::TemperatureOptions::target_entropy)
       .def_readwrite("learning_rate", &rl::TemperatureOptions::learning_rate)
       .def_readwrite("total_steps", &rl::TemperatureOptions::total_steps)
@@ -116,7 +119,11 @@ void BindRl(py::module_& m) {
       .def_readonly("friction_two_sided", &rl::SchedulerReport::friction_two_sided)
       .def_readonly("lag_window", &rl::SchedulerReport::lag_window)
       .def_readonly("num_rewards", &rl::SchedulerReport::num_rewards)
-      .def_readonly("floored", &rl::SchedulerReport::floored);
+      .def_readonly("floored", &rl::SchedulerReport::floored)
+      .def_readonly("held", &rl::SchedulerReport::held)
+      .def_readonly("capped", &rl::SchedulerReport::capped)
+      .def_readonly("held_updates", &rl::SchedulerReport::held_updates)
+      .def_readonly("capped_updates", &rl::SchedulerReport::capped_updates);
 
   py::class_<rl::TemperatureScheduler>(m, "TemperatureScheduler",
                                        "MEW (constant thermodynamic speed) or a baseline, one update per gradient step")
