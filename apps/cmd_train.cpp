@@ -116,8 +116,13 @@ Registration train_command({"train", "Train ASAC (or SAC) with a temperature sch
       return;
     }
     Require(!cli->o.run_dir.empty(), "--run-dir is required (or --resume DIR)");
-    const asac::TrainSummary s = asac::Train(cli->Build());
+    const asac::TrainOptions options = cli->Build();
+    const asac::TrainSummary s = asac::Train(options);
     std::printf("%s\n", s.Brief().c_str());
+    if (options.warmup >= options.steps)
+      std::fprintf(stderr, "taskgeo train: note: --warmup %lld >= --steps %lld: the run took random actions only, "
+                   "no gradient update\n",
+                   static_cast<long long>(options.warmup), static_cast<long long>(options.steps));
   };
 }});
 

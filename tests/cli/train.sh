@@ -15,6 +15,8 @@ expect_error_naming walker train --env walker --run-dir "$tmp/x"
 expect_error_naming hot train --env pendulum --temperature hot --run-dir "$tmp/x"
 expect_error_naming full train --env pendulum --window full --run-dir "$tmp/x"
 expect_error_naming nowhere.xml train --env /nowhere.xml --steps 1000 --run-dir "$tmp/x"
+expect_error_naming "eval_episodes 0" train --env pendulum --steps 100 --eval-episodes 0 --run-dir "$tmp/x"
+expect_error_naming "smaller than the batch" train --env pendulum --steps 100 --buffer 10 --batch 64 --run-dir "$tmp/x"
 expect_error_naming run.json train --resume "$tmp/none"
 
 args=(--env pendulum --temperature mew --eta 1e-3 --recency 500 --steps 3050 --warmup 500 --hidden 32,32

@@ -244,11 +244,14 @@ bool TrainOptions::IsValid(std::string* why) const {
   if (warmup < 0) return fail("warmup " + std::to_string(warmup) + " is negative");
   if (buffer < 1) return fail("buffer " + std::to_string(buffer) + " is below 1");
   if (batch < 1) return fail("batch " + std::to_string(batch) + " is below 1");
+  if (buffer < batch)
+    return fail("buffer " + std::to_string(buffer) + " is smaller than the batch " + std::to_string(batch) +
+                " it must hold");
   if (updates_per_step < 1) return fail("updates per step " + std::to_string(updates_per_step) + " is below 1");
   if (eval_every < 1 || eval_every % log_every != 0)
     return fail("eval_every " + std::to_string(eval_every) + " is not a positive multiple of log_every " +
                 std::to_string(log_every));
-  if (eval_episodes < 0) return fail("eval_episodes " + std::to_string(eval_episodes) + " is negative");
+  if (eval_episodes < 1) return fail("eval_episodes " + std::to_string(eval_episodes) + " is below 1");
   if (checkpoint_every < 1 || checkpoint_every % log_every != 0)
     return fail("checkpoint_every " + std::to_string(checkpoint_every) + " is not a positive multiple of log_every " +
                 std::to_string(log_every));
