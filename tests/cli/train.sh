@@ -27,6 +27,11 @@ args=(--env pendulum --temperature mew --eta 1e-3 --recency 500 --steps 3050 --w
 [ "$(wc -l < "$tmp/a/log.csv")" -eq 32 ] || fail "reference log has $(wc -l < "$tmp/a/log.csv") lines, not 32"
 [ "$(tail -1 "$tmp/a/log.csv" | cut -d, -f1)" = 3050 ] || fail "the last row is not step 3050"
 expect_error_naming "holds a run" train "${args[@]}" --run-dir "$tmp/a"
+# A resume cannot shorten a finished run, and a damaged run.json is named; neither touches the log.
+expect_error_naming "below the 3050 steps" train --resume "$tmp/a" --steps 1000
+mkdir -p "$tmp/damaged" && cp "$tmp/a/log.csv" "$tmp/damaged/" && echo '{bad' > "$tmp/damaged/run.json"
+expect_error_naming "is damaged" train --resume "$tmp/damaged"
+cmp -s "$tmp/a/log.csv" "$tmp/damaged/log.csv" || fail "a refused resume changed log.csv"
 
 "$taskgeo" train "${args[@]}" --run-dir "$tmp/b" > /dev/null 2>&1 &
 pid=$!

@@ -32,6 +32,9 @@ const std::vector<std::string> kLogColumns = {
 namespace {
 
 using json = nlohmann::json;
+
+// The first line of a message, without what a parser appends after it.
+std::string FirstLine(const std::string& text) { return text.substr(0, std::min(text.find('\n'), size_t{160})); }
 using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Version 2: the magic, a CRC-32 (zlib) of everything after it, then the
@@ -607,7 +610,12 @@ TrainSummary Resume(const std::string& run_dir, int64_t steps, bool progress) {
   const std::string config = Path(run_dir, "run.json");
   Require(FileExists(config), "'" + run_dir + "' holds no run (no run.json)");
   DirectoryLock lock(run_dir, ".lock", "run directory");
-  TrainOptions options = TrainOptions::FromJson(ReadFile(config));
+  TrainOptions options;
+  try {
+    options = TrainOptions::FromJson(ReadFile(config));
+  } catch (const Error& e) {
+    throw Error("'" + config + "' is damaged (" + FirstLine(e.what()) + "); the run cannot be resumed from it");
+  }
   options.run_dir = run_dir;
   options.progress = progress;
   if (steps > 0) options.steps = steps;
@@ -617,6 +625,9 @@ TrainSummary Resume(const std::string& run_dir, int64_t steps, bool progress) {
   const std::string checkpoint = Path(run_dir, "checkpoint.bin");
   int64_t from = 0;
   if (FileExists(checkpoint)) from = run.LoadCheckpoint(checkpoint);
+  if (steps > 0 && steps < from)
+    throw Error("--steps " + std::to_string(steps) + " is below the " + std::to_string(from) + " steps '" + run_dir +
+                "' has already done (a resume can only extend a run)");
   TruncateLog(Path(run_dir, "log.csv"), from);
   if (steps > 0) WriteFileAtomically(config, options.ToJson());
   return run.Loop(from);
