@@ -94,22 +94,8 @@ ChainReduction::ChainReduction(const Eigen::MatrixXd& P, int preferred, bool ext
   const int n = static_cast<int>(P.rows());
   Require(n > 0 && P.cols() == n, "Markov chain: transition matrix must be square and non-empty");
   Require(preferred < n, "Markov chain: reference state " + std::to_string(preferred) + " out of range");
-  // One pass in storage order validates P: it runs for every policy
-  // evaluation and cost as much as the reduction while it branched on every
-  // entry and transposed P.
-  Eigen::VectorXd row_sum = Eigen::VectorXd::Zero(n);
-  bool valid = true;
-  for (int t = 0; t < n; ++t)
-    for (int s = 0; s < n; ++s) {
-      const double p = P(s, t);
-      valid &= std::isfinite(p) && p >= 0.0;
-      row_sum[s] += p;
-    }
-  if (!valid) throw Error("Markov chain: transition matrix has a negative or non-finite entry");
-  for (int s = 0; s < n; ++s)
-    if (!(std::abs(row_sum[s] - 1.0) <= 1e-10))
-      throw Error("Markov chain: row " + std::to_string(s) + " sums to " + std::to_string(row_sum[s]) + ", not 1");
   P_ = P.sparseView(0.0, 0.0);
+  ValidateStochastic(P_);
   options_.extended_precision = extended_precision;
   ReduceDense(P, preferred, extended_precision);
 }
@@ -252,7 +238,6 @@ void ChainReduction::FactorSparse(int reference) {
 }
 
 double ChainReduction::min_relative_pivot() const {
-  if (solver_ == ChainSolver::kSparseLU) return 1.0;
   return std::visit(
       [](const auto& e) -> double {
         if constexpr (std::is_same_v<std::decay_t<decltype(e)>, SparseEngine>) return 1.0;
