@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # The deep-RL validation runs of docs/results/asac/README.md, one sweep after
-# another, one training process at a time. Restart it to resume: finished
+# another, one training process per driver. Restart it to resume: finished
 # runs are skipped and interrupted ones continue from their checkpoints.
 #
 #   scripts/asac_validation.sh freeze   copy build/apps/taskgeo and the sweep
 #                                       configs to $ASAC_BIN (with the commit)
-#   scripts/asac_validation.sh run      run (or resume) every sweep from the
+#   scripts/asac_validation.sh run [SWEEP...]
+#                                       run (or resume) the named sweeps, or
+#                                       every sweep in priority order, from the
 #                                       frozen copy; logs in $ASAC_RUNS
 #   scripts/asac_validation.sh collect  copy log.csv, run.json, summary.json
 #                                       of every run into docs/results/asac/
@@ -15,7 +17,11 @@
 # it holds $ASAC_RUNS/driver.lock while it runs (a second copy refuses to
 # start), and $ASAC_RUNS/driver.pgid names its process group: stop it with
 #   kill -- -"$(cat "$ASAC_RUNS/driver.pgid")"
-# (the group includes the sweep and its training child).
+# (the group includes the sweep and its training child). A driver given
+# sweep names is a second lane: its files are driver-<first sweep>.lock and
+# .pgid, so two lanes can run side by side. Sweeps writing the same task
+# directory never run at once (the sweep locks its output directory); a lane
+# that meets a sweep held by the other lane reports it and goes on.
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${ASAC_BIN:-/work/runs/bin}"
@@ -35,17 +41,27 @@ case "${1:-}" in
     echo "frozen $(cat "$bin/COMMIT") into $bin"
     ;;
   run)
+    shift
+    lane=driver
+    if [ "$#" -gt 0 ]; then
+      for s in "$@"; do
+        [ -f "$bin/sweeps/$s.json" ] || { echo "asac_validation: no frozen sweep named '$s' in $bin/sweeps" >&2; exit 2; }
+      done
+      sweeps=("$@")
+      lane="driver-$1"
+    fi
     mkdir -p "$runs"
-    exec 9> "$runs/driver.lock"
-    flock -n 9 || { echo "asac_validation: already running (lock $runs/driver.lock)" >&2; exit 1; }
-    ps -o pgid= $$ | tr -d ' ' > "$runs/driver.pgid"
+    exec 9> "$runs/$lane.lock"
+    flock -n 9 || { echo "asac_validation: already running (lock $runs/$lane.lock)" >&2; exit 1; }
+    ps -o pgid= $$ | tr -d ' ' > "$runs/$lane.pgid"
     cd "$runs"
     for s in "${sweeps[@]}"; do
       out=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["out"])' "$bin/sweeps/$s.json")
       mkdir -p "$out"
       cp "$bin/COMMIT" "$out/COMMIT"
       echo "$(date -u +%FT%TZ) sweep $s (binary of commit $(cat "$bin/COMMIT"))"
-      nice -n 5 "$bin/taskgeo" sweep "$bin/sweeps/$s.json"
+      nice -n 5 "$bin/taskgeo" sweep "$bin/sweeps/$s.json" ||
+        echo "$(date -u +%FT%TZ) sweep $s stopped with exit $? (held by the other lane, or a run failed: see above)"
     done
     echo "$(date -u +%FT%TZ) all sweeps done"
     ;;
