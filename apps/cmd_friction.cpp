@@ -19,7 +19,6 @@ Registration friction_command({"friction", "The friction tensor zeta (Green-Kubo
   fr->Add(app);
   app.add_option("--lambda", *lambda, "reward parameters, comma separated")->capture_default_str();
   app.add_flag("--json", *json, "machine-readable output");
-  RejectEmptyValues(app);
   return [=]() {
     const mdp::Mdp m = env->Build();
     const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, ParseLambda(*lambda, m), env->MaxEnt());

@@ -38,7 +38,6 @@ Registration metric_field_command({"metric-field", "Sample the friction tensor o
       ->check(CLI::NonNegativeNumber);
   app.add_option("--checkpoint", *resume_dir, "directory for chunk files; rerun with the same to resume");
   app.add_flag("--json", *json, "print the summary as JSON");
-  RejectEmptyValues(app);
   return [=]() {
     const mdp::Mdp m = env->Build();
     // The output is checked before the computation, not after it.

@@ -16,7 +16,6 @@ Registration solve_command({"solve", "Solve the MaxEnt average-reward problem at
   env->Add(app);
   app.add_option("--lambda", *lambda, "reward parameters, comma separated")->capture_default_str();
   app.add_flag("--json", *json, "machine-readable output");
-  RejectEmptyValues(app);
   return [=]() {
     const mdp::Mdp m = env->Build();
     const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, ParseLambda(*lambda, m), env->MaxEnt());

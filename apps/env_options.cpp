@@ -60,14 +60,6 @@ mdp::MaxEntOptions EnvOptions::MaxEnt() const {
   return o;
 }
 
-void RejectEmptyValues(CLI::App& app) {
-  const CLI::Validator non_empty(
-      [](std::string& value) { return value.empty() ? std::string("an empty value is not accepted") : std::string(); },
-      "", "NON-EMPTY");
-  for (CLI::Option* option : app.get_options())
-    if (option->get_type_size() != 0) option->check(non_empty);
-}
-
 Eigen::VectorXd ParseLambda(const std::string& text, const mdp::Mdp& mdp, const std::string& what) {
   const std::vector<double> v = ParseVector(text, what, static_cast<size_t>(mdp.num_features()));
   return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));

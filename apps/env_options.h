@@ -29,10 +29,6 @@ struct EnvOptions {
   mdp::MaxEntOptions MaxEnt() const;
 };
 
-// Refuses an empty value ("--alpha ''") for every option of app that takes
-// one, naming the option; call after the options are added.
-void RejectEmptyValues(CLI::App& app);
-
 // Parses "x,y,..." into a vector with one entry per feature of the MDP.
 Eigen::VectorXd ParseLambda(const std::string& text, const mdp::Mdp& mdp, const std::string& what = "--lambda");
 

@@ -39,6 +39,16 @@ int HandOver(const Command& c, char** argv) {
   return 2;
 }
 
+// Refuses an empty value ("--alpha ''") for every option of a subcommand
+// that takes one, naming the option: CLI11 would read it as 0 or "".
+void RejectEmptyValues(CLI::App& app) {
+  const CLI::Validator non_empty(
+      [](std::string& value) { return value.empty() ? std::string("an empty value is not accepted") : std::string(); },
+      "", "NON-EMPTY");
+  for (CLI::Option* option : app.get_options())
+    if (option->get_type_size() != 0) option->check(non_empty);
+}
+
 std::string Names() {
   std::string names;
   for (const Command& c : Registry()) names += (names.empty() ? "" : ", ") + c.name;
@@ -67,6 +77,7 @@ int main(int argc, char** argv) {
   for (Command& c : Registry()) {
     CLI::App* sub = app.add_subcommand(c.name, c.description);
     actions.push_back(c.executable.empty() ? c.setup(*sub) : std::function<void()>());
+    RejectEmptyValues(*sub);
     subs.push_back(sub);
   }
   try {

@@ -27,10 +27,10 @@ if(TARGET taskgeo_asac)
 endif()
 # The command line, end to end (exit codes and one-line errors).
 file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
-# train.sh exercises `taskgeo train`, which exists only with the deep-RL module.
+# train*.sh exercise `taskgeo train`, which exists only with the deep-RL module.
 foreach(script ${cli_tests})
   get_filename_component(name ${script} NAME_WE)
-  if(name STREQUAL "train" AND NOT TARGET taskgeo_asac)
+  if(name MATCHES "^train" AND NOT TARGET taskgeo_asac)
     continue()
   endif()
   add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:taskgeo>)

@@ -12,40 +12,7 @@ taskgeo="$1"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 source "$(dirname "$0")/common.bash"
-tried=0 refused=0 recovered=0
-
-# refused WHAT WORD CMD...: CMD must exit non-zero within 30 s with one line
-# on stderr containing WORD.
-refused() {
-  local what="$1" word="$2"; shift 2
-  tried=$((tried + 1))
-  local err rc
-  err=$(timeout 30 "$@" 2>&1 >/dev/null); rc=$?
-  [ $rc -ne 0 ] || fail "$what: exit 0 for: $*"
-  [ $rc -ne 124 ] || fail "$what: still running after 30 s: $*"
-  [ "$(printf '%s\n' "$err" | wc -l)" -eq 1 ] || fail "$what: error is not one line: $err"
-  printf '%s' "$err" | grep -q -- "$word" || fail "$what: error does not name '$word': $err"
-  refused=$((refused + 1))
-  echo "refused: $what -> $err"
-}
-
-# same_set A B: the field sets A.* and B.* hold identical bytes.
-same_set() {
-  local a="$1" b="$2" ext
-  for ext in npy axis0.npy axis1.npy gain.npy grad.npy accuracy.npy csv json; do
-    cmp -s "$a.$ext" "$b.$ext" || return 1
-  done
-}
-
-# flip FILE OFFSET / truncate FILE LENGTH, in place.
-flip() { /usr/bin/python3 -c 'import sys; p,o=sys.argv[1],int(sys.argv[2]); b=bytearray(open(p,"rb").read()); o%=len(b); b[o]^=0x5a; open(p,"wb").write(b)' "$1" "$2"; }
-cut_to() { /usr/bin/python3 -c 'import sys; p,n=sys.argv[1],int(sys.argv[2]); b=open(p,"rb").read(); open(p,"wb").write(b[:n%len(b)])' "$1" "$2"; }
-size_of() { stat -c %s "$1"; }
-# section NAME: prints the counts of the section before and starts NAME.
-section() {
-  [ -n "${sec:-}" ] && echo "section $sec: $((tried - t0)) tried, $((refused - r0)) refused, $((recovered - c0)) recovered"
-  sec="$1" t0=$tried r0=$refused c0=$recovered
-}
+source "$(dirname "$0")/faults.bash"
 
 field=(metric-field --size 5 --resolution 9 --threads 2 --chunk 5)
 
@@ -299,11 +266,11 @@ refused "--samples 1e10" "10000000000" "$taskgeo" friction --method sampled --sa
 refused "--samples 1e9 (memory)" "memory" "$taskgeo" friction --method sampled --samples 1000000000
 refused "empty --alpha" "--alpha" "$taskgeo" solve --alpha ""
 refused "empty --slip" "--slip" "$taskgeo" friction --slip ""
+refused "empty --from (geodesic)" "--from" "$taskgeo" geodesic --metric poincare --from "" --to 1,1
+refused "empty --from (curriculum)" "--from" "$taskgeo" curriculum --from ""
+refused "empty --lambda (anneal)" "--lambda" "$taskgeo" anneal --lambda ""
 refused "--alpha 1e-300" "1e-300" "$taskgeo" solve --alpha 1e-300
 refused "--slip 1.5" "1.5" "$taskgeo" solve --slip 1.5
 [ -z "$(ls "$tmp" | grep '\.tmp\.')" ] || fail "a temporary file was left behind: $(ls "$tmp" | grep '\.tmp\.')"
 
-section ""
-wrong=$((tried - refused - recovered))
-echo "fault cases: $tried tried, $refused refused, $recovered recovered, $wrong wrong"
-[ $wrong -eq 0 ] || fail "$wrong cases neither refused nor recovered"
+fault_totals

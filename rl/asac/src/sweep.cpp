@@ -59,10 +59,12 @@ SweepConfig SweepConfig::FromJson(const std::string& text) {
   SweepConfig c;
   try {
     const nlohmann::json j = nlohmann::json::parse(text);
+    if (!j.is_object()) throw Error("sweep config is not a JSON object (it is " + std::string(j.type_name()) + ")");
     for (const auto& [key, value] : j.items())
       if (key != "out" && key != "processes" && key != "args" && key != "methods" && key != "seeds" && key != "eta" &&
           key != "recency")
         throw Error("sweep config has an unknown field '" + key + "'");
+    if (!j.contains("out")) throw Error("sweep config has no 'out' (the directory of its runs)");
     c.out = j.at("out").get<std::string>();
     if (j.contains("processes")) c.processes = j.at("processes").get<int>();
     if (j.contains("args")) c.args = j.at("args").get<std::vector<std::string>>();

@@ -150,8 +150,9 @@ std::string Header() {
 }
 
 // Keeps the header and the complete rows up to `step`: what a run that
-// stopped at its checkpoint would have written.
-void TruncateLog(const std::string& path, int64_t step) {
+// stopped at its checkpoint would have written. For checkpoints that do not
+// record the log's length and CRC-32.
+void TruncateLogToStep(const std::string& path, int64_t step) {
   const std::string text = FileExists(path) ? ReadFile(path) : std::string();
   std::string kept = Header();
   size_t pos = text.find('\n');
@@ -164,6 +165,90 @@ void TruncateLog(const std::string& path, int64_t step) {
     pos = end;
   }
   WriteFileAtomically(path, kept);
+}
+
+// Where a checkpoint was taken: its step and the log as it stood then.
+struct CheckpointRecord {
+  int64_t step = 0;
+  std::optional<size_t> log_bytes;  // absent in checkpoints of older versions
+  uint32_t log_crc = 0;
+};
+
+// The job a checkpoint belongs to: every option but the step count, which a
+// resume may extend, and the directory, which may move.
+json JobOf(const TrainOptions& o) {
+  json j = json::parse(o.ToJson());
+  j.erase("steps");
+  j.erase("run_dir");
+  return j;
+}
+
+// Refuses a checkpoint of another job (its meta section's "job"), naming the
+// first option that differs. Checkpoints of older versions record no job.
+void RequireSameJob(const json& meta, const TrainOptions& o) {
+  if (!meta.contains("job")) return;
+  const json& was_job = meta.at("job");
+  const json now_job = JobOf(o);
+  const json ops = json::diff(was_job, now_job);
+  if (ops.empty()) return;
+  const std::string pointer = ops[0].at("path").get<std::string>();
+  const json::json_pointer at(pointer);
+  const std::string was = was_job.contains(at) ? was_job.at(at).dump() : "absent";
+  const std::string now = now_job.contains(at) ? now_job.at(at).dump() : "absent";
+  throw Error("'" + Path(o.run_dir, "run.json") + "' does not match its checkpoint: " + pointer.substr(1) + " is " +
+              now + " there and " + was + " in checkpoint.bin; the run cannot be resumed");
+}
+
+// Brings log.csv back to what it held when the checkpoint was taken, after
+// checking that those bytes are unchanged.
+void RestoreLog(const std::string& path, const CheckpointRecord& record) {
+  if (!record.log_bytes) {
+    TruncateLogToStep(path, record.step);
+    return;
+  }
+  const size_t n = *record.log_bytes;
+  const std::string at = " when the checkpoint at step " + std::to_string(record.step) + " was taken";
+  Require(FileExists(path), "'" + path + "' is missing; it held " + std::to_string(n) + " bytes" + at +
+                                "; the run cannot be resumed");
+  const std::string text = ReadFile(path);
+  Require(text.size() >= n, "'" + path + "' holds " + std::to_string(text.size()) + " bytes, fewer than the " +
+                                std::to_string(n) + " it held" + at + "; the run cannot be resumed");
+  const uint32_t crc = Crc32(text.substr(0, n));
+  Require(crc == record.log_crc, "'" + path + "' differs from what it held" + at + " (CRC-32 of its first " +
+                                     std::to_string(n) + " bytes " + Crc32Hex(crc) + ", recorded " +
+                                     Crc32Hex(record.log_crc) + "); the run cannot be resumed");
+  if (text.size() > n) WriteFileAtomically(path, text.substr(0, n));
+}
+
+// run.json: the options and a CRC-32 of their content, so that an edited or
+// damaged file is refused on resume instead of changing the run.
+std::string RunConfigText(const TrainOptions& o) {
+  json j = json::parse(o.ToJson());
+  j["checksum"] = Crc32Hex(Crc32(j.dump()));
+  return j.dump(2) + "\n";
+}
+
+TrainOptions ReadRunConfig(const std::string& path) {
+  const std::string damaged = "'" + path + "' is damaged (";
+  const std::string cannot = "); the run cannot be resumed from it";
+  json j;
+  try {
+    j = json::parse(ReadFile(path));
+  } catch (const json::exception& e) {
+    throw Error(damaged + FirstLine(e.what()) + cannot);
+  }
+  if (j.is_object() && j.contains("checksum")) {  // files of older versions carry none
+    const json stored = j.at("checksum");
+    j.erase("checksum");
+    const std::string actual = Crc32Hex(Crc32(j.dump()));
+    if (!stored.is_string() || stored.get<std::string>() != actual)
+      throw Error(damaged + "its checksum " + stored.dump() + " does not match its content, " + actual + cannot);
+  }
+  try {
+    return TrainOptions::FromJson(j.dump());
+  } catch (const Error& e) {
+    throw Error(damaged + FirstLine(e.what()) + cannot);
+  }
 }
 
 class LogFile {
@@ -417,10 +502,10 @@ class Run {
     env_.Reset(obs_.data());
   }
 
-  // Returns the step the checkpoint was taken at.
-  int64_t LoadCheckpoint(const std::string& path) {
+  CheckpointRecord LoadCheckpoint(const std::string& path) {
     const auto sections = DecodeSections(ReadFile(path), path);
     const json meta = json::parse(sections.at("meta"));
+    RequireSameJob(meta, o_);
     step_ = meta.at("step").get<int64_t>();
     episodes_ = meta.at("episodes").get<int64_t>();
     last_eval_ = meta.at("last_eval").is_null() ? kNaN : meta.at("last_eval").get<double>();
@@ -440,7 +525,13 @@ class Run {
     const std::string& obs = sections.at("obs");
     Require(obs.size() == obs_.size() * sizeof(float), "checkpoint '" + path + "' has an observation of another size");
     std::memcpy(obs_.data(), obs.data(), obs.size());
-    return step_;
+    CheckpointRecord record;
+    record.step = step_;
+    if (meta.contains("log_bytes")) {
+      record.log_bytes = meta.at("log_bytes").get<size_t>();
+      record.log_crc = static_cast<uint32_t>(std::stoul(meta.at("log_crc").get<std::string>(), nullptr, 16));
+    }
+    return record;
   }
 
   TrainSummary Loop(int64_t resumed_from) {
@@ -555,7 +646,11 @@ class Run {
   void SaveCheckpoint() {
     std::ostringstream rng;
     rng << rng_;
+    const std::string log = ReadFile(Path(o_.run_dir, "log.csv"));
     const json meta = {{"step", step_},
+                       {"job", JobOf(o_)},
+                       {"log_bytes", log.size()},
+                       {"log_crc", Crc32Hex(Crc32(log))},
                        {"episodes", episodes_},
                        {"last_eval", std::isnan(last_eval_) ? json() : json(last_eval_)},
                        {"friction", last_.friction},
@@ -596,12 +691,13 @@ TrainSummary Train(const TrainOptions& options) {
   const std::string& dir = options.run_dir;
   if (FileExists(Path(dir, "run.json")))
     throw Error("run directory '" + dir + "' holds a run already (continue it with --resume)");
+  (void)Env(options.env);  // a model that does not load is refused before the directory is made
   MakeDirectories(dir);
   DirectoryLock lock(dir, ".lock", "run directory");
   if (FileExists(Path(dir, "run.json")))  // another process started it meanwhile
     throw Error("run directory '" + dir + "' holds a run already (continue it with --resume)");
   Run run(options);
-  WriteFileAtomically(Path(dir, "run.json"), options.ToJson());
+  WriteFileAtomically(Path(dir, "run.json"), RunConfigText(options));
   WriteFileAtomically(Path(dir, "log.csv"), Header());
   return run.Loop(-1);
 }
@@ -610,12 +706,7 @@ TrainSummary Resume(const std::string& run_dir, int64_t steps, bool progress) {
   const std::string config = Path(run_dir, "run.json");
   Require(FileExists(config), "'" + run_dir + "' holds no run (no run.json)");
   DirectoryLock lock(run_dir, ".lock", "run directory");
-  TrainOptions options;
-  try {
-    options = TrainOptions::FromJson(ReadFile(config));
-  } catch (const Error& e) {
-    throw Error("'" + config + "' is damaged (" + FirstLine(e.what()) + "); the run cannot be resumed from it");
-  }
+  TrainOptions options = ReadRunConfig(config);
   options.run_dir = run_dir;
   options.progress = progress;
   if (steps > 0) options.steps = steps;
@@ -623,14 +714,14 @@ TrainSummary Resume(const std::string& run_dir, int64_t steps, bool progress) {
   if (!options.IsValid(&why)) throw Error("training options in '" + config + "': " + why);
   Run run(options);
   const std::string checkpoint = Path(run_dir, "checkpoint.bin");
-  int64_t from = 0;
-  if (FileExists(checkpoint)) from = run.LoadCheckpoint(checkpoint);
-  if (steps > 0 && steps < from)
-    throw Error("--steps " + std::to_string(steps) + " is below the " + std::to_string(from) + " steps '" + run_dir +
-                "' has already done (a resume can only extend a run)");
-  TruncateLog(Path(run_dir, "log.csv"), from);
-  if (steps > 0) WriteFileAtomically(config, options.ToJson());
-  return run.Loop(from);
+  CheckpointRecord record;
+  if (FileExists(checkpoint)) record = run.LoadCheckpoint(checkpoint);
+  if (steps > 0 && steps < record.step)
+    throw Error("--steps " + std::to_string(steps) + " is below the " + std::to_string(record.step) + " steps '" +
+                run_dir + "' has already done (a resume can only extend a run)");
+  RestoreLog(Path(run_dir, "log.csv"), record);
+  if (steps > 0) WriteFileAtomically(config, RunConfigText(options));
+  return run.Loop(record.step);
 }
 
 }  // namespace taskgeo::asac

@@ -1,0 +1,50 @@
+# Fault-injection helpers, shared by faults.sh and train_faults.sh (sourced
+# after common.bash; each case ends refused or recovered, counted here).
+tried=0 refused=0 recovered=0
+
+# refused WHAT WORD CMD...: CMD must exit non-zero within 30 s with one line
+# on stderr containing WORD.
+refused() {
+  local what="$1" word="$2"; shift 2
+  tried=$((tried + 1))
+  local err rc
+  err=$(timeout 30 "$@" 2>&1 >/dev/null); rc=$?
+  [ $rc -ne 0 ] || fail "$what: exit 0 for: $*"
+  [ $rc -ne 124 ] || fail "$what: still running after 30 s: $*"
+  [ "$(printf '%s\n' "$err" | wc -l)" -eq 1 ] || fail "$what: error is not one line: $err"
+  printf '%s' "$err" | grep -q -- "$word" || fail "$what: error does not name '$word': $err"
+  refused=$((refused + 1))
+  echo "refused: $what -> $err"
+}
+
+# same_set A B: the field sets A.* and B.* hold identical bytes.
+same_set() {
+  local a="$1" b="$2" ext
+  for ext in npy axis0.npy axis1.npy gain.npy grad.npy accuracy.npy csv json; do
+    cmp -s "$a.$ext" "$b.$ext" || return 1
+  done
+}
+
+# flip FILE OFFSET / truncate FILE LENGTH, in place.
+flip() { /usr/bin/python3 -c 'import sys; p,o=sys.argv[1],int(sys.argv[2]); b=bytearray(open(p,"rb").read()); o%=len(b); b[o]^=0x5a; open(p,"wb").write(b)' "$1" "$2"; }
+cut_to() { /usr/bin/python3 -c 'import sys; p,n=sys.argv[1],int(sys.argv[2]); b=open(p,"rb").read(); open(p,"wb").write(b[:n%len(b)])' "$1" "$2"; }
+size_of() { stat -c %s "$1"; }
+# section NAME: prints the counts of the section before and starts NAME.
+section() {
+  [ -n "${sec:-}" ] && echo "section $sec: $((tried - t0)) tried, $((refused - r0)) refused, $((recovered - c0)) recovered"
+  sec="$1" t0=$tried r0=$refused c0=$recovered
+}
+
+# recovered WHAT: counts a case whose rerun gave exactly the reference bytes.
+recovered() {
+  tried=$((tried + 1)) recovered=$((recovered + 1))
+  echo "recovered: $1"
+}
+
+# fault_totals: the closing counts; fails unless every case was refused or recovered.
+fault_totals() {
+  section ""
+  wrong=$((tried - refused - recovered))
+  echo "fault cases: $tried tried, $refused refused, $recovered recovered, $wrong wrong"
+  [ $wrong -eq 0 ] || fail "$wrong cases neither refused nor recovered"
+}
