@@ -16,12 +16,7 @@ foreach(source ${TASKGEO_COMMANDS})
 endforeach()
 
 add_executable(taskgeo main.cpp env_options.cpp rl_handover.cpp ${TASKGEO_COMMANDS})
-target_link_libraries(taskgeo PRIVATE taskgeo::geometry CLI11::CLI11 nlohmann_json::nlohmann_json taskgeo_warnings)
-foreach(layer solvers curricula rl)
-  if(TARGET taskgeo_${layer})
-    target_link_libraries(taskgeo PRIVATE taskgeo::${layer})
-  endif()
-endforeach()
+target_link_libraries(taskgeo PRIVATE taskgeo::rl CLI11::CLI11 nlohmann_json::nlohmann_json taskgeo_warnings)
 install(TARGETS taskgeo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(TARGET taskgeo_asac)

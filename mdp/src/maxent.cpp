@@ -162,17 +162,15 @@ constexpr double kSafeProbability = 1e-60;
 constexpr int kMaxPolishStates = 2000;
 
 // Double precision has stalled (a metastable chain): Newton in float128.
-// Its start: after a cold start, the best double iterate (it has moved
-// toward the committed well: near the grid world's diagonal, 10-14 float128
-// iterations against 16-22 from uniform); after a warm start (initial_bias,
-// a neighbour's solution, as along a metric field's chunks), the uniform
-// policy, because the neighbour may sit in the other well and carry a bias
-// difference of up to ~11 that Newton undoes by only ~alpha per step (8-61
-// iterations at ~1 ms on the diagonal, against 7-9; the exact 101 x 101
-// field 1.377 -> 0.655 s). The returned policy is rounded to
-// double; its gain and bias come from float128, its stationary law and
-// chain from the cancellation-free reduction of the rounded policy (the
-// friction is insensitive to that rounding: it enters the well weights
+// Its start: after a cold start, the best double iterate, which has already
+// moved toward the committed well; after a warm start (initial_bias, a
+// neighbour's solution, as along a metric field's chunks), the uniform
+// policy, because the neighbour may sit in the other well with a bias
+// difference that Newton undoes only by about alpha per step
+// (docs/performance.md has the iteration counts). The returned policy is
+// rounded to double; its gain and bias come from float128, its stationary
+// law and chain from the cancellation-free reduction of the rounded policy
+// (the friction is insensitive to that rounding: it enters the well weights
 // only at second order).
 MaxEntSolution PolishMetastable(const Mdp& mdp, const Eigen::VectorXd& r, const Eigen::MatrixXd& best, int done,
                                 double residual, const MaxEntOptions& o) {

@@ -62,13 +62,7 @@ taskgeo_add_layer(asac
     ${CMAKE_CURRENT_SOURCE_DIR}/src/sweep.cpp
   PUBLIC_DEPS taskgeo::core ${TASKGEO_TORCH_LIBRARIES}
   PRIVATE_DEPS mujoco::mujoco nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
-# The scheduler library lands separately; until it does the interface header
-# is all there is, and executables linking taskgeo::asac cannot link yet.
-if(TARGET taskgeo_rl)
-  target_link_libraries(taskgeo_asac PUBLIC taskgeo::rl)
-else()
-  target_include_directories(taskgeo_asac PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)
-endif()
+target_link_libraries(taskgeo_asac PUBLIC taskgeo::rl)
 if(TASKGEO_OPENBLAS)
   # The installed package's taskgeoConfig.cmake finds OpenBLAS again (no absolute path exported).
   target_link_options(taskgeo_asac INTERFACE
