@@ -15,7 +15,6 @@ usage: findings.py OUTDIR EXPECTED.json [--update PAGE.md] [--record] [--no-chec
 """
 import argparse
 import csv
-import glob
 import json
 import math
 import os
@@ -278,15 +277,18 @@ def anneal(out, vals, tables):
 
 
 def asac(directory, verdicts, tables):
-    files = sorted(glob.glob(os.path.join(directory, "**", "*"), recursive=True)) if os.path.isdir(directory) else []
-    files = [f for f in files if os.path.isfile(f)]
-    if not files:
-        verdicts["asac"] = "pending"
-        tables["asac"] = f"pending: no committed logs under {os.path.relpath(directory)} yet."
-        return
-    verdicts["asac"] = "logs present"
-    tables["asac"] = (f"{len(files)} committed log files under docs/results/asac/ "
-                      "(read them with scripts/plot_asac.py; not summarised here yet).")
+    """Claim (c) from the committed deep-RL logs, by the verdict rule of docs/results/asac/README.md."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import plot_asac  # the one reader of run directories and home of the rule
+    lines, decisions = [], {}
+    for task, planned in sorted(plot_asac.PLANNED_SEEDS.items()):
+        root = os.path.join(directory, task)
+        runs = plot_asac.load_runs(root) if os.path.isdir(root) else []
+        decision, table = plot_asac.verdict(runs, planned)
+        decisions[task] = decision
+        lines += [f"**{task}**: {decision}", ""] + table + [""]
+    verdicts["asac"] = decisions["half-cheetah"]
+    tables["asac"] = "\n".join(lines).rstrip("\n")
 
 
 def update_page(page, tables):

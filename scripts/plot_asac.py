@@ -175,20 +175,77 @@ def summary_rows(task, runs):
     for name, members in group(sorted(runs, key=label), label).items():
         final, area, reached = [], [], []
         for r in members:
-            log = r["log"]
-            ok = ~np.isnan(log["eval_return"])
-            if not ok.any():
+            if np.isnan(r["log"]["eval_return"]).all():
                 continue
-            steps, ret = log["step"][ok], log["eval_return"][ok]
-            final.append(ret[-1])
-            area.append(np.trapz(ret, steps) / steps[-1] if len(steps) > 1 else ret[-1])
-            reached.append(int(log["step"][-1]))
+            f, a = final_and_area(r)
+            final.append(f)
+            area.append(a)
+            reached.append(int(r["log"]["step"][-1]))
         if not final:
             continue
         done = sum(r["complete"] for r in members)
         rows.append("| %s | %s | %d of %d | %s | %s | %s |" % (
             task, name, done, len(members), ", ".join(str(s) for s in reached), interval(final), interval(area)))
     return rows
+
+
+def final_and_area(run):
+    """The last evaluation return and the area under the evaluation-return curve over steps / steps."""
+    log = run["log"]
+    ok = ~np.isnan(log["eval_return"])
+    steps, ret = log["step"][ok], log["eval_return"][ok]
+    return ret[-1], (np.trapz(ret, steps) / steps[-1] if len(steps) > 1 else ret[-1])
+
+
+# The verdict rule of docs/results/asac/README.md, fixed before the seeds it
+# decides on had finished: MEW (the default eta and N) against SAC-auto,
+# paired by seed over the seeds both completed; d = MEW - SAC-auto for the
+# final return and for the area; a 95% t-interval of the mean d. The plan
+# runs 3 seeds on the half-cheetah and one on the Humanoid, where the
+# difference is reported as an observation, not a verdict.
+PLANNED_SEEDS = {"half-cheetah": 3, "humanoid": 1}
+
+
+def verdict(runs, planned):
+    """(verdict, markdown lines) for MEW against SAC-auto on one task's Figure 2 runs."""
+    done = {}
+    for r in runs:
+        if not r["complete"]:
+            continue
+        if r["mode"] == "mew" and r["eta"] == 1e-5 and r["recency"] == 5000:
+            done.setdefault(r["seed"], {})["mew"] = r
+        elif r["mode"] == "auto":
+            done.setdefault(r["seed"], {})["auto"] = r
+    seeds = sorted(s for s, m in done.items() if len(m) == 2)
+    lines = ["| seed | MEW final | SAC-auto final | d final | MEW area | SAC-auto area | d area |",
+             "|---|---|---|---|---|---|---|"]
+    d = {"final": [], "area": []}
+    for s in seeds:
+        (mf, ma), (af, aa) = final_and_area(done[s]["mew"]), final_and_area(done[s]["auto"])
+        d["final"].append(mf - af)
+        d["area"].append(ma - aa)
+        lines.append("| %d | %.1f | %.1f | %+.1f | %.1f | %.1f | %+.1f |" % (s, mf, af, mf - af, ma, aa, ma - aa))
+    if len(seeds) < planned:
+        return "pending (%d of %d seed pairs complete)" % (len(seeds), planned), lines
+    if planned == 1:
+        sign = lambda v: "ahead" if v > 0 else "behind"  # noqa: E731
+        return ("one seed, an observation and not a verdict: MEW %s on the final return, %s on the area" %
+                (sign(d["final"][0]), sign(d["area"][0]))), lines
+    bounds = {}
+    for key, values in d.items():
+        v = np.asarray(values)
+        half = T95.get(len(v) - 1, 1.96) * v.std(ddof=1) / np.sqrt(len(v))
+        bounds[key] = (v.mean() - half, v.mean(), v.mean() + half)
+        lines.append("| mean d %s | | | %.1f [%.1f, %.1f] | | | |" % (key, bounds[key][1], bounds[key][0],
+                                                                   bounds[key][2]))
+    above = [k for k, (lo, _, _) in bounds.items() if lo > 0]
+    below = [k for k, (_, _, hi) in bounds.items() if hi < 0]
+    if above and all(bounds[k][1] >= 0 for k in bounds):
+        return "supported (MEW ahead beyond seed noise on %s)" % " and ".join(above), lines
+    if below and all(bounds[k][1] <= 0 for k in bounds):
+        return "refuted (SAC-auto ahead beyond seed noise on %s)" % " and ".join(below), lines
+    return ("unresolved: no difference beyond seed noise at %d seeds (both 95%% intervals of d contain 0, "
+            "or they disagree)" % len(seeds)), lines
 
 
 def main():
@@ -204,6 +261,7 @@ def main():
                  "at the step they reached (listed).", "",
                  "| task | method | complete | steps reached | final return | area / steps |",
                  "|---|---|---|---|---|---|"]
+        verdicts = []
         for task in sorted(os.listdir(args.results)):
             root = os.path.join(args.results, task)
             if not os.path.isdir(root):
@@ -213,6 +271,10 @@ def main():
                 continue
             plot_runs(runs, args.results, prefix=task + "_")
             lines += summary_rows(task, runs)
+            if task in PLANNED_SEEDS:
+                verdicts.append((task, verdict(runs, PLANNED_SEEDS[task])))
+        for task, (decision, table) in verdicts:
+            lines += ["", "## MEW against SAC-auto on %s: %s" % (task, decision), ""] + table
         path = os.path.join(args.results, "summary.md")
         with open(path + ".tmp", "w") as f:
             f.write("\n".join(lines) + "\n")
