@@ -102,6 +102,45 @@ FrictionTensor Exact(const Mdp& mdp, const MaxEntSolution& sol, const Eigen::Mat
   return out;
 }
 
+// The non-zero entries of a dense matrix, row by row in column order. Its
+// product accumulates each output entry over the non-zeros in increasing
+// column order, one rounded multiply and one rounded add per term: the
+// sequence the dense product performs with its zero terms left out (adding
+// an exact zero changes nothing), so the result is the dense one bit for bit
+// at a fraction of the cost on sparse chains.
+class SparseRows {
+ public:
+  explicit SparseRows(const Eigen::MatrixXd& a) : cols_(a.cols()) {
+    start_.push_back(0);
+    for (Eigen::Index i = 0; i < a.rows(); ++i) {
+      for (Eigen::Index j = 0; j < a.cols(); ++j)
+        if (a(i, j) != 0) {
+          column_.push_back(j);
+          value_.push_back(a(i, j));
+        }
+      start_.push_back(column_.size());
+    }
+  }
+  // out = A x.
+  void Multiply(const Eigen::MatrixXd& x, Eigen::MatrixXd* out) const {
+    for (Eigen::Index c = 0; c < x.cols(); ++c) {
+      const double* in = x.col(c).data();
+      double* y = out->col(c).data();
+      for (size_t i = 0; i + 1 < start_.size(); ++i) {
+        double acc = 0;
+        for (size_t k = start_[i]; k < start_[i + 1]; ++k) acc += value_[k] * in[column_[k]];
+        y[i] = acc;
+      }
+    }
+  }
+
+ private:
+  Eigen::Index cols_;
+  std::vector<size_t> start_;
+  std::vector<Eigen::Index> column_;
+  std::vector<double> value_;
+};
+
 FrictionTensor Truncated(const Mdp& mdp, const MaxEntSolution& sol, const Eigen::MatrixXd& phi,
                          const FrictionOptions& o) {
   FrictionTensor out;
@@ -130,9 +169,12 @@ FrictionTensor Truncated(const Mdp& mdp, const MaxEntSolution& sol, const Eigen:
       U.row(t->next_state) += t->probability * weighted.row(x);
   Eigen::MatrixXd W = PolicyAverage(mdp, sol.policy, f);
   Eigen::MatrixXd sum = out.covariance;
+  const SparseRows rows(P);
+  Eigen::MatrixXd next(W.rows(), W.cols());
   for (int t = 1; t <= o.horizon; ++t) {
     sum += W.transpose() * U;
-    W = P * W;
+    rows.Multiply(W, &next);
+    W.swap(next);
   }
   out.zeta = sum;
   out.accuracy = o.power_iteration_stationary ? change * (o.horizon + 1) : 0.0;
