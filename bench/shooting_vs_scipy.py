@@ -8,9 +8,12 @@ The problem is the closed-form test's: the Poincare half-plane, (-1, 0.5) ->
 lambda'' = -Gamma(lambda)(lambda', lambda') on t in [0, 1] from the straight
 line (its default collocation, tol 1e-4 to 1e-10, analytic Jacobian of the
 right-hand side); its length is |v(0)|_g, the speed being constant. The C++
-time is the median wall_ms of as many warm solves in one process
-(`bench_solvers_compare --halfplane-shooting N`), as solve_bvp's are warm
-calls in this one. Medians over the repeats.
+times are the medians of as many warm solves in one process
+(`bench_solvers_compare --halfplane-shooting N --method M`, for the default
+ERK and for CVODES's Adams), as solve_bvp's are warm calls in this one.
+Medians over the repeats, of wall time and of the thread's CPU time (on a
+shared machine the wall time is inflated by the other jobs; the ratio is
+taken on CPU time).
 """
 import json
 import math
@@ -55,18 +58,19 @@ def scipy_run(tol):
     t = np.linspace(0, 1, 11)
     y0 = np.vstack([P[0] + t * (Q[0] - P[0]), P[1] + t * (Q[1] - P[1]),
                     np.full_like(t, Q[0] - P[0]), np.full_like(t, Q[1] - P[1])])
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.thread_time()
     sol = solve_bvp(rhs, bc, t, y0, fun_jac=jac, tol=tol, max_nodes=100000)
-    ms = 1e3 * (time.perf_counter() - start)
+    ms, cpu_ms = 1e3 * (time.perf_counter() - start), 1e3 * (time.thread_time() - cpu)
     x, yy, u, v = sol.y[:, 0]
     length = math.sqrt(u * u + v * v) / yy
-    return ms, abs(length / EXACT - 1), sol.status
+    return ms, cpu_ms, abs(length / EXACT - 1), sol.status
 
 
-def cpp_run(bench, repeats):
-    out = subprocess.run([bench, "--halfplane-shooting", str(repeats)], check=True, capture_output=True, text=True).stdout
+def cpp_run(bench, repeats, method):
+    out = subprocess.run([bench, "--halfplane-shooting", str(repeats), "--method", method], check=True,
+                         capture_output=True, text=True).stdout
     j = json.loads(out)
-    return j["median_ms"], j["relative_error"]
+    return j["median_ms"], j["median_cpu_ms"], j["relative_error"]
 
 
 def main():
@@ -77,19 +81,23 @@ def main():
     rows = []
     for tol in (1e-4, 1e-6, 1e-8, 1e-10):
         runs = [scipy_run(tol) for _ in range(repeats)]
-        rows.append((f"scipy solve_bvp tol {tol:g}", statistics.median(r[0] for r in runs), runs[-1][1], runs[-1][2]))
-    ms, err = cpp_run(bench, repeats)
-    rows.append(("taskgeo shooting (defaults)", ms, err, 0))
-    print("| solver | median ms | relative length error | status |")
-    print("|---|---|---|---|")
-    for name, ms, err, status in rows:
-        print(f"| {name} | {ms:.3f} | {err:.2e} | {status} |")
-    # Equal accuracy: the fastest solve_bvp row at least as accurate as shooting (or 2e-10).
+        rows.append((f"scipy solve_bvp tol {tol:g}", statistics.median(r[0] for r in runs),
+                     statistics.median(r[1] for r in runs), runs[-1][2], runs[-1][3]))
+    ms, cpu, err = cpp_run(bench, repeats, "adams")
+    rows.append(("taskgeo shooting, CVODES adams (rtol 1e-10)", ms, cpu, err, 0))
+    ms, cpu, err = cpp_run(bench, repeats, "erk")
+    rows.append(("taskgeo shooting (defaults: ARKODE erk)", ms, cpu, err, 0))
+    print("| solver | median wall ms | median CPU ms | relative length error | status |")
+    print("|---|---|---|---|---|")
+    for name, ms, cpu, err, status in rows:
+        print(f"| {name} | {ms:.3f} | {cpu:.3f} | {err:.2e} | {status} |")
+    # Equal accuracy: the fastest solve_bvp row at least as accurate as shooting (or 2e-10), on CPU time.
     cpp = rows[-1]
-    peers = [r for r in rows[:-1] if r[2] <= max(cpp[2], 2e-10)]
+    peers = [r for r in rows[:-2] if r[3] <= max(cpp[3], 2e-10)]
     if peers:
-        best = min(peers, key=lambda r: r[1])
-        print(f"\nat equal accuracy: {best[0]} / shooting = {best[1] / cpp[1]:.1f}x ({repeats} repeats)")
+        best = min(peers, key=lambda r: r[2])
+        print(f"\nat equal accuracy: {best[0]} / shooting = {best[2] / cpp[2]:.1f}x CPU time "
+              f"({best[1] / cpp[1]:.1f}x wall; {repeats} repeats)")
 
 
 if __name__ == "__main__":

@@ -4,8 +4,10 @@
 // sampled field. Prints a markdown table and writes CSV.
 //
 //   bench_solvers_compare [--out solvers.csv] [--repeats 3] [--field F.npy] [--quick] [--no-gridworld]
-//   bench_solvers_compare --halfplane-shooting N   (only: N warm half-plane shooting solves, median
-//                                                   wall ms and error as JSON, for bench/shooting_vs_scipy.py)
+//   bench_solvers_compare --halfplane-shooting N [--method erk|adams|bdf]
+//       (only: N warm half-plane shooting solves with that ODE method, the
+//        median wall and thread-CPU ms and the error as JSON, for
+//        bench/shooting_vs_scipy.py)
 //
 // Metric families: the closed forms; random-MDP fields (12 states, 3
 // actions, 2 features, alpha 0.3, 41 x 41 over [-1, 1]^2, spline of log g)
@@ -15,6 +17,7 @@
 // seconds). A last table gives, per problem and solver, the cheapest
 // setting whose length is within 1e-8 of the reference ("time to 1e-8").
 #include <algorithm>
+#include <ctime>
 #include <cstdio>
 #include <cstring>
 #include <sstream>
@@ -38,6 +41,13 @@ struct Row {
   double length = 0, reference = 0, error = 0, ms = 0;
   long long evaluations = 0;
 };
+
+// CPU time of the calling thread, in ms.
+double ThreadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -70,7 +80,7 @@ Row Run(const std::string& problem, const geometry::Metric& m, const Eigen::Vect
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string out = "solvers.csv", field_path;
+  std::string out = "solvers.csv", field_path, method = "erk";
   int repeats = 3, halfplane_shooting = 0;
   bool quick = false, gridworld = true;
   for (int i = 1; i < argc; ++i) {
@@ -80,6 +90,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--no-gridworld")) gridworld = false;
     else if (!std::strcmp(argv[i], "--halfplane-shooting") && i + 1 < argc) halfplane_shooting = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--method") && i + 1 < argc) method = argv[++i];
     else {
       std::fprintf(stderr, "usage: %s [--out solvers.csv] [--repeats 3] [--field F.npy] [--quick] [--no-gridworld]\n",
                    argv[0]);
@@ -87,18 +98,28 @@ int main(int argc, char** argv) {
     }
   }
   if (halfplane_shooting > 0) {
+    // Wall time is what the summary reports; the thread's CPU time is what
+    // a shared machine cannot inflate (bench/shooting_vs_scipy.py compares both).
     const Eigen::Vector2d p(-1.0, 0.5), q(1.2, 1.5);
     const auto metric = geometry::PoincareHalfPlane();
-    const auto solver = solvers::MakeSolver("shooting");
-    std::vector<double> ms;
+    solvers::GeodesicOptions o;
+    o.shooting.method = solvers::OdeMethodFromString(method);
+    const auto solver = solvers::MakeSolver("shooting", o);
+    std::vector<double> ms, cpu;
     double length = 0;
+    int evaluations = 0;
     for (int r = 0; r < halfplane_shooting; ++r) {
+      const double cpu0 = ThreadCpuMs();
       const auto result = solver->Solve(*metric, p, q);
+      cpu.push_back(ThreadCpuMs() - cpu0);
       ms.push_back(result.summary.wall_ms);
       length = result.summary.length;
+      evaluations = static_cast<int>(result.summary.metric_evaluations);
     }
-    std::printf("{\"median_ms\": %.6f, \"relative_error\": %.3e, \"repeats\": %d}\n", Median(ms),
-                std::abs(length / geometry::PoincareDistance(p, q) - 1), halfplane_shooting);
+    std::printf("{\"median_ms\": %.6f, \"median_cpu_ms\": %.6f, \"relative_error\": %.3e, \"metric_evaluations\": %d, "
+                "\"method\": \"%s\", \"repeats\": %d}\n",
+                Median(ms), Median(cpu), std::abs(length / geometry::PoincareDistance(p, q) - 1), evaluations,
+                method.c_str(), halfplane_shooting);
     return 0;
   }
   std::vector<Row> rows;

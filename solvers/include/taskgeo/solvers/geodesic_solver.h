@@ -3,8 +3,8 @@
 // initial path) -> Path + Summary. Solvers are registered by name, so the
 // command line, the benchmark and the tests pick them alike:
 //
-//   shooting  CVODES integrates the geodesic equation, Newton with backtracking
-//             solves for the initial velocity (Jacobian from forward sensitivities);
+//   shooting  SUNDIALS (ARKODE ERK, or CVODES) integrates the geodesic equation, Newton with backtracking
+//             solves for the initial velocity (Jacobian from the variational equations);
 //             multiple shooting splits [0, 1] into segments   (shooting.h)
 //   relax     the discrete energy of an N-point path minimised by Ceres   (relaxation.h)
 //   lattice   Dijkstra (Boost.Graph) on a lambda grid, 4/8/16/32 stencil (lattice.h)
