@@ -5,12 +5,12 @@
 #include "command.h"
 #include "env_options.h"
 #include "json_output.h"
+#include "smooth_options.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
 #include "taskgeo/core/parse.h"
 #include "taskgeo/curricula/optimal_schedule.h"
 #include "taskgeo/curricula/regret.h"
-#include "taskgeo/geometry/field_smoothing.h"
 #include "taskgeo/geometry/metric_field.h"
 #include "taskgeo/geometry/metric_sampled.h"
 
@@ -31,8 +31,7 @@ struct CurriculumCli {
   // wider stencils and auto spend minutes on edges across the 1e9 wall.
   std::string geodesic_solver = "lattice";
   int stencil = 4;
-  double smooth = 0;  // sigma of the Gaussian on log g, lambda units; 0: none
-  std::string smooth_of = "linear";  // what is smoothed: g itself, log g, or log Tr g (isotropic)
+  SmoothCliOptions smooth;  // --smooth, --smooth-of
   double radius = 3.0;
   bool no_refine = false;
   int refine_iterations = 60;
@@ -80,14 +79,7 @@ Registration curriculum_command(
            ->capture_default_str();
        app.add_option("--stencil", c->stencil, "lattice stencil 4, 8, 16 or 32 (the lattice stage of lattice and auto)")
            ->capture_default_str();
-       app.add_option("--smooth", c->smooth,
-                      "geodesic / linear-metric-speed: Gaussian sigma (lambda units) on the field's log-metric "
-                      "before the route is found (the paper's smoothed figure: 0.1)")
-           ->capture_default_str();
-       app.add_option("--smooth-of", c->smooth_of,
-                      "with --smooth: 'linear' (g itself), 'log' (the matrix log g) or 'log-trace' (log Tr g: the "
-                      "route on the isotropic metric Tr g I, the scalar the paper's figure shows)")
-           ->capture_default_str();
+       c->smooth.Add(app, "geodesic / linear-metric-speed");
        app.add_option("--radius", c->radius, "optimal: lattice step radius in cells")->capture_default_str();
        app.add_flag("--no-refine", c->no_refine, "optimal: keep the lattice DP schedule");
        app.add_option("--refine-iterations", c->refine_iterations, "optimal: Ceres L-BFGS iterations")
@@ -115,13 +107,10 @@ Registration curriculum_command(
 
          // The field: what the lattice, the sampled metric and the DP work on.
          geometry::MetricField field;
-         Require(std::isfinite(c->smooth) && c->smooth >= 0,
-                 "--smooth must be a finite sigma >= 0, got " + std::to_string(c->smooth));
-         Require(c->smooth == 0 || kind == curricula::ScheduleKind::kGeodesic ||
+         c->smooth.Validate();
+         Require(c->smooth.sigma == 0 || kind == curricula::ScheduleKind::kGeodesic ||
                      kind == curricula::ScheduleKind::kLinearMetricSpeed,
                  "--smooth applies to the geodesic and linear-metric-speed schedules only");
-         Require(c->smooth_of == "linear" || c->smooth_of == "log" || c->smooth_of == "log-trace",
-                 "--smooth-of must be linear, log or log-trace, got '" + c->smooth_of + "'");
          const bool needs_field = kind == curricula::ScheduleKind::kGeodesic ||
                                   kind == curricula::ScheduleKind::kLinearMetricSpeed ||
                                   kind == curricula::ScheduleKind::kOptimal;
@@ -169,25 +158,9 @@ Registration curriculum_command(
                    {"refine_start", s.start},   {"other_start_cost", s.other_start_cost},
                    {"radius", c->radius}};
          } else {
-           // The route's metric: the field's, or its Gaussian-smoothed log-metric
+           // The route's metric: the field's, or its Gaussian-smoothed one (--smooth-of)
            // (the regret and W below always use the unsmoothed friction).
-           std::shared_ptr<geometry::SampledMetric> metric;
-           if (c->smooth > 0) {
-             std::vector<Eigen::MatrixXd> nodes(static_cast<size_t>(field.num_points()));
-             for (int64_t i = 0; i < field.num_points(); ++i) {
-               const Eigen::MatrixXd g = field.Metric(i);
-               nodes[static_cast<size_t>(i)] =
-                   c->smooth_of == "log-trace" ? Eigen::MatrixXd(g.trace() * Eigen::MatrixXd::Identity(g.rows(), g.cols())) : g;
-             }
-             geometry::MetricSmoothingOptions so;
-             so.sigma = c->smooth;
-             so.space = c->smooth_of == "linear" ? geometry::SmoothingSpace::kLinear : geometry::SmoothingSpace::kLog;
-             metric = std::make_shared<geometry::SampledMetric>(field.grid, geometry::SmoothMetric(field.grid, nodes, so),
-                                                                geometry::SampledMetricOptions{},
-                                                                "field-" + c->metric + "-smoothed-" + c->smooth_of);
-           } else {
-             metric = geometry::SampledMetric::FromField(field, {}, "field-" + c->metric);
-           }
+           const std::shared_ptr<geometry::SampledMetric> metric = c->smooth.Apply(field, {}, "field-" + c->metric);
            solvers::GeodesicOptions go;
            go.lattice.axes = field.grid.axes;
            go.lattice.stencil = c->stencil;
@@ -203,8 +176,8 @@ Registration curriculum_command(
            } else {
              schedule = curricula::LinearMetricSpeedSchedule(*metric, from, to, c->stages, go.lattice.regularization);
            }
-           info["smooth"] = c->smooth;
-           if (c->smooth > 0) info["smooth_of"] = c->smooth_of;
+           info["smooth"] = c->smooth.sigma;
+           if (c->smooth.sigma > 0) info["smooth_of"] = c->smooth.of;
            info["length_on_field"] = geometry::Length(*metric, geometry::Path{schedule.points,
                                                                                Eigen::VectorXd::LinSpaced(
                                                                                    schedule.points.rows(), 0, 1),

@@ -5,6 +5,7 @@
 #include "command.h"
 #include "env_options.h"
 #include "json_output.h"
+#include "smooth_options.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
 #include "taskgeo/core/parse.h"
@@ -59,6 +60,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
   auto max_evaluations = std::make_shared<int64_t>(0);
   auto out = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
+  auto smooth = std::make_shared<SmoothCliOptions>();
   env->Add(app);
   app.add_option("--metric", *metric_name,
                  "FIELD.npy (a saved metric field), poincare, sphere, warped-flat, or exact (the exact friction "
@@ -73,6 +75,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
                  "FIELD.npy: monotone (C1, no overshoot at walls), spline (C2 cubic spline of log g), or auto "
                  "(spline for shooting and spectral, monotone otherwise)")
       ->capture_default_str();
+  smooth->Add(app, "FIELD.npy");
   app.add_option("--stencil", *stencil, "lattice neighbours: 4, 8, 16 or 32")->capture_default_str();
   app.add_option("--points", *points, "relax: path points; shooting, spectral: output samples")->capture_default_str();
   app.add_option("--length-tolerance", *length_tolerance,
@@ -94,11 +97,16 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
     Require(*resolution == 0 || *resolution >= 2,
             "--resolution: got " + std::to_string(*resolution) + ", expected 0 (the field's grid, else 101) or >= 2");
     Require(*max_evaluations >= 0, "--max-evaluations: got " + std::to_string(*max_evaluations) + ", expected >= 0");
+    smooth->Validate();
     const bool smooth_solver = *solver == "shooting" || *solver == "spectral";
     Require(*interpolation == "auto" || *interpolation == "monotone" || *interpolation == "spline",
             "--interpolation: got '" + *interpolation + "', expected monotone, spline or auto");
     std::shared_ptr<const geometry::Metric> metric;
     std::vector<std::vector<double>> field_axes;
+    const bool field_file = *metric_name != "poincare" && *metric_name != "sphere" && *metric_name != "warped-flat" &&
+                            *metric_name != "exact" && *metric_name != "gridworld-exact";
+    Require(smooth->sigma == 0 || field_file, "--smooth applies to a sampled field (--metric FIELD.npy), not to --metric " +
+                                                  *metric_name);
     if (*metric_name == "poincare") {
       metric = geometry::PoincareHalfPlane();
     } else if (*metric_name == "sphere") {
@@ -123,7 +131,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
       geometry::SampledMetricOptions so;
       so.interpolation = geometry::SampledInterpolationFromString(
           *interpolation == "auto" ? (smooth_solver ? "spline" : "monotone") : *interpolation);
-      auto sampled = geometry::SampledMetric::Load(*metric_name, so);
+      auto sampled = smooth->Apply(geometry::LoadMetricField(*metric_name), so, *metric_name);
       field_axes = sampled->grid().axes;
       metric = sampled;
     }
@@ -165,6 +173,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
     if (*json) {
       nlohmann::json j = SummaryJson(r.summary);
       j["metric"] = metric->name();
+      if (smooth->sigma > 0) j["smooth"] = {{"sigma", smooth->sigma}, {"of", smooth->of}};
       j["from"] = a;
       j["to"] = b;
       if (!out->empty()) j["out"] = *out;

@@ -71,4 +71,31 @@ expect_error "budget" geodesic --metric poincare --from -3,0.05 --to 3,0.05 --so
   --out "$dir/x.csv"
 printf '%s' "$last_error" | grep -q "length" && fail "a failed solve reported a length: $last_error"
 [ ! -e "$dir/x.csv" ] || fail "a failed solve wrote its output"
+# --smooth on a sampled field: the same smoothed metric as `curriculum
+# --smooth` (one code path: the lattice routes' lengths agree), a kernel
+# narrower than a cell (radius floor(4 sigma / h + 1/2) = 0) is the identity,
+# and two cells of sigma move the route.
+"$taskgeo" metric-field --size 5 --alpha 0.3 --range=-1:1 --resolution 21 --threads 1 --out "$dir/f.npy" > /dev/null \
+  || fail "metric-field for --smooth"
+route=(--from 0.0,0.8 --to 0.8,0.0 --solver lattice --stencil 16)
+"$taskgeo" geodesic --metric "$dir/f.npy" "${route[@]}" --smooth 0.2 --smooth-of log --json > "$dir/s2.json" \
+  || fail "geodesic --smooth exited non-zero"
+"$taskgeo" geodesic --metric "$dir/f.npy" "${route[@]}" --smooth 0.001 --json > "$dir/s0.json" || fail "--smooth 0.001 exited"
+"$taskgeo" geodesic --metric "$dir/f.npy" "${route[@]}" --json > "$dir/plain.json" || fail "unsmoothed field route exited"
+"$taskgeo" curriculum --env gridworld --size 5 --alpha 0.3 --from 0.0,0.8 --to 0.8,0.0 --stages 10 --schedule geodesic \
+  --field "$dir/f.npy" --geodesic-solver lattice --stencil 16 --smooth 0.2 --smooth-of log --json > "$dir/c.json" \
+  || fail "curriculum --smooth exited non-zero"
+python3 - "$dir/s2.json" "$dir/s0.json" "$dir/plain.json" "$dir/c.json" <<'PY' || fail "geodesic --smooth"
+import json, sys
+s2, s0, plain, c = (json.load(open(a)) for a in sys.argv[1:5])
+assert s2["converged"] and s2["smooth"] == {"sigma": 0.2, "of": "log"}, s2
+assert s2["metric"].endswith("-smoothed-log"), s2["metric"]
+assert "smooth" not in plain, plain
+assert abs(s2["length"] / c["schedule_info"]["length"] - 1) < 1e-12, (s2["length"], c["schedule_info"]["length"])
+assert s0["length"] == plain["length"], (s0["length"], plain["length"])
+assert abs(s2["length"] / plain["length"] - 1) > 1e-3, (s2["length"], plain["length"])
+PY
+expect_error_naming "--smooth" geodesic --metric poincare --from 0,1 --to 1,1 --smooth 0.1 --json
+expect_error_naming "--smooth" geodesic --metric "$dir/f.npy" --from 0,0.8 --to 0.8,0 --smooth -1 --json
+expect_error_naming "--smooth-of" geodesic --metric "$dir/f.npy" --from 0,0.8 --to 0.8,0 --smooth 0.1 --smooth-of cubic --json
 echo "geodesic CLI: ok"
