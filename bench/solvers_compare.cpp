@@ -60,20 +60,21 @@ Row Run(const std::string& problem, const geometry::Metric& m, const Eigen::Vect
   Row row{problem, solver, setting, "converged"};
   row.reference = reference;
   std::vector<double> ms;
-  try {
-    for (int r = 0; r < repeats; ++r) {
-      const auto result = solvers::MakeSolver(solver, o)->Solve(m, a, b, initial);
-      ms.push_back(result.summary.wall_ms);
-      row.length = result.summary.length;
-      row.evaluations = result.summary.metric_evaluations;
+  for (int r = 0; r < repeats; ++r) {
+    solvers::GeodesicResult result;
+    const solvers::SolverSummary s = solvers::Solve(*solvers::MakeSolver(solver, o), m, a, b, &result, initial);
+    if (!s.IsSolutionUsable()) {
+      row.status = "failed";
+      const std::string report = "geodesic " + s.BriefReport();  // SolveError's what()
+      row.setting += " (" + report.substr(0, report.find(';')) + ")";
+      return row;
     }
-    row.ms = Median(ms);
-    row.error = reference > 0 ? std::abs(row.length / reference - 1) : 0;
-  } catch (const Error& e) {
-    row.status = "failed";
-    const std::string what = e.what();
-    row.setting += " (" + what.substr(0, what.find(';')) + ")";
+    ms.push_back(s.wall_ms);
+    row.length = s.length;
+    row.evaluations = s.metric_evaluations;
   }
+  row.ms = Median(ms);
+  row.error = reference > 0 ? std::abs(row.length / reference - 1) : 0;
   return row;
 }
 

@@ -38,6 +38,19 @@ std::string SolverSummary::BriefReport() const {
   return s.str();
 }
 
+SolveError::SolveError(SolverSummary summary) : Error("geodesic " + summary.BriefReport()), summary_(std::move(summary)) {}
+
+SolverSummary Solve(const GeodesicSolver& solver, const geometry::Metric& metric, const Eigen::VectorXd& from,
+                    const Eigen::VectorXd& to, GeodesicResult* result, const geometry::Path* initial) {
+  Require(result != nullptr, "solvers::Solve needs a result to fill");
+  try {
+    *result = solver.Solve(metric, from, to, initial);
+  } catch (const SolveError& e) {
+    *result = GeodesicResult{geometry::Path{}, e.summary()};
+  }
+  return result->summary;
+}
+
 namespace internal {
 
 void CheckProblem(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
@@ -102,7 +115,7 @@ GeodesicResult Finish(const geometry::Metric& metric, geometry::Path path, Solve
   summary.path_points = path.size();
   summary.metric_evaluations = metric.evaluations() - evaluations_at_start;
   summary.wall_ms = clock.ms();
-  if (summary.termination != TerminationType::kConverged) throw Error("geodesic " + summary.BriefReport());
+  if (!summary.IsSolutionUsable()) throw SolveError(std::move(summary));
   return GeodesicResult{std::move(path), std::move(summary)};
 }
 

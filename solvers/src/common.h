@@ -33,8 +33,8 @@ void SummarizeStages(SolverSummary* summary);
 
 // Fills length and energy (by quadrature of the path, unless the solver
 // has measured them: length_measured), path size, evaluations and wall
-// time, then throws taskgeo::Error with the brief report unless the solve
-// converged.
+// time, then throws SolveError (the summary, what() its brief report) unless
+// the solve converged.
 GeodesicResult Finish(const geometry::Metric& metric, geometry::Path path, SolverSummary summary,
                       int64_t evaluations_at_start, const Stopwatch& clock, bool length_measured = false);
 

@@ -131,3 +131,37 @@ TEST(MultipleShooting, EverySegmentCountMatchesTheClosedFormDistance) {
 }
 
 }  // namespace
+
+// The status-returning call: a solve that stops short returns its summary
+// (no exception), the throwing convenience carries the same summary, and a
+// converged solve gives the same numbers either way.
+TEST(SolveStatus, ReturnsTheSummaryWhateverTheOutcome) {
+  const auto metric = geometry::PoincareHalfPlane();
+  const Eigen::Vector2d p(-1.0, 0.5), q(1.2, 1.5);
+  solvers::GeodesicOptions o;
+  o.shooting.max_newton_iterations = 1;
+  const auto stopped = solvers::MakeSolver("shooting", o);
+  solvers::GeodesicResult result;
+  const solvers::SolverSummary s = solvers::Solve(*stopped, *metric, p, q, &result);
+  EXPECT_FALSE(s.IsSolutionUsable());
+  EXPECT_EQ(s.termination, solvers::TerminationType::kNoConvergence);
+  EXPECT_EQ(s.iterations, 1);
+  EXPECT_GT(s.residual, s.tolerance);
+  EXPECT_NE(s.message.find("the Newton iteration limit"), std::string::npos) << s.message;
+  EXPECT_EQ(result.path.size(), 0);
+  try {
+    stopped->Solve(*metric, p, q);
+    ADD_FAILURE() << "an unconverged solve returned";
+  } catch (const solvers::SolveError& e) {
+    EXPECT_EQ(e.summary().termination, s.termination);
+    EXPECT_EQ(e.summary().residual, s.residual);
+    EXPECT_EQ(std::string(e.what()).rfind("geodesic shooting: no-convergence", 0), 0u) << e.what();
+  }
+
+  const auto solver = solvers::MakeSolver("shooting");
+  const solvers::SolverSummary ok = solvers::Solve(*solver, *metric, p, q, &result);
+  ASSERT_TRUE(ok.IsSolutionUsable());
+  EXPECT_EQ(ok.length, solver->Solve(*metric, p, q).summary.length);
+  EXPECT_NEAR(ok.length / geometry::PoincareDistance(p, q), 1.0, 1e-10);
+  EXPECT_EQ(result.path.size(), 129);
+}

@@ -19,8 +19,15 @@
 // sqrt(eps) |d lambda| to a length. The summary reports the eps used, and
 // the path's length and energy are measured with it.
 //
-// A solve that does not meet its tolerance throws taskgeo::Error: a
-// GeodesicResult always holds a converged path.
+// Two ways to call a solver, in Ceres's manner:
+//   - solvers::Solve(solver, metric, from, to, &result) runs it and returns
+//     the summary whatever the outcome; summary.IsSolutionUsable() says
+//     whether result.path is a converged geodesic (else the path is empty);
+//   - GeodesicSolver::Solve, the convenience on top: a solve that does not
+//     meet its tolerance throws SolveError (a taskgeo::Error holding the
+//     summary), so a returned GeodesicResult always holds a converged path.
+// Bad input (endpoints outside the domain, invalid options) throws
+// taskgeo::Error from both.
 #include <Eigen/Dense>
 #include <functional>
 #include <limits>
@@ -28,6 +35,7 @@
 #include <string>
 #include <vector>
 
+#include "taskgeo/core/error.h"
 #include "taskgeo/geometry/metric.h"
 #include "taskgeo/geometry/path.h"
 
@@ -62,11 +70,24 @@ struct SolverSummary {
   std::vector<SolverSummary> stages;  // the auto pipeline's stages, or relax's refinement levels, in order
 
   std::string BriefReport() const;
+  // The path may be used: the solver met its tolerance.
+  bool IsSolutionUsable() const { return termination == TerminationType::kConverged; }
 };
 
 struct GeodesicResult {
   geometry::Path path;
   SolverSummary summary;
+};
+
+// What GeodesicSolver::Solve throws when the tolerance is not met:
+// what() is "geodesic " + summary.BriefReport().
+class SolveError : public Error {
+ public:
+  explicit SolveError(SolverSummary summary);
+  const SolverSummary& summary() const { return summary_; }
+
+ private:
+  SolverSummary summary_;
 };
 
 class GeodesicSolver {
@@ -78,5 +99,11 @@ class GeodesicSolver {
   virtual GeodesicResult Solve(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
                                const geometry::Path* initial = nullptr) const = 0;
 };
+
+// Runs solver.Solve and returns its summary without throwing for a solve
+// that ran: *result holds the path and summary when it converged, else an
+// empty path and the summary (termination, message, residual).
+SolverSummary Solve(const GeodesicSolver& solver, const geometry::Metric& metric, const Eigen::VectorXd& from,
+                    const Eigen::VectorXd& to, GeodesicResult* result, const geometry::Path* initial = nullptr);
 
 }  // namespace taskgeo::solvers
