@@ -255,129 +255,195 @@ struct BlockTridiagonal {
 
 }  // namespace
 
-DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, std::vector<SegmentRule>* rules_in_out,
-                                                      double tolerance, int max_iterations) const {
-  const Eigen::Index n = x->rows() - 2;
-  NewtonReport report;
-  BlockTridiagonal H;
-  Eigen::MatrixXd gradient, step;
-  double mu = -1, nu = 2;
-  std::vector<SegmentRule>& rules = *rules_in_out;
-  // The rules come adaptive at x: E_N with them is the adaptive E_N there.
-  double adaptive_energy = NAN;
-  double unchecked = 0;      // E_N gained by steps accepted without the adaptive check
-  bool fresh_here = false;  // the rules in use were chosen at x
-  for (;;) {
-    const double energy = Assemble(*x, rules, &gradient, &H.D, &H.U);
-    if (std::isnan(adaptive_energy)) adaptive_energy = energy;
-    report.residual = Stationarity(*x, gradient, energy);
-    if (report.residual <= tolerance) {
-      // Converged on the rules in use: accepted only if they are still
-      // good here (steps too small to check skipped the adaptive E_N).
-      std::vector<SegmentRule> fresh;
-      adaptive_energy = Energy(*x, &fresh);
-      if (std::abs(adaptive_energy - energy) <= kRuleSlack * energy) {
-        report.converged = true;
-        break;
-      }
-      rules = std::move(fresh);
-      unchecked = 0;
-      fresh_here = true;
-      continue;
-    }
-    if (report.iterations >= max_iterations) {
-      report.message = "iteration limit";
-      break;
-    }
-    // A component pressed against a domain bound by its gradient stays there.
-    for (Eigen::Index i = 0; i < n; ++i)
-      for (int c = 0; c < L_; ++c) {
-        if (!Pressed((*x)(i + 1, c), gradient(i, c), c)) continue;
-        gradient(i, c) = 0;
-        H.D[static_cast<size_t>(i)].row(c).setZero();
-        H.D[static_cast<size_t>(i)].col(c).setZero();
-        H.D[static_cast<size_t>(i)](c, c) = 1;
-        if (i > 0) H.U[static_cast<size_t>(i - 1)].col(c).setZero();
-        if (i + 1 < n) H.U[static_cast<size_t>(i)].row(c).setZero();
-      }
-    double largest = 0;
-    for (const auto& block : H.D) largest = std::max(largest, block.diagonal().cwiseAbs().maxCoeff());
-    if (mu < 0) mu = 1e-6 * largest;
-    bool accepted = false, refresh = false;
-    while (!accepted) {
-      // Damping this far above the Hessian leaves steps of gradient descent
-      // too short to matter: the iteration has stalled.
-      if (!(mu <= 1e8 * largest)) {
-        report.message = "stalled: no damped step decreases the energy";
-        break;
-      }
-      if (!H.Solve(mu, -gradient, &step)) {
-        mu *= nu;
-        nu *= 2;
+// Levenberg-damped Newton on E_N over named steps. The rules are frozen
+// for each step's model; the adaptive E_N checks them (IsStepAcceptable).
+class DiscreteEnergy::Minimizer {
+ public:
+  Minimizer(const DiscreteEnergy& e, Eigen::MatrixXd* x, std::vector<SegmentRule>* rules)
+      : e_(e), x_(*x), rules_(*rules), n_(x->rows() - 2) {}
+
+  NewtonReport Run(double tolerance, int max_iterations) {
+    for (;;) {
+      const double energy = Linearize();
+      if (report_.residual <= tolerance) {
+        if (RulesHoldAtTheStationaryPoint(energy)) {
+          report_.converged = true;
+          break;
+        }
         continue;
       }
-      Eigen::MatrixXd trial = *x;
-      trial.middleRows(1, n) += step;
-      // rho compares the model with E_N at the current rules (what the
-      // model is of). The adaptive E_N checks them: a step that gains only
-      // by slipping a wall between the current rules' nodes (the adaptive
-      // E_N falls by less than half as much as the frozen one, beyond
-      // kRuleSlack) is refused, and the rules are re-chosen at an accepted
-      // point where they are off by more than kRuleSlack relative. Adaptive
-      // rules jump by up to ~1e-6 relative as pieces split or merge under
-      // tiny moves (measured on the grid world's wall), so re-choosing them
-      // at every step, or comparing adaptive values across points, would
-      // stall the iteration on that noise.
-      const double frozen = EnergyAt(trial, rules);
-      const double predicted = -((gradient.cwiseProduct(step)).sum() + 0.5 * (step.cwiseProduct(H.Multiply(step))).sum());
-      const double actual = energy - frozen;
-      // Near the minimum both decreases are rounding noise of E_N.
-      const double noise = 1e-14 * energy;
-      const double rho = predicted > noise ? actual / predicted : (actual >= -noise ? 1.0 : -1.0);
-      // The adaptive E_N only for a step the model accepts, and big enough
-      // to slip a wall past the rules: a step that gains less than
-      // kRuleSlack E_N cannot gain by it more than the rules' slack, but
-      // such steps add up (measured on the truncated T = 2000 field: 3000
-      // unchecked steps each "gaining" 6e-8 of E_N while the adaptive E_N
-      // did not fall), so their sum is checked once it exceeds kRuleSlack E_N.
-      // A refused slip re-chooses the rules at x once before the damping
-      // grows: the Newton model is then of rules that resolve the wall where
-      // the path now crosses it.
-      std::vector<SegmentRule> trial_rules;
-      const bool check = predicted > kRuleSlack * energy || unchecked + actual > kRuleSlack * energy;
-      double trial_energy = std::numeric_limits<double>::infinity();
-      if (std::isfinite(frozen) && rho > 0) trial_energy = check ? Energy(trial, &trial_rules) : adaptive_energy - actual;
-      const double discrepancy = trial_energy - frozen;
-      const bool honest = adaptive_energy - trial_energy >= 0.5 * actual - kRuleSlack * energy;
-      if (std::isfinite(trial_energy) && rho > 0 && honest) {
-        *x = std::move(trial);
-        if (check && std::abs(discrepancy) > kRuleSlack * energy) rules = std::move(trial_rules);
-        unchecked = check ? 0.0 : unchecked + actual;
-        adaptive_energy = trial_energy;
-        mu *= std::max(0.1, 1.0 - std::pow(2 * rho - 1, 3));
-        nu = 2;
-        accepted = true;
-      } else if (std::isfinite(trial_energy) && rho > 0 && !fresh_here) {
-        // The model's gain is a slip past the rules in use: re-choose them here.
-        adaptive_energy = Energy(*x, &rules);
-        unchecked = 0;
-        fresh_here = refresh = true;
+      if (report_.iterations >= max_iterations) {
+        report_.message = "iteration limit";
         break;
-      } else {
-        mu *= nu;
-        nu *= 2;
       }
+      FreezePressedComponents();
+      const StepOutcome outcome = TakeDampedStep(energy);
+      if (outcome == StepOutcome::kRulesRechosen) continue;
+      if (outcome == StepOutcome::kStalled) break;
+      fresh_here_ = false;
+      ++report_.iterations;
     }
-    if (refresh) continue;
-    if (!accepted) break;
-    fresh_here = false;
-    ++report.iterations;
+    std::ostringstream m;
+    m << "Newton (full Hessian) " << report_.iterations << " iterations";
+    if (!report_.message.empty()) m << ", " << report_.message;
+    report_.message = m.str();
+    return report_;
   }
-  std::ostringstream m;
-  m << "Newton (full Hessian) " << report.iterations << " iterations";
-  if (!report.message.empty()) m << ", " << report.message;
-  report.message = m.str();
-  return report;
+
+ private:
+  enum class StepOutcome { kAccepted, kRulesRechosen, kStalled };
+  // A trial step x + step, measured against the model and the rules.
+  struct Trial {
+    Eigen::MatrixXd points;
+    double frozen = 0;     // E_N at the rules in use
+    double predicted = 0;  // the model's decrease
+    double actual = 0;     // E_N's decrease at the rules in use
+    double rho = 0;        // actual / predicted
+    bool checked = false;  // the adaptive E_N was evaluated (else extrapolated)
+    double adaptive = std::numeric_limits<double>::infinity();  // the adaptive E_N there
+    std::vector<SegmentRule> rules;                              // its rules, when checked
+  };
+
+  // E_N, its gradient and Hessian at x on the rules in use, and the residual.
+  double Linearize() {
+    const double energy = e_.Assemble(x_, rules_, &gradient_, &H_.D, &H_.U);
+    // The rules come adaptive at x: E_N with them is the adaptive E_N there.
+    if (std::isnan(adaptive_energy_)) adaptive_energy_ = energy;
+    report_.residual = e_.Stationarity(x_, gradient_, energy);
+    return energy;
+  }
+
+  // Converged on the rules in use: accepted only if they are still good
+  // here (steps too small to check skipped the adaptive E_N); else the
+  // rules are re-chosen at x.
+  bool RulesHoldAtTheStationaryPoint(double energy) {
+    std::vector<SegmentRule> fresh;
+    adaptive_energy_ = e_.Energy(x_, &fresh);
+    if (std::abs(adaptive_energy_ - energy) <= kRuleSlack * energy) return true;
+    rules_ = std::move(fresh);
+    unchecked_ = 0;
+    fresh_here_ = true;
+    return false;
+  }
+
+  // A component pressed against a domain bound by its gradient stays there.
+  void FreezePressedComponents() {
+    for (Eigen::Index i = 0; i < n_; ++i)
+      for (int c = 0; c < e_.L_; ++c) {
+        if (!e_.Pressed(x_(i + 1, c), gradient_(i, c), c)) continue;
+        gradient_(i, c) = 0;
+        H_.D[static_cast<size_t>(i)].row(c).setZero();
+        H_.D[static_cast<size_t>(i)].col(c).setZero();
+        H_.D[static_cast<size_t>(i)](c, c) = 1;
+        if (i > 0) H_.U[static_cast<size_t>(i - 1)].col(c).setZero();
+        if (i + 1 < n_) H_.U[static_cast<size_t>(i)].row(c).setZero();
+      }
+  }
+
+  // Damped steps (H + mu I) dx = -grad, the damping raised until one is
+  // acceptable, or the rules re-chosen once when the model's gain is a slip
+  // past them.
+  StepOutcome TakeDampedStep(double energy) {
+    double largest = 0;
+    for (const auto& block : H_.D) largest = std::max(largest, block.diagonal().cwiseAbs().maxCoeff());
+    if (mu_ < 0) mu_ = 1e-6 * largest;
+    for (;;) {
+      // Damping this far above the Hessian leaves steps of gradient descent
+      // too short to matter: the iteration has stalled.
+      if (!(mu_ <= 1e8 * largest)) {
+        report_.message = "stalled: no damped step decreases the energy";
+        return StepOutcome::kStalled;
+      }
+      if (!H_.Solve(mu_, -gradient_, &step_)) {
+        RaiseDamping();
+        continue;
+      }
+      Trial trial = MeasureTrial(energy);
+      const bool model_gains = std::isfinite(trial.adaptive) && trial.rho > 0;
+      if (model_gains && IsStepAcceptable(trial, energy)) {
+        AcceptStep(std::move(trial), energy);
+        return StepOutcome::kAccepted;
+      }
+      if (model_gains && !fresh_here_) {
+        // The model's gain is a slip past the rules in use: re-choose them
+        // here, so the next model is of rules that resolve the wall where
+        // the path now crosses it.
+        adaptive_energy_ = e_.Energy(x_, &rules_);
+        unchecked_ = 0;
+        fresh_here_ = true;
+        return StepOutcome::kRulesRechosen;
+      }
+      RaiseDamping();
+    }
+  }
+
+  // rho compares the model with E_N at the current rules (what the model
+  // is of). The adaptive E_N is evaluated only for a step the model
+  // accepts and big enough to slip a wall past the rules: a step that gains
+  // less than kRuleSlack E_N cannot gain by it more than the rules' slack,
+  // but such steps add up (measured on the truncated T = 2000 field: 3000
+  // unchecked steps each "gaining" 6e-8 of E_N while the adaptive E_N did
+  // not fall), so their sum is checked once it exceeds kRuleSlack E_N;
+  // below that the adaptive E_N is extrapolated by the frozen gain.
+  Trial MeasureTrial(double energy) const {
+    Trial t;
+    t.points = x_;
+    t.points.middleRows(1, n_) += step_;
+    t.frozen = e_.EnergyAt(t.points, rules_);
+    t.predicted = -((gradient_.cwiseProduct(step_)).sum() + 0.5 * (step_.cwiseProduct(H_.Multiply(step_))).sum());
+    t.actual = energy - t.frozen;
+    // Near the minimum both decreases are rounding noise of E_N.
+    const double noise = 1e-14 * energy;
+    t.rho = t.predicted > noise ? t.actual / t.predicted : (t.actual >= -noise ? 1.0 : -1.0);
+    t.checked = t.predicted > kRuleSlack * energy || unchecked_ + t.actual > kRuleSlack * energy;
+    if (std::isfinite(t.frozen) && t.rho > 0)
+      t.adaptive = t.checked ? e_.Energy(t.points, &t.rules) : adaptive_energy_ - t.actual;
+    return t;
+  }
+
+  // The acceptance rule: the adaptive E_N falls by at least half of what
+  // the frozen one does, up to kRuleSlack E_N. A step that gains only by
+  // slipping a wall between the current rules' nodes is refused. (Adaptive
+  // rules jump by up to ~1e-6 relative as pieces split or merge under tiny
+  // moves, measured on the grid world's wall: re-choosing them at every
+  // step, or comparing adaptive values across points, would stall the
+  // iteration on that noise.)
+  bool IsStepAcceptable(const Trial& t, double energy) const {
+    return adaptive_energy_ - t.adaptive >= 0.5 * t.actual - kRuleSlack * energy;
+  }
+
+  // x moves; the rules are re-chosen where the checked adaptive E_N is off
+  // the frozen one by more than kRuleSlack; the damping shrinks with rho.
+  void AcceptStep(Trial t, double energy) {
+    x_ = std::move(t.points);
+    if (t.checked && std::abs(t.adaptive - t.frozen) > kRuleSlack * energy) rules_ = std::move(t.rules);
+    unchecked_ = t.checked ? 0.0 : unchecked_ + t.actual;
+    adaptive_energy_ = t.adaptive;
+    mu_ *= std::max(0.1, 1.0 - std::pow(2 * t.rho - 1, 3));
+    nu_ = 2;
+  }
+
+  void RaiseDamping() {
+    mu_ *= nu_;
+    nu_ *= 2;
+  }
+
+  const DiscreteEnergy& e_;
+  Eigen::MatrixXd& x_;
+  std::vector<SegmentRule>& rules_;
+  const Eigen::Index n_;
+  NewtonReport report_;
+  BlockTridiagonal H_;
+  Eigen::MatrixXd gradient_, step_;
+  double mu_ = -1, nu_ = 2;
+  double adaptive_energy_ = NAN;
+  double unchecked_ = 0;     // E_N gained by steps accepted without the adaptive check
+  bool fresh_here_ = false;  // the rules in use were chosen at x
+};
+
+DiscreteEnergy::NewtonReport DiscreteEnergy::Minimize(Eigen::MatrixXd* x, std::vector<SegmentRule>* rules_in_out,
+                                                      double tolerance, int max_iterations) const {
+  return Minimizer(*this, x, rules_in_out).Run(tolerance, max_iterations);
 }
 
 }  // namespace taskgeo::solvers::internal

@@ -70,6 +70,7 @@ class DiscreteEnergy {
                         int max_iterations) const;
 
  private:
+  class Minimizer;  // Minimize's steps (discrete_energy.cpp)
   struct Segment {
     double energy;
     Eigen::VectorXd grad_a, grad_b;    // d e / d x_k, d e / d x_{k+1}
