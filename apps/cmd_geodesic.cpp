@@ -55,6 +55,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
   auto resolution = std::make_shared<int>(0);
   auto segments = std::make_shared<int>(1);
   auto terms = std::make_shared<int>(24);
+  auto spectral_algorithm = std::make_shared<std::string>("LD_LBFGS");
   auto eps = std::make_shared<double>(1e-14);
   auto length_tolerance = std::make_shared<double>(0.0);
   auto max_evaluations = std::make_shared<int64_t>(0);
@@ -86,6 +87,10 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
       ->capture_default_str();
   app.add_option("--segments", *segments, "shooting: multiple-shooting segments")->capture_default_str();
   app.add_option("--terms", *terms, "spectral: Chebyshev terms per coordinate")->capture_default_str();
+  app.add_option("--spectral-algorithm", *spectral_algorithm,
+                 "spectral: the NLopt gradient algorithm (LD_LBFGS; LD_SLSQP, a dense quasi-Newton, where L-BFGS "
+                 "stalls on an ill-conditioned energy)")
+      ->capture_default_str();
   app.add_option("--regularization", *eps, "eps of g + eps I, for every solver")->capture_default_str();
   app.add_option("--max-evaluations", *max_evaluations,
                  "metric evaluations the whole solve may use before it stops with an error (0: 20 million)")
@@ -154,6 +159,9 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
     o.shooting.segments = *segments;
     o.spectral.output_points = *points;
     o.spectral.terms = *terms;
+    o.spectral.algorithm = *spectral_algorithm;
+    std::string why;
+    Require(o.spectral.IsValid(&why) || why.find("algorithm") == std::string::npos, "--spectral-algorithm: " + why);
     // MakeSolver checks the options of the solver it makes (and only those:
     // --points 2 is fine for the lattice, not for shooting's output).
     // Every evaluation of the solve, its path integrals included, counts against one budget.

@@ -71,6 +71,19 @@ expect_error "budget" geodesic --metric poincare --from -3,0.05 --to 3,0.05 --so
   --out "$dir/x.csv"
 printf '%s' "$last_error" | grep -q "length" && fail "a failed solve reported a length: $last_error"
 [ ! -e "$dir/x.csv" ] || fail "a failed solve wrote its output"
+# --spectral-algorithm: SLSQP (dense quasi-Newton) meets the half-plane's distance too.
+"$taskgeo" geodesic --metric poincare --from -1,0.5 --to 1.2,1.5 --solver spectral --spectral-algorithm LD_SLSQP \
+  --json > "$dir/sq.json" || fail "spectral with LD_SLSQP exited non-zero"
+python3 - "$dir/sq.json" <<'PY' || fail "spectral LD_SLSQP length"
+import json, math, sys
+j = json.load(open(sys.argv[1]))
+exact = math.acosh(1 + ((1.2 + 1) ** 2 + (1.5 - 0.5) ** 2) / (2 * 0.5 * 1.5))
+assert j["converged"] is True and "Sequential Quadratic Programming" in j["message"], j
+assert abs(j["length"] / exact - 1) < 1e-9, (j["length"], exact)
+PY
+expect_error_naming "--spectral-algorithm" geodesic --metric poincare --from 0,1 --to 1,1 --solver spectral \
+  --spectral-algorithm magic --json
+
 # --smooth on a sampled field: the same smoothed metric as `curriculum
 # --smooth` (one code path: the lattice routes' lengths agree), a kernel
 # narrower than a cell (radius floor(4 sigma / h + 1/2) = 0) is the identity,
