@@ -161,7 +161,8 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
     o.spectral.terms = *terms;
     o.spectral.algorithm = *spectral_algorithm;
     std::string why;
-    Require(o.spectral.IsValid(&why) || why.find("algorithm") == std::string::npos, "--spectral-algorithm: " + why);
+    const bool spectral_valid = o.spectral.IsValid(&why);
+    Require(spectral_valid || why.find("algorithm") == std::string::npos, "--spectral-algorithm: " + why);
     // MakeSolver checks the options of the solver it makes (and only those:
     // --points 2 is fine for the lattice, not for shooting's output).
     // Every evaluation of the solve, its path integrals included, counts against one budget.

@@ -83,6 +83,7 @@ assert abs(j["length"] / exact - 1) < 1e-9, (j["length"], exact)
 PY
 expect_error_naming "--spectral-algorithm" geodesic --metric poincare --from 0,1 --to 1,1 --solver spectral \
   --spectral-algorithm magic --json
+printf '%s' "$last_error" | grep -q "magic" || fail "the bad algorithm's name is not in the error: $last_error"
 
 # --smooth on a sampled field: the same smoothed metric as `curriculum
 # --smooth` (one code path: the lattice routes' lengths agree), a kernel
