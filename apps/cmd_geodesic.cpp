@@ -5,6 +5,7 @@
 #include "command.h"
 #include "env_options.h"
 #include "json_output.h"
+#include "smooth_options.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
 #include "taskgeo/core/parse.h"
@@ -54,11 +55,13 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
   auto resolution = std::make_shared<int>(0);
   auto segments = std::make_shared<int>(1);
   auto terms = std::make_shared<int>(24);
+  auto spectral_algorithm = std::make_shared<std::string>("LD_LBFGS");
   auto eps = std::make_shared<double>(1e-14);
   auto length_tolerance = std::make_shared<double>(0.0);
   auto max_evaluations = std::make_shared<int64_t>(0);
   auto out = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
+  auto smooth = std::make_shared<SmoothCliOptions>();
   env->Add(app);
   app.add_option("--metric", *metric_name,
                  "FIELD.npy (a saved metric field), poincare, sphere, warped-flat, or exact (the exact friction "
@@ -73,6 +76,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
                  "FIELD.npy: monotone (C1, no overshoot at walls), spline (C2 cubic spline of log g), or auto "
                  "(spline for shooting and spectral, monotone otherwise)")
       ->capture_default_str();
+  smooth->Add(app, "FIELD.npy");
   app.add_option("--stencil", *stencil, "lattice neighbours: 4, 8, 16 or 32")->capture_default_str();
   app.add_option("--points", *points, "relax: path points; shooting, spectral: output samples")->capture_default_str();
   app.add_option("--length-tolerance", *length_tolerance,
@@ -83,6 +87,10 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
       ->capture_default_str();
   app.add_option("--segments", *segments, "shooting: multiple-shooting segments")->capture_default_str();
   app.add_option("--terms", *terms, "spectral: Chebyshev terms per coordinate")->capture_default_str();
+  app.add_option("--spectral-algorithm", *spectral_algorithm,
+                 "spectral: the NLopt gradient algorithm (LD_LBFGS; LD_SLSQP, a dense quasi-Newton, where L-BFGS "
+                 "stalls on an ill-conditioned energy)")
+      ->capture_default_str();
   app.add_option("--regularization", *eps, "eps of g + eps I, for every solver")->capture_default_str();
   app.add_option("--max-evaluations", *max_evaluations,
                  "metric evaluations the whole solve may use before it stops with an error (0: 20 million)")
@@ -94,11 +102,16 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
     Require(*resolution == 0 || *resolution >= 2,
             "--resolution: got " + std::to_string(*resolution) + ", expected 0 (the field's grid, else 101) or >= 2");
     Require(*max_evaluations >= 0, "--max-evaluations: got " + std::to_string(*max_evaluations) + ", expected >= 0");
+    smooth->Validate();
     const bool smooth_solver = *solver == "shooting" || *solver == "spectral";
     Require(*interpolation == "auto" || *interpolation == "monotone" || *interpolation == "spline",
             "--interpolation: got '" + *interpolation + "', expected monotone, spline or auto");
     std::shared_ptr<const geometry::Metric> metric;
     std::vector<std::vector<double>> field_axes;
+    const bool field_file = *metric_name != "poincare" && *metric_name != "sphere" && *metric_name != "warped-flat" &&
+                            *metric_name != "exact" && *metric_name != "gridworld-exact";
+    Require(smooth->sigma == 0 || field_file, "--smooth applies to a sampled field (--metric FIELD.npy), not to --metric " +
+                                                  *metric_name);
     if (*metric_name == "poincare") {
       metric = geometry::PoincareHalfPlane();
     } else if (*metric_name == "sphere") {
@@ -123,7 +136,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
       geometry::SampledMetricOptions so;
       so.interpolation = geometry::SampledInterpolationFromString(
           *interpolation == "auto" ? (smooth_solver ? "spline" : "monotone") : *interpolation);
-      auto sampled = geometry::SampledMetric::Load(*metric_name, so);
+      auto sampled = smooth->Apply(geometry::LoadMetricField(*metric_name), so, *metric_name);
       field_axes = sampled->grid().axes;
       metric = sampled;
     }
@@ -146,6 +159,10 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
     o.shooting.segments = *segments;
     o.spectral.output_points = *points;
     o.spectral.terms = *terms;
+    o.spectral.algorithm = *spectral_algorithm;
+    std::string why;
+    const bool spectral_valid = o.spectral.IsValid(&why);
+    Require(spectral_valid || why.find("algorithm") == std::string::npos, "--spectral-algorithm: " + why);
     // MakeSolver checks the options of the solver it makes (and only those:
     // --points 2 is fine for the lattice, not for shooting's output).
     // Every evaluation of the solve, its path integrals included, counts against one budget.
@@ -165,6 +182,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
     if (*json) {
       nlohmann::json j = SummaryJson(r.summary);
       j["metric"] = metric->name();
+      if (smooth->sigma > 0) j["smooth"] = {{"sigma", smooth->sigma}, {"of", smooth->of}};
       j["from"] = a;
       j["to"] = b;
       if (!out->empty()) j["out"] = *out;
