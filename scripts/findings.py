@@ -215,7 +215,7 @@ def ridge(out, vals, tables):
     tables["ridge-alpha"] = "\n".join(lines)
     neg = load(os.path.join(out, "ridge", "negative.json"))
     vals["ridge/negative/zeta11"] = neg["zeta"][0][0]
-    for w in ("full", "sokal"):
+    for w in ("reference-code", "sokal"):
         j = load(os.path.join(out, "ridge", f"sampled_{w}.json"))
         vals[f"ridge/sampled/{w}/zeta11"] = j["zeta"][0][0]
         vals[f"ridge/sampled/{w}/accuracy"] = j["accuracy"]
@@ -264,7 +264,7 @@ def anneal(out, vals, tables):
         r = load(os.path.join(A, f"{c}_100.json"))["cumulative_regret"]
         vals[f"anneal/{c}/100/over_optimal"] = r / opt
         lines.append(f"| MEW, {c} | {fmt(r)} | {r / opt:.4f} |")
-    for w in ("full", "sokal"):
+    for w in ("reference-code", "sokal"):
         r = load(os.path.join(A, f"sampled_{w}_100.json"))["cumulative_regret"]
         vals[f"anneal/sampled/{w}/over_optimal"] = r / opt
         lines.append(f"| MEW, text, friction sampled (N = 5000, {w} window) | {fmt(r)} | {r / opt:.3g} |")

@@ -112,9 +112,9 @@ echo "== ridge" >&2
     echo "$(q "$T") friction $GW --alpha $a --lambda 0.3,0.3 --method truncated --T 2000 --json > $OUT/ridge/trunc_$a.json"
   done
   echo "$(q "$T") friction $GW --alpha 0.2 --lambda -0.5,-0.5 --json > $OUT/ridge/negative.json"
-  # The reference code's estimator (full lag window) against Sokal's and the
+  # The reference code's estimator (the full lag window) against Sokal's and the
   # exact value, at a point where the chain mixes (both weights negative).
-  for w in full sokal; do
+  for w in reference-code sokal; do
     echo "$(q "$T") friction $GW --alpha 0.2 --lambda -0.5,-0.5 --method sampled --window $w --samples 5000 --replicas 16 --seed 1 --json > $OUT/ridge/sampled_$w.json"
   done
 } | pool
@@ -130,7 +130,7 @@ AN="$GW --lambda 1.0,0.5 --alpha0 0.2 --alpha-final 0.02 --agent lag --json"
   for c in algorithm1 reference-code bregman; do
     echo "$(q "$T") anneal $AN --steps 100 --schedule mew --convention $c > $OUT/anneal/${c}_100.json"
   done
-  for w in full sokal; do
+  for w in reference-code sokal; do
     echo "$(q "$T") anneal $AN --steps 100 --schedule mew --convention text --friction sampled --window $w --samples 5000 > $OUT/anneal/sampled_${w}_100.json"
   done
 } | pool
