@@ -49,7 +49,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
   auto to = std::make_shared<std::string>();
   auto solver = std::make_shared<std::string>("auto");
   auto interpolation = std::make_shared<std::string>("auto");
-  auto stencil = std::make_shared<int>(16);
+  auto stencil = std::make_shared<int>(0);
   auto points = std::make_shared<int>(129);
   auto resolution = std::make_shared<int>(0);
   auto segments = std::make_shared<int>(1);
@@ -73,7 +73,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
                  "FIELD.npy: monotone (C1, no overshoot at walls), spline (C2 cubic spline of log g), or auto "
                  "(spline for shooting and spectral, monotone otherwise)")
       ->capture_default_str();
-  app.add_option("--stencil", *stencil, "lattice neighbours: 4, 8, 16 or 32")->capture_default_str();
+  app.add_option("--stencil", *stencil, "lattice neighbours: 4, 8, 16 or 32 (2-D), 6, 18 or 26 (3-D); 0: 16 in 2-D, 26 in 3-D")->capture_default_str();
   app.add_option("--points", *points, "relax: path points; shooting, spectral: output samples")->capture_default_str();
   app.add_option("--length-tolerance", *length_tolerance,
                  "relax (and auto's relax stage; a shooting polish replaces its estimate): refine by doubling the "

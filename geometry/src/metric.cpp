@@ -305,22 +305,37 @@ namespace {
 
 const double kInf = std::numeric_limits<double>::infinity();
 
+// The hyperbolic half-space of dimension n, g = I / x_n^2 (the half-plane for n = 2).
 class Poincare : public Metric {
  public:
-  Poincare() : Metric(Domain{Eigen::Vector2d(-kInf, 0.0), Eigen::Vector2d(kInf, kInf), true}) {}
-  std::string name() const override { return "poincare"; }
+  explicit Poincare(int n)
+      : Metric(Domain{HalfSpaceLower(n), Eigen::VectorXd::Constant(n, kInf), true}),
+        name_(n == 2 ? "poincare" : "hyperbolic-" + std::to_string(n)) {}
+  std::string name() const override { return name_; }
 
  protected:
   void DoEvaluate(const Eigen::VectorXd& x, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const override {
-    const double y = x[1];
-    *g = Eigen::Matrix2d::Identity() / (y * y);
-    if (dg) (*dg)[1] = Eigen::Matrix2d::Identity() * (-2.0 / (y * y * y));
+    const int n = dimension();
+    const double y = x[n - 1];
+    *g = Eigen::MatrixXd::Identity(n, n) / (y * y);
+    if (dg) (*dg)[static_cast<size_t>(n - 1)] = Eigen::MatrixXd::Identity(n, n) * (-2.0 / (y * y * y));
   }
   void DoEvaluateSecond(const Eigen::VectorXd& x, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
                         std::vector<std::vector<Eigen::MatrixXd>>* d2g) const override {
     DoEvaluate(x, g, dg);
-    (*d2g)[1][1] = Eigen::Matrix2d::Identity() * (6.0 / (x[1] * x[1] * x[1] * x[1]));
+    const int n = dimension();
+    const double y = x[n - 1];
+    (*d2g)[static_cast<size_t>(n - 1)][static_cast<size_t>(n - 1)] =
+        Eigen::MatrixXd::Identity(n, n) * (6.0 / (y * y * y * y));
   }
+
+ private:
+  static Eigen::VectorXd HalfSpaceLower(int n) {
+    Eigen::VectorXd lower = Eigen::VectorXd::Constant(n, -kInf);
+    lower[n - 1] = 0;
+    return lower;
+  }
+  std::string name_;
 };
 
 class Sphere : public Metric {
@@ -369,12 +384,19 @@ Eigen::Vector2d Warp(const Eigen::VectorXd& p, double c) { return {p[0], p[1] + 
 
 }  // namespace
 
-std::shared_ptr<const Metric> PoincareHalfPlane() { return std::make_shared<Poincare>(); }
+std::shared_ptr<const Metric> PoincareHalfPlane() { return HyperbolicHalfSpace(2); }
+
+std::shared_ptr<const Metric> HyperbolicHalfSpace(int dimension) {
+  Require(dimension >= 2, "hyperbolic half-space: dimension must be >= 2, got " + std::to_string(dimension));
+  return std::make_shared<Poincare>(dimension);
+}
 
 double PoincareDistance(const Eigen::VectorXd& p, const Eigen::VectorXd& q) {
-  Require(p.size() == 2 && q.size() == 2 && p[1] > 0 && q[1] > 0, "Poincare distance: points need y > 0");
+  const Eigen::Index n = p.size();
+  Require(n >= 2 && q.size() == n && p[n - 1] > 0 && q[n - 1] > 0,
+          "Poincare distance: points of one dimension >= 2 with last coordinate > 0");
   // arccosh(1 + u) = log1p(u + sqrt(u (u + 2))): accurate for small u.
-  const double u = (p - q).squaredNorm() / (2 * p[1] * q[1]);
+  const double u = (p - q).squaredNorm() / (2 * p[n - 1] * q[n - 1]);
   return std::log1p(u + std::sqrt(u * (u + 2)));
 }
 

@@ -278,7 +278,17 @@ void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& o, int64_t chun
     FrictionTensor z;
     auto t1 = t0;
     try {
-      sol = mdp::SolveMaxEnt(mdp, lambda, maxent);
+      try {
+        sol = mdp::SolveMaxEnt(mdp, lambda, maxent);
+      } catch (const Error&) {
+        // The extrapolated warm start can underflow the policy where the
+        // chunk runs along a metastable ridge (lambda_1 = lambda_2 of the
+        // 3-corner grid world): retry from the cold start.
+        if (maxent.initial_bias.size() == 0) throw;
+        mdp::MaxEntOptions cold = maxent;
+        cold.initial_bias.resize(0);
+        sol = mdp::SolveMaxEnt(mdp, lambda, cold);
+      }
       t1 = Clock::now();
       z = ComputeFriction(mdp, sol, o.friction);
     } catch (const Error& e) {

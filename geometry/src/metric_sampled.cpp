@@ -33,10 +33,12 @@ bool SampledMetricOptions::IsValid(std::string* why) const {
 namespace {
 
 Domain GridDomain(const GridAxes& grid) {
-  Require(grid.dimension() == 2, "sampled metric: only 2-D grids are supported, got dimension " +
-                                     std::to_string(grid.dimension()));
-  Domain d{Eigen::VectorXd(2), Eigen::VectorXd(2), false};
-  for (int k = 0; k < 2; ++k) {
+  const int D = grid.dimension();
+  Require(D >= 1 && D <= SampledMetric::kMaxDimension, "sampled metric: grids of dimension 1 to " +
+                                                          std::to_string(SampledMetric::kMaxDimension) +
+                                                          " are supported, got dimension " + std::to_string(D));
+  Domain d{Eigen::VectorXd(D), Eigen::VectorXd(D), false};
+  for (int k = 0; k < D; ++k) {
     const auto& a = grid.axes[static_cast<size_t>(k)];
     Require(a.size() >= 2, "sampled metric: every axis needs at least 2 nodes");
     for (size_t i = 1; i < a.size(); ++i)
@@ -159,79 +161,84 @@ size_t Cell(const std::vector<double>& a, bool uniform, double x) {
 
 }  // namespace
 
+namespace {
+
+// The log of one node's metric (eigenvalues floored), its upper triangle
+// row by row into S; true when an eigenvalue was raised. Fixed-size in 2-D,
+// the eigen solver the 2-D interpolant has always used.
+template <int D>
+bool NodeLog(const Eigen::MatrixXd& m, const SampledMetricOptions& options, int n, double* S) {
+  using Mat = Eigen::Matrix<double, D, D>;
+  const Mat g = 0.5 * (m + m.transpose());
+  const Eigen::SelfAdjointEigenSolver<Mat> eig(g);
+  auto values = eig.eigenvalues().eval();
+  const double floor = std::max(options.relative_floor * std::max(0.0, values.maxCoeff()), options.absolute_floor);
+  const bool floored = values.minCoeff() < floor;
+  values = values.cwiseMax(floor);
+  const Mat L = eig.eigenvectors() * values.array().log().matrix().asDiagonal() * eig.eigenvectors().transpose();
+  for (int r = 0, c = 0; r < n; ++r)
+    for (int q = r; q < n; ++q) S[c++] = L(r, q);
+  return floored;
+}
+
+}  // namespace
+
 SampledMetric::SampledMetric(GridAxes grid, const std::vector<Eigen::MatrixXd>& node_metrics,
                              SampledMetricOptions options, std::string name)
     : Metric(GridDomain(grid)), grid_(std::move(grid)), name_(std::move(name)), interpolation_(options.interpolation) {
   std::string why;
   Require(options.IsValid(&why), "sampled metric options: " + why);
-  const auto& ax = grid_.axes[0];
-  const auto& ay = grid_.axes[1];
-  const size_t nx = ax.size(), ny = ay.size();
-  Require(node_metrics.size() == nx * ny, "sampled metric: " + std::to_string(node_metrics.size()) +
-                                              " node metrics for a grid of " + std::to_string(nx * ny) + " points");
-  uniform_[0] = IsUniform(ax);
-  uniform_[1] = IsUniform(ay);
-  nodes_.resize(nx * ny);
-  for (size_t i = 0; i < nodes_.size(); ++i) {
+  const int D = grid_.dimension();
+  components_ = D * (D + 1) / 2;
+  subsets_ = 1 << D;
+  const size_t points = static_cast<size_t>(grid_.num_points()), M = static_cast<size_t>(components_);
+  Require(node_metrics.size() == points, "sampled metric: " + std::to_string(node_metrics.size()) +
+                                             " node metrics for a grid of " + std::to_string(points) + " points");
+  for (int k = 0; k < D; ++k) uniform_[k] = IsUniform(grid_.axes[static_cast<size_t>(k)]);
+  data_.assign(points * static_cast<size_t>(subsets_) * M, 0.0);
+  auto at = [&](size_t node, int subset) { return &data_[(node * size_t(subsets_) + size_t(subset)) * M]; };
+  for (size_t i = 0; i < points; ++i) {
     const Eigen::MatrixXd& m = node_metrics[i];
-    Require(m.rows() == 2 && m.cols() == 2 && m.allFinite(),
-            "sampled metric: the metric at node " + std::to_string(i) + " is not a finite 2 x 2 matrix");
-    const Eigen::Matrix2d g = 0.5 * (m + m.transpose());
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(g);
-    Eigen::Vector2d values = eig.eigenvalues();
-    const double floor = std::max(options.relative_floor * std::max(0.0, values.maxCoeff()), options.absolute_floor);
-    if (values.minCoeff() < floor) ++floored_nodes_;
-    values = values.cwiseMax(floor);
-    const Eigen::Matrix2d S = eig.eigenvectors() * values.array().log().matrix().asDiagonal() * eig.eigenvectors().transpose();
-    nodes_[i].s[0] = S(0, 0);
-    nodes_[i].s[1] = S(0, 1);
-    nodes_[i].s[2] = S(1, 1);
+    Require(m.rows() == D && m.cols() == D && m.allFinite(),
+            "sampled metric: the metric at node " + std::to_string(i) + " is not a finite " + std::to_string(D) + " x " +
+                std::to_string(D) + " matrix");
+    const bool floored = D == 2 ? NodeLog<2>(m, options, D, at(i, 0)) : NodeLog<Eigen::Dynamic>(m, options, D, at(i, 0));
+    if (floored) ++floored_nodes_;
   }
-  auto at = [&](size_t i, size_t j) -> Node& { return nodes_[i * ny + j]; };
-  if (interpolation_ == SampledInterpolation::kSpline) {
-    // Columns: (component c, line) pairs, all splined at once per axis.
-    const SplineSlopes along_x(ax), along_y(ay);
-    Eigen::MatrixXd Y(nx, 3 * ny);
-    for (size_t i = 0; i < nx; ++i)
-      for (size_t j = 0; j < ny; ++j)
-        for (int c = 0; c < 3; ++c) Y(i, c * ny + j) = at(i, j).s[c];
-    const Eigen::MatrixXd DX = along_x.Slopes(Y);
-    Eigen::MatrixXd Z(ny, 6 * nx);  // values then x-slopes, along y
-    for (size_t i = 0; i < nx; ++i)
-      for (size_t j = 0; j < ny; ++j)
-        for (int c = 0; c < 3; ++c) {
-          Z(j, c * nx + i) = at(i, j).s[c];
-          Z(j, (3 + c) * nx + i) = DX(i, c * ny + j);
-        }
-    const Eigen::MatrixXd DY = along_y.Slopes(Z);
-    for (size_t i = 0; i < nx; ++i)
-      for (size_t j = 0; j < ny; ++j)
-        for (int c = 0; c < 3; ++c) {
-          at(i, j).sx[c] = DX(i, c * ny + j);
-          at(i, j).sy[c] = DY(j, c * nx + i);
-          at(i, j).sxy[c] = DY(j, (3 + c) * nx + i);
-        }
-    return;
-  }
-  std::vector<double> line;
-  for (int c = 0; c < 3; ++c) {
-    for (size_t j = 0; j < ny; ++j) {
-      line.resize(nx);
-      for (size_t i = 0; i < nx; ++i) line[i] = at(i, j).s[c];
-      const auto d = SteffenSlopes(ax, line);
-      for (size_t i = 0; i < nx; ++i) at(i, j).sx[c] = d[i];
+  // The nodal derivative along the axes of a subset (bit k: axis k) is the
+  // 1-D slope rule along its highest axis applied to the derivative along
+  // the others (2-D: d/dx, d/dy of S, and d/dy of the d/dx slopes).
+  const bool spline = interpolation_ == SampledInterpolation::kSpline;
+  for (int subset = 1; subset < subsets_; ++subset) {
+    int k = D - 1;
+    while (!(subset >> k & 1)) --k;
+    const int from = subset ^ (1 << k);
+    const auto& axis = grid_.axes[static_cast<size_t>(k)];
+    size_t stride = 1;
+    for (int j = k + 1; j < D; ++j) stride *= grid_.axes[static_cast<size_t>(j)].size();
+    const size_t n = axis.size(), lines = points / n;
+    // The first node of line l: outer block l / stride, offset l % stride in it.
+    auto node = [&](size_t l, size_t i) { return (l / stride) * n * stride + l % stride + i * stride; };
+    if (spline) {
+      // Columns: (component c, line) pairs, all splined at once.
+      const SplineSlopes slopes(axis);
+      Eigen::MatrixXd Y(n, static_cast<Eigen::Index>(M * lines));
+      for (size_t c = 0; c < M; ++c)
+        for (size_t l = 0; l < lines; ++l)
+          for (size_t i = 0; i < n; ++i) Y(Eigen::Index(i), Eigen::Index(c * lines + l)) = at(node(l, i), from)[c];
+      const Eigen::MatrixXd dY = slopes.Slopes(Y);
+      for (size_t c = 0; c < M; ++c)
+        for (size_t l = 0; l < lines; ++l)
+          for (size_t i = 0; i < n; ++i) at(node(l, i), subset)[c] = dY(Eigen::Index(i), Eigen::Index(c * lines + l));
+      continue;
     }
-    for (size_t i = 0; i < nx; ++i) {
-      line.resize(ny);
-      for (size_t j = 0; j < ny; ++j) line[j] = at(i, j).s[c];
-      const auto dy = SteffenSlopes(ay, line);
-      for (size_t j = 0; j < ny; ++j) line[j] = at(i, j).sx[c];
-      const auto dxy = SteffenSlopes(ay, line);
-      for (size_t j = 0; j < ny; ++j) {
-        at(i, j).sy[c] = dy[j];
-        at(i, j).sxy[c] = dxy[j];
+    std::vector<double> line(n);
+    for (size_t c = 0; c < M; ++c)
+      for (size_t l = 0; l < lines; ++l) {
+        for (size_t i = 0; i < n; ++i) line[i] = at(node(l, i), from)[c];
+        const auto d = SteffenSlopes(axis, line);
+        for (size_t i = 0; i < n; ++i) at(node(l, i), subset)[c] = d[i];
       }
-    }
   }
 }
 
@@ -246,46 +253,89 @@ std::shared_ptr<SampledMetric> SampledMetric::Load(const std::string& npy_path, 
   return FromField(LoadMetricField(npy_path), options, npy_path);
 }
 
-void SampledMetric::Interpolate(const Eigen::VectorXd& lambda, double S[3], double (*dS)[3], double (*d2S)[3]) const {
-  const auto& ax = grid_.axes[0];
-  const auto& ay = grid_.axes[1];
-  const size_t ny = ay.size();
-  const size_t i = Cell(ax, uniform_[0], lambda[0]), j = Cell(ay, uniform_[1], lambda[1]);
-  const double hx = ax[i + 1] - ax[i], hy = ay[j + 1] - ay[j];
-  const double u = (lambda[0] - ax[i]) / hx, v = (lambda[1] - ay[j]) / hy;
-  // Hermite basis: H (values), K (slopes), and their first and second derivatives.
-  const double Hu[2] = {1 - u * u * (3 - 2 * u), u * u * (3 - 2 * u)};
-  const double Ku[2] = {u * (1 - u) * (1 - u), u * u * (u - 1)};
-  const double dHu[2] = {6 * u * (u - 1), 6 * u * (1 - u)};
-  const double dKu[2] = {(1 - u) * (1 - 3 * u), u * (3 * u - 2)};
-  const double ddHu[2] = {12 * u - 6, 6 - 12 * u};
-  const double ddKu[2] = {6 * u - 4, 6 * u - 2};
-  const double Hv[2] = {1 - v * v * (3 - 2 * v), v * v * (3 - 2 * v)};
-  const double Kv[2] = {v * (1 - v) * (1 - v), v * v * (v - 1)};
-  const double dHv[2] = {6 * v * (v - 1), 6 * v * (1 - v)};
-  const double dKv[2] = {(1 - v) * (1 - 3 * v), v * (3 * v - 2)};
-  const double ddHv[2] = {12 * v - 6, 6 - 12 * v};
-  const double ddKv[2] = {6 * v - 4, 6 * v - 2};
-  for (int c = 0; c < 3; ++c) S[c] = 0;
-  if (dS)
-    for (int c = 0; c < 3; ++c) dS[0][c] = dS[1][c] = 0;
-  if (d2S)
-    for (int c = 0; c < 3; ++c) d2S[0][c] = d2S[1][c] = d2S[2][c] = 0;
-  for (int a = 0; a < 2; ++a)
-    for (int b = 0; b < 2; ++b) {
-      const Node& n = nodes_[(i + static_cast<size_t>(a)) * ny + j + static_cast<size_t>(b)];
-      for (int c = 0; c < 3; ++c) {
-        const double f = n.s[c], fx = hx * n.sx[c], fy = hy * n.sy[c], fxy = hx * hy * n.sxy[c];
-        S[c] += f * Hu[a] * Hv[b] + fx * Ku[a] * Hv[b] + fy * Hu[a] * Kv[b] + fxy * Ku[a] * Kv[b];
+// The tensor-product Hermite patch of dimension D: at each of the 2^D
+// corners of the cell, each nodal derivative (subset of axes) times the
+// product over axes of the value basis H or, on the subset's axes, the
+// slope basis K scaled by the cell width.
+template <int D>
+void SampledMetric::InterpolateIn(const Eigen::VectorXd& lambda, double* S, double* dS, double* d2S) const {
+  constexpr int M = D * (D + 1) / 2, T = 1 << D, P = M;
+  size_t cell[D], stride[D];
+  double h[D], B[D][2][2][3];  // B[axis][corner][value or slope][order of derivative]
+  for (int k = D - 1; k >= 0; --k) {
+    const auto& a = grid_.axes[static_cast<size_t>(k)];
+    stride[k] = k == D - 1 ? 1 : stride[k + 1] * grid_.axes[static_cast<size_t>(k) + 1].size();
+    cell[k] = Cell(a, uniform_[k], lambda[k]);
+    h[k] = a[cell[k] + 1] - a[cell[k]];
+    const double u = (lambda[k] - a[cell[k]]) / h[k];
+    // Hermite basis: H (values), K (slopes), and their first and second derivatives.
+    const double v[2][2][3] = {{{1 - u * u * (3 - 2 * u), 6 * u * (u - 1), 12 * u - 6},
+                                {u * (1 - u) * (1 - u), (1 - u) * (1 - 3 * u), 6 * u - 4}},
+                               {{u * u * (3 - 2 * u), 6 * u * (1 - u), 6 - 12 * u},
+                                {u * u * (u - 1), u * (3 * u - 2), 6 * u - 2}}};
+    std::copy(&v[0][0][0], &v[0][0][0] + 12, &B[k][0][0][0]);
+  }
+  for (int c = 0; c < M; ++c) S[c] = 0;
+  if (dS) std::fill(dS, dS + D * M, 0.0);
+  if (d2S) std::fill(d2S, d2S + P * M, 0.0);
+  size_t base = 0;
+  for (int k = 0; k < D; ++k) base += cell[k] * stride[k];
+  for (int corner = 0; corner < T; ++corner) {
+    size_t node = base;
+    for (int k = 0; k < D; ++k) node += size_t(corner >> (D - 1 - k) & 1) * stride[k];
+    const double* data = &data_[node * size_t(T) * size_t(M)];
+    double sum[M] = {}, dsum[D][M] = {}, d2sum[P][M] = {};
+    for (int subset = 0; subset < T; ++subset) {
+      double scale = 1;
+      int side[D], kind[D];
+      for (int k = 0; k < D; ++k) {
+        side[k] = corner >> (D - 1 - k) & 1;
+        kind[k] = subset >> k & 1;
+        if (kind[k]) scale *= h[k];
+      }
+      // The basis product with derivative orders order[k] on each axis.
+      auto product = [&](double f, const int* order) {
+        for (int k = 0; k < D; ++k) f *= B[k][side[k]][kind[k]][order[k]];
+        return f;
+      };
+      int order[D] = {};
+      for (int c = 0; c < M; ++c) {
+        const double f = scale * data[subset * M + c];
+        sum[c] += product(f, order);
         if (!dS) continue;
-        dS[0][c] += (f * dHu[a] * Hv[b] + fx * dKu[a] * Hv[b] + fy * dHu[a] * Kv[b] + fxy * dKu[a] * Kv[b]) / hx;
-        dS[1][c] += (f * Hu[a] * dHv[b] + fx * Ku[a] * dHv[b] + fy * Hu[a] * dKv[b] + fxy * Ku[a] * dKv[b]) / hy;
+        for (int k = 0; k < D; ++k) {
+          order[k] = 1;
+          dsum[k][c] += product(f, order);
+          order[k] = 0;
+        }
         if (!d2S) continue;
-        d2S[0][c] += (f * ddHu[a] * Hv[b] + fx * ddKu[a] * Hv[b] + fy * ddHu[a] * Kv[b] + fxy * ddKu[a] * Kv[b]) / (hx * hx);
-        d2S[1][c] += (f * dHu[a] * dHv[b] + fx * dKu[a] * dHv[b] + fy * dHu[a] * dKv[b] + fxy * dKu[a] * dKv[b]) / (hx * hy);
-        d2S[2][c] += (f * Hu[a] * ddHv[b] + fx * Ku[a] * ddHv[b] + fy * Hu[a] * ddKv[b] + fxy * Ku[a] * ddKv[b]) / (hy * hy);
+        for (int k = 0, p = 0; k < D; ++k)
+          for (int l = k; l < D; ++l, ++p) {
+            ++order[k];
+            ++order[l];
+            d2sum[p][c] += product(f, order);
+            order[k] = order[l] = 0;
+          }
       }
     }
+    for (int c = 0; c < M; ++c) {
+      S[c] += sum[c];
+      if (!dS) continue;
+      for (int k = 0; k < D; ++k) dS[k * M + c] += dsum[k][c] / h[k];
+      if (!d2S) continue;
+      for (int k = 0, p = 0; k < D; ++k)
+        for (int l = k; l < D; ++l, ++p) d2S[p * M + c] += d2sum[p][c] / (h[k] * h[l]);
+    }
+  }
+}
+
+void SampledMetric::Interpolate(const Eigen::VectorXd& lambda, double* S, double* dS, double* d2S) const {
+  switch (dimension()) {
+    case 1: return InterpolateIn<1>(lambda, S, dS, d2S);
+    case 2: return InterpolateIn<2>(lambda, S, dS, d2S);
+    case 3: return InterpolateIn<3>(lambda, S, dS, d2S);
+    default: return InterpolateIn<4>(lambda, S, dS, d2S);
+  }
 }
 
 namespace {
@@ -323,12 +373,52 @@ Eigen::Matrix2d Exp(const LogSplit& s) {
   return g;
 }
 
+// Beyond 2-D: S = V diag(mu) V^T, exp S = V diag(e^mu) V^T.
+struct LogEigen {
+  Eigen::MatrixXd V;
+  Eigen::VectorXd mu;
+  LogEigen(const double* S, int n) {
+    Eigen::MatrixXd m(n, n);
+    for (int r = 0, c = 0; r < n; ++r)
+      for (int q = r; q < n; ++q, ++c) m(r, q) = m(q, r) = S[c];
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(m);
+    V = eig.eigenvectors();
+    mu = eig.eigenvalues();
+  }
+  Eigen::MatrixXd Exp() const { return V * mu.array().exp().matrix().asDiagonal() * V.transpose(); }
+  // d exp S along dS (Daleckii-Krein): V (F o (V^T dS V)) V^T with the
+  // divided differences F_ij = (e^mu_i - e^mu_j) / (mu_i - mu_j)
+  // = e^{(mu_i + mu_j) / 2} sinh(d) / d, d = (mu_i - mu_j) / 2 (no cancellation).
+  Eigen::MatrixXd Derivative(const double* dS) const {
+    const int n = static_cast<int>(mu.size());
+    Eigen::MatrixXd m(n, n);
+    for (int r = 0, c = 0; r < n; ++r)
+      for (int q = r; q < n; ++q, ++c) m(r, q) = m(q, r) = dS[c];
+    Eigen::MatrixXd w = V.transpose() * m * V;
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        const double d = 0.5 * (mu[i] - mu[j]);
+        w(i, j) *= std::exp(0.5 * (mu[i] + mu[j])) * (std::abs(d) < 1e-4 ? 1 + d * d / 6 : std::sinh(d) / d);
+      }
+    return V * w * V.transpose();
+  }
+};
+
 }  // namespace
 
 void SampledMetric::DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g,
                                std::vector<Eigen::MatrixXd>* dg) const {
+  if (dimension() != 2) {
+    double S[kMaxComponents], dS[kMaxDimension * kMaxComponents];
+    Interpolate(lambda, S, dg ? dS : nullptr);
+    const LogEigen e(S, dimension());
+    *g = e.Exp();
+    if (dg)
+      for (int k = 0; k < dimension(); ++k) (*dg)[static_cast<size_t>(k)] = e.Derivative(dS + k * components_);
+    return;
+  }
   double S[3], dS[2][3];
-  Interpolate(lambda, S, dg ? dS : nullptr);
+  Interpolate(lambda, S, dg ? &dS[0][0] : nullptr);
   const LogSplit s(S);
   const Eigen::Matrix2d G = Exp(s);
   *g = G;
@@ -381,14 +471,14 @@ void SampledMetric::DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::Matri
   // g = e^a (C(rho) I + D(rho) B), B = [[p, q], [q, -p]], rho = p^2 + q^2, with
   // (a, p, q) linear in S: dg_k = sum_x g_x x_k and
   // d2g_kl = sum_{x,y} g_xy x_k y_l + sum_x g_x x_kl, x, y in {a, p, q}.
-  // The monotone patches keep the base class's forward differences of dg
-  // (see the header).
-  if (interpolation_ == SampledInterpolation::kMonotone) {
+  // The monotone patches, and every dimension but 2, keep the base class's
+  // forward differences of dg (see the header).
+  if (interpolation_ == SampledInterpolation::kMonotone || dimension() != 2) {
     Metric::DoEvaluateSecond(lambda, g, dg, d2g);
     return;
   }
   double S[3], dS[2][3], d2S[3][3];
-  Interpolate(lambda, S, dS, d2S);
+  Interpolate(lambda, S, &dS[0][0], &d2S[0][0]);
   *g = Exp(LogSplit(S));
   const double a = 0.5 * (S[0] + S[2]), p = 0.5 * (S[0] - S[2]), q = S[1];
   double D, D1, D2;
@@ -425,6 +515,13 @@ void SampledMetric::DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::Matri
 }
 
 double SampledMetric::DoSquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const {
+  if (dimension() != 2) {
+    // sum_i e^mu_i (V^T v)_i^2: terms of one sign.
+    double S[kMaxComponents];
+    Interpolate(lambda, S, nullptr);
+    const LogEigen e(S, dimension());
+    return (e.mu.array().exp() * (e.V.transpose() * velocity).array().square()).sum();
+  }
   double S[3];
   Interpolate(lambda, S, nullptr);
   const Eigen::Matrix2d g = Exp(LogSplit(S));

@@ -14,9 +14,12 @@ Mdp GridWorld(const GridWorldOptions& options) {
   Require(N >= 2, "grid world: size must be >= 2, got " + std::to_string(N));
   Require(std::isfinite(options.slip) && options.slip >= 0 && options.slip <= 1,
           "grid world: slip must lie in [0, 1], got " + FormatNumber(options.slip));
+  const int L = options.features;
+  Require(L >= 2 && L <= 4, "grid world: features must be 2, 3 or 4, got " + std::to_string(L));
+  Require(L < 4 || N >= 3, "grid world: the hazard (features 4) needs size >= 3, got " + std::to_string(N));
   const int A = 5;
   const int64_t states = int64_t{N} * N;
-  RequireTabularSize(states, A, 2, options.slip > 0 ? 1 + A : 1, "grid world of size " + std::to_string(N));
+  RequireTabularSize(states, A, L, options.slip > 0 ? 1 + A : 1, "grid world of size " + std::to_string(N));
   const int S = static_cast<int>(states);
   const int dr[A] = {0, 0, 1, -1, 0};  // right, left, down, up, stay
   const int dc[A] = {1, -1, 0, 0, 0};
@@ -32,12 +35,15 @@ Mdp GridWorld(const GridWorldOptions& options) {
       if (options.slip > 0)
         for (int b = 0; b < A; ++b) row.push_back({move(s, b), options.slip / A});
     }
-  Eigen::MatrixXd phi = Eigen::MatrixXd::Zero(S * A, 2);
+  Eigen::MatrixXd phi = Eigen::MatrixXd::Zero(S * A, L);
   for (int a = 0; a < A; ++a) {
     phi(GridState(N, 0, N - 1) * A + a, 0) = 1.0;
     phi(GridState(N, N - 1, 0) * A + a, 1) = 1.0;
+    if (L >= 3) phi(GridState(N, N - 1, N - 1) * A + a, 2) = 1.0;
+    if (L >= 4) phi(GridState(N, N / 2, N / 2) * A + a, 3) = -1.0;
   }
-  return Mdp(S, A, std::move(kernel), std::move(phi), {}, "gridworld-" + std::to_string(N));
+  const std::string name = "gridworld-" + std::to_string(N) + (L == 2 ? "" : "-L" + std::to_string(L));
+  return Mdp(S, A, std::move(kernel), std::move(phi), {}, name);
 }
 
 Mdp Bandit(const Eigen::MatrixXd& arm_features) {

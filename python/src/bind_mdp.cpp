@@ -139,8 +139,10 @@ void BindMdp(py::module_& m) {
                ", A=" + std::to_string(x.num_actions()) + ", L=" + std::to_string(x.num_features()) + ">";
       });
 
-  m.def("gridworld", [](int size, double slip) { return mdp::GridWorld({size, slip}); }, py::arg("size") = 7,
-        py::arg("slip") = 0.0, "The paper's N x N grid world (features: the top-right and bottom-left corners)");
+  m.def("gridworld", [](int size, double slip, int features) { return mdp::GridWorld({size, slip, features}); },
+        py::arg("size") = 7, py::arg("slip") = 0.0, py::arg("features") = 2,
+        "The paper's N x N grid world (features: the top-right and bottom-left corners; 3: + the bottom-right "
+        "corner; 4: + the centre cell as a hazard, phi = -1)");
   m.def("two_state", &mdp::TwoStateChain, py::arg("switch_cost") = 1.0, "Two states, actions stay/switch");
   m.def("bandit", [](const py::object& arms) { return mdp::Bandit(ToMatrix(arms, "arm_features (K, L)")); },
         py::arg("arm_features"), "One state, K arms with the given (K, L) features");

@@ -169,7 +169,11 @@ class BudgetedMetric : public Metric {
 // ---- Closed-form manifolds (definitions §3) ----------------------------------------
 // Poincare half-plane, (x, y), y > 0: g = (dx^2 + dy^2) / y^2, K = -1.
 std::shared_ptr<const Metric> PoincareHalfPlane();
-// arccosh(1 + |p - q|^2 / (2 p_y q_y)).
+// The hyperbolic half-space of dimension n >= 2, x_n > 0: g = I / x_n^2
+// (sectional curvature -1; n = 2 is the half-plane above, name "poincare",
+// else "hyperbolic-n").
+std::shared_ptr<const Metric> HyperbolicHalfSpace(int dimension);
+// arccosh(1 + |p - q|^2 / (2 p_n q_n)), p_n, q_n the last coordinates (any dimension >= 2).
 double PoincareDistance(const Eigen::VectorXd& p, const Eigen::VectorXd& q);
 
 // Unit sphere in (theta, phi), 0 < theta < pi: g = dtheta^2 + sin^2(theta) dphi^2, K = 1.

@@ -1,11 +1,14 @@
 #pragma once
-// A metric sampled on a rectilinear 2-D grid (a MetricField, or any node
-// values), interpolated smoothly with exact derivatives of the interpolant.
+// A metric sampled on a rectilinear grid of dimension D = 1 to 4 (a
+// MetricField, or any node values), interpolated smoothly with exact
+// derivatives of the interpolant.
 //
 // Interpolation: log-Euclidean. At each node the metric's eigenvalues are
 // floored (below), and S = log g (the matrix logarithm, symmetric) is stored;
-// the three components of S are interpolated by piecewise bicubic Hermite
-// patches and g(lambda) = exp(S(lambda)).
+// the D (D + 1) / 2 components of S are interpolated by tensor-product cubic
+// Hermite patches (bicubic in 2-D, tricubic in 3-D; the nodal data of a
+// patch are S and its mixed derivatives along every subset of the axes, 2^D
+// per node) and g(lambda) = exp(S(lambda)).
 // Why this form:
 //   - exp of a symmetric matrix is positive definite, so g is positive
 //     definite everywhere by construction (no clipping, no sign flips);
@@ -16,13 +19,17 @@
 //   - unlike log-Cholesky it does not depend on the ordering of the
 //     coordinates, and unlike eigen-angle interpolation it has no branch cut
 //     when eigenvalues cross. In 2-D, exp and its derivative are closed
-//     forms (S = a I + B, B traceless: exp S = e^a (cosh r I + sinh(r)/r B)).
+//     forms (S = a I + B, B traceless: exp S = e^a (cosh r I + sinh(r)/r B));
+//     in other dimensions exp comes from S's eigen-decomposition and its
+//     derivative from the divided differences of exp (Daleckii-Krein).
 // Two choices of nodal slopes (SampledInterpolation):
 //   - kMonotone (default): Steffen's (1990) monotone slopes, so along each
 //     axis S never overshoots its neighbouring nodes: the one-node-wide
 //     ridge of the grid world stays one cell wide and gets no spurious
 //     valley beside it. Cross derivatives are Steffen slopes of the axis-0
-//     slopes along axis 1. The patches are only C1: the Christoffel symbols
+//     slopes along axis 1 (in D dimensions: the derivative along a set of
+//     axes is the Steffen slope, along the highest of them, of the
+//     derivative along the rest). The patches are only C1: the Christoffel symbols
 //     are continuous but have kinks at every cell edge, and the curvature
 //     jumps there.
 //   - kSpline: the tensor-product cubic spline of S (not-a-knot ends):
@@ -32,10 +39,11 @@
 //     next to a wall (a sampled ridge rings), so it suits smooth fields.
 //     Slopes: the spline's along axis 0 and along axis 1, and the axis-1
 //     spline slopes of the axis-0 slopes (the bicubic Hermite patch with
-//     these nodal data is the tensor-product spline).
-// d^2 g: in closed form for the spline (EvaluateSecond costs one
-// evaluation); the monotone patches keep Metric's forward differences of
-// dg (3 evaluations): with the closed form, whose d^2 g jumps at every cell
+//     these nodal data is the tensor-product spline; the same per subset of
+//     axes in D dimensions).
+// d^2 g: in closed form for the 2-D spline (EvaluateSecond costs one
+// evaluation); the monotone patches, and every other dimension, keep Metric's forward differences of
+// dg (D + 1 evaluations): with the closed form, whose d^2 g jumps at every cell
 // edge, relaxation's Newton iteration on the 101 x 101 grid-world field
 // took 50 steps instead of 23 (docs/solvers.md).
 //
@@ -90,20 +98,27 @@ class SampledMetric : public Metric {
   void DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
                         std::vector<std::vector<Eigen::MatrixXd>>* d2g) const override;
 
+ public:
+  static constexpr int kMaxDimension = 4;
+
  private:
-  struct Node {
-    double s[3], sx[3], sy[3], sxy[3];  // S_00, S_01, S_11 and their derivatives
-  };
-  // S(lambda) (components S_00, S_01, S_11); when dS is not null,
-  // dS[k] = d S / d lambda_k, and when d2S is not null too,
-  // d2S[0], d2S[1], d2S[2] = d^2 S / d lambda_0^2, d lambda_0 d lambda_1, d lambda_1^2.
-  void Interpolate(const Eigen::VectorXd& lambda, double S[3], double (*dS)[3], double (*d2S)[3] = nullptr) const;
+  static constexpr int kMaxComponents = kMaxDimension * (kMaxDimension + 1) / 2;
+  // S(lambda): its M = D (D + 1) / 2 components, the upper triangle row by
+  // row (2-D: S_00, S_01, S_11); when dS is not null, dS[k M + c] = d S_c /
+  // d lambda_k, and when d2S is not null too, d2S[p M + c] = d^2 S_c /
+  // d lambda_k d lambda_l, p the pair (k <= l) in the same row-by-row order.
+  void Interpolate(const Eigen::VectorXd& lambda, double* S, double* dS, double* d2S = nullptr) const;
+  template <int D>
+  void InterpolateIn(const Eigen::VectorXd& lambda, double* S, double* dS, double* d2S) const;
   GridAxes grid_;
-  std::vector<Node> nodes_;
+  int components_ = 0, subsets_ = 0;
+  // Per node, per subset of axes (bit k: axis k), the mixed derivative of
+  // every component of S along those axes: [node][subset][component].
+  std::vector<double> data_;
   std::string name_;
   SampledInterpolation interpolation_;
   int64_t floored_nodes_ = 0;
-  bool uniform_[2] = {false, false};
+  bool uniform_[kMaxDimension] = {false, false, false, false};
 };
 
 // The metric at every node of a grid, in C order: what SampledMetric takes.

@@ -1,5 +1,5 @@
 #pragma once
-// Lattice geodesics: Dijkstra's algorithm (Boost.Graph) on a 2-D grid of
+// Lattice geodesics: Dijkstra's algorithm (Boost.Graph) on a 2-D or 3-D grid of
 // lambda, each node joined to its stencil neighbours by straight edges
 // weighted by their metric length
 //   w(a, b) = int_0^1 sqrt((b - a)^T (g(a + s (b - a)) + eps I) (b - a)) ds
@@ -11,7 +11,8 @@
 // target, each once, with the integrand from Metric::SquaredSpeed (which
 // SampledMetric computes without forming g as a dynamic matrix).
 // Stencils: 4 neighbours (the paper's moves), 8 (+ diagonals), 16 (+ knight
-// moves (1, 2)), 32 (+ (1, 3), (2, 3)). A lattice path can only turn
+// moves (1, 2)), 32 (+ (1, 3), (2, 3)); in 3-D 6 (the axes), 18 (+ the
+// face diagonals) or 26 (+ the body diagonals: all of {-1, 0, 1}^3). A lattice path can only turn
 // between stencil directions, so its length overestimates the geodesic
 // distance by a metrication error set by the widest angle between
 // neighbouring directions (~8 % for 4, ~2.7 % for 16, ~1.3 % for 32 in the
@@ -21,7 +22,7 @@
 // The summary's length is the Dijkstra distance (the polyline's length by
 // the edges' adaptive quadrature), not path.h's fixed 4-node rule.
 // Endpoints off the grid are joined by straight edges to every node of the
-// 4 x 4 block of nodes around them.
+// 4 x 4 (4 x 4 x 4) block of nodes around them.
 #include <string>
 #include <vector>
 
@@ -30,7 +31,8 @@
 namespace taskgeo::solvers {
 
 struct LatticeOptions {
-  int stencil = 16;               // 4, 8, 16 or 32
+  // 2-D: 4, 8, 16 or 32; 3-D: 6, 18 or 26; 0: 16 in 2-D, 26 in 3-D.
+  int stencil = 0;
   // The grid: explicit axes (e.g. a sampled field's own nodes), or
   // `resolution` equally spaced nodes per axis over the box [lower, upper].
   std::vector<std::vector<double>> axes;
@@ -63,6 +65,10 @@ class LatticeSolver : public GeodesicSolver {
 };
 
 // The stencil's directions (integer offsets), one per neighbour.
-std::vector<std::pair<int, int>> StencilOffsets(int stencil);
+// 2-D stencils give 2 entries per offset, 3-D ones 3.
+std::vector<std::vector<int>> StencilOffsets(int stencil);
+// The dimension a stencil is for: 2 (4, 8, 16, 32), 3 (6, 18, 26), -1 for
+// 0 (the dimension's default), 0 for any other number.
+int StencilDimension(int stencil);
 
 }  // namespace taskgeo::solvers

@@ -1,0 +1,84 @@
+// Curricula in a 3-D task space: the grid world with three corner goals
+// (docs/model.md), its exact lag regret against the Bregman identity and its
+// linear-response limit, and constant-speed schedules on the hyperbolic
+// 3-space.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "taskgeo/curricula/agent.h"
+#include "taskgeo/curricula/regret.h"
+#include "taskgeo/geometry/path.h"
+#include "taskgeo/mdp/builders.h"
+#include "taskgeo/mdp/maxent.h"
+
+namespace {
+
+using namespace taskgeo;
+using namespace taskgeo::curricula;
+
+CurriculumOptions Lag(double alpha) {
+  CurriculumOptions o;
+  o.agent.model = AgentModelFromString("lag");
+  o.alpha = alpha;
+  return o;
+}
+
+TEST(Curriculum3d, LagRegretIsTheBregmanIdentity) {
+  const mdp::Mdp m = mdp::GridWorld({5, 0.1, 3});
+  const Schedule s = LinearSchedule(Eigen::Vector3d(-0.4, 0.7, 0.1), Eigen::Vector3d(0.6, -0.2, 0.5), 12);
+  const CurriculumEvaluation ev = EvaluateCurriculum(m, s, Lag(0.3));
+  ASSERT_EQ(ev.stages.size(), 13u);
+  ASSERT_EQ(ev.stages[3].lambda.size(), 3);
+  mdp::MaxEntOptions mo;
+  mo.alpha = 0.3;
+  double worst = 0;
+  for (int k = 1; k <= s.stages(); ++k) {
+    const mdp::MaxEntSolution a = mdp::SolveMaxEnt(m, s.points.row(k - 1).transpose(), mo);
+    const mdp::MaxEntSolution b = mdp::SolveMaxEnt(m, s.points.row(k).transpose(), mo);
+    const Eigen::VectorXd step = (s.points.row(k) - s.points.row(k - 1)).transpose();
+    worst = std::max(worst, std::abs(ev.stages[static_cast<size_t>(k)].regret -
+                                     BregmanCost(a.gain, a.feature_mean.data(), b.gain, step.data(), 3)));
+  }
+  EXPECT_LT(worst, 1e-10);
+  EXPECT_GT(ev.cumulative_regret, 0.0);
+}
+
+TEST(Curriculum3d, SlowDrivingIsLinearResponse) {
+  // Off the first-order surfaces (one corner's weight clearly largest): K *
+  // regret and regret / W converge as K grows.
+  const mdp::Mdp m = mdp::GridWorld({4, 0.1, 3});
+  std::vector<double> regret, ratio;
+  for (int K : {10, 20, 40, 80}) {
+    const CurriculumEvaluation ev = EvaluateCurriculum(
+        m, LinearSchedule(Eigen::Vector3d(0.9, 0.1, -0.2), Eigen::Vector3d(1.0, -0.3, 0.4), K), Lag(0.5));
+    regret.push_back(ev.cumulative_regret * K);
+    ratio.push_back(ev.ratio);
+    std::printf("K = %3d: K * regret %.10f, regret / W %.10f\n", K, regret.back(), ratio.back());
+  }
+  for (size_t i = 2; i < regret.size(); ++i) {
+    EXPECT_LT(std::abs(regret[i] - regret[i - 1]), 0.7 * std::abs(regret[i - 1] - regret[i - 2]));
+    EXPECT_LT(std::abs(ratio[i] - ratio[i - 1]), 0.7 * std::abs(ratio[i - 1] - ratio[i - 2]));
+  }
+  EXPECT_LT(std::abs(regret.back() / regret[regret.size() - 2] - 1), 0.02);
+}
+
+TEST(Curriculum3d, ConstantMetricSpeedSpacesStagesEquallyInLength) {
+  const auto metric = geometry::HyperbolicHalfSpace(3);
+  const Schedule s =
+      LinearMetricSpeedSchedule(*metric, Eigen::Vector3d(-1, 0.2, 0.3), Eigen::Vector3d(1, -0.3, 1.5), 10);
+  ASSERT_EQ(s.stages(), 10);
+  double total = 0;
+  std::vector<double> d;
+  for (int k = 1; k <= 10; ++k) {
+    const Eigen::Vector3d a = s.points.row(k - 1).transpose(), b = s.points.row(k).transpose();
+    d.push_back(geometry::Length(*metric, geometry::StraightPath(a, b, 64, geometry::PathInterpolation::kLinear)));
+    total += d.back();
+  }
+  for (double x : d) EXPECT_NEAR(x, d[0], 1e-6 * d[0]);
+  // The stages lie on the straight line: their total is its length, which
+  // exceeds the geodesic distance.
+  EXPECT_GT(total, geometry::PoincareDistance(Eigen::Vector3d(-1, 0.2, 0.3), Eigen::Vector3d(1, -0.3, 1.5)));
+}
+
+}  // namespace
