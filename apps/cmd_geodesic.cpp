@@ -79,7 +79,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
                  "relax (and auto's relax stage; a shooting polish replaces its estimate): refine by doubling the "
                  "points until the estimated relative length error is below this (0: off)")
       ->capture_default_str();
-  app.add_option("--resolution", *resolution, "lattice nodes per axis, >= 2 (0: a field's own grid, else 101)")
+  app.add_option("--resolution", *resolution, "lattice nodes per axis, >= 2 (0: a field's own grid, else 101 in 2-D, 21 in 3-D)")
       ->capture_default_str();
   app.add_option("--segments", *segments, "shooting: multiple-shooting segments")->capture_default_str();
   app.add_option("--terms", *terms, "spectral: Chebyshev terms per coordinate")->capture_default_str();

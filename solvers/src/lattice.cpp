@@ -23,7 +23,8 @@ bool LatticeOptions::IsValid(std::string* why) const {
   if (StencilDimension(stencil) == 0)
     return fail("lattice: stencil must be 0 (the dimension's default), 4, 8, 16 or 32 (2-D), or 6, 18 or 26 (3-D), got " +
                 std::to_string(stencil));
-  if (axes.empty() && resolution < 2) return fail("lattice: resolution must be >= 2");
+  if (axes.empty() && resolution != 0 && resolution < 2)
+    return fail("lattice: resolution must be 0 (the dimension's default) or >= 2");
   if (!axes.empty() && axes.size() != 2 && axes.size() != 3) return fail("lattice: axes must hold 2 or 3 axes");
   for (const auto& a : axes) {
     if (a.size() < 2) return fail("lattice: every axis needs at least 2 nodes");
@@ -324,7 +325,8 @@ std::vector<std::vector<double>> LatticeAxes(const geometry::Metric& metric, con
         hi = d.open ? std::min(hi, 0.5 * (d.upper[k] + std::max(from[k], to[k]))) : d.upper[k];
     }
     Require(lo < hi, "lattice: empty box on axis " + std::to_string(k));
-    axes.push_back(Axis(lo, hi, o.resolution));
+    // About 10^4 nodes by default: 101 per axis in 2-D, 21 in 3-D.
+    axes.push_back(Axis(lo, hi, o.resolution != 0 ? o.resolution : (metric.dimension() == 2 ? 101 : 21)));
   }
   return axes;
 }

@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "taskgeo/curricula/agent.h"
+#include "taskgeo/curricula/optimal_schedule.h"
 #include "taskgeo/curricula/regret.h"
 #include "taskgeo/geometry/path.h"
 #include "taskgeo/mdp/builders.h"

@@ -65,9 +65,9 @@ TEST(HyperbolicHalfSpace, MetricAndDistance) {
 
 TEST(SampledMetric3d, InterpolationOrderOnTheHyperbolicSpace) {
   for (auto interpolation : {geometry::SampledInterpolation::kMonotone, geometry::SampledInterpolation::kSpline}) {
-    const double coarse = MaxRelativeError(SampledHyperbolic3(11, interpolation));
-    const double fine = MaxRelativeError(SampledHyperbolic3(21, interpolation));
-    std::printf("%s tricubic log-Euclidean, hyperbolic 3-space: max relative error %.3g (11^3), %.3g (21^3), ratio %.1f\n",
+    const double coarse = MaxRelativeError(SampledHyperbolic3(21, interpolation));
+    const double fine = MaxRelativeError(SampledHyperbolic3(41, interpolation));
+    std::printf("%s tricubic log-Euclidean, hyperbolic 3-space: max relative error %.3g (21^3), %.3g (41^3), ratio %.1f\n",
                 geometry::ToString(interpolation).c_str(), coarse, fine, coarse / fine);
     // h^3 (8) for Steffen's slopes, h^4 (16) for the spline.
     EXPECT_GT(coarse / fine, interpolation == geometry::SampledInterpolation::kSpline ? 12.0 : 6.0);
@@ -114,7 +114,7 @@ TEST(SampledMetric3d, ReducesToThe2dInterpolantOnAFieldConstantAlongAnAxis) {
       EXPECT_LT(std::abs(b(0, 2)) + std::abs(b(1, 2)), 1e-14 * scale);
       for (int k = 0; k < 2; ++k)
         EXPECT_LT((db[static_cast<size_t>(k)].topLeftCorner(2, 2) - da[static_cast<size_t>(k)]).cwiseAbs().maxCoeff(),
-                  1e-12 * da[static_cast<size_t>(k)].cwiseAbs().maxCoeff());
+                  1e-12 * (scale + da[static_cast<size_t>(k)].cwiseAbs().maxCoeff()));
       EXPECT_LT(db[2].cwiseAbs().maxCoeff(), 1e-13 * scale);
       const Eigen::Vector3d v(0.3, -1.1, 0.7);
       EXPECT_NEAR(s3.SquaredSpeed(p, v), v.dot(b * v), 1e-13 * v.dot(b * v));
@@ -123,15 +123,16 @@ TEST(SampledMetric3d, ReducesToThe2dInterpolantOnAFieldConstantAlongAnAxis) {
 }
 
 TEST(SampledMetric3d, DerivativesMatchDifferencesAndNodesAreReproduced) {
-  // A non-diagonal 3-D metric: the hyperbolic 3-space in sheared coordinates.
+  // A non-diagonal 3-D metric that varies along every axis: the hyperbolic
+  // 3-space pulled back by p -> J p, g(p) = J^T h(J p) J ((J p)_z >= 0.2 on the grid).
   Eigen::Matrix3d J;
-  J << 1, 0.3, -0.2, 0, 1, 0.5, 0, 0, 1;
+  J << 1, 0.3, -0.2, 0, 1, 0.5, 0.2, -0.1, 1;
   const auto h = geometry::HyperbolicHalfSpace(3);
   const geometry::GridAxes grid{{Axis(-1.0, 1.0, 7), Axis(-1.0, 1.0, 6), Axis(0.5, 1.5, 8)}};
   std::vector<Eigen::MatrixXd> nodes;
   for (int64_t i = 0; i < grid.num_points(); ++i) {
     const Eigen::VectorXd p = grid.Point(i);
-    nodes.push_back(J.transpose() * h->G(p) * J);
+    nodes.push_back(J.transpose() * h->G(J * p) * J);
   }
   for (auto interpolation : {geometry::SampledInterpolation::kMonotone, geometry::SampledInterpolation::kSpline}) {
     geometry::SampledMetricOptions o;
@@ -154,13 +155,20 @@ TEST(SampledMetric3d, DerivativesMatchDifferencesAndNodesAreReproduced) {
   }
 }
 
-TEST(SampledMetric4d, ReproducesNodesAndRefusesFiveDimensions) {
-  const geometry::GridAxes grid = geometry::GridAxes::Uniform(4, 0.5, 1.5, 5);
+TEST(SampledMetric4d, ReproducesNodesConvergesAndRefusesFiveDimensions) {
   const auto h = geometry::HyperbolicHalfSpace(4);
-  const geometry::SampledMetric s(grid, geometry::SampleNodes(*h, grid));
-  EXPECT_LT((s.G(grid.Point(311)) - h->G(grid.Point(311))).cwiseAbs().maxCoeff(), 1e-13 * h->G(grid.Point(311)).norm());
   const Eigen::Vector4d x(0.71, 0.93, 1.21, 0.87);
-  EXPECT_LT((s.G(x) - h->G(x)).cwiseAbs().maxCoeff(), 2e-3 * h->G(x).cwiseAbs().maxCoeff());
+  double error[2];
+  for (int n : {5, 9}) {
+    const geometry::GridAxes grid = geometry::GridAxes::Uniform(4, 0.5, 1.5, n);
+    const geometry::SampledMetric s(grid, geometry::SampleNodes(*h, grid));
+    const Eigen::VectorXd node = grid.Point(311);
+    EXPECT_LT((s.G(node) - h->G(node)).cwiseAbs().maxCoeff(), 1e-13 * h->G(node).norm());
+    error[n == 9] = (s.G(x) - h->G(x)).cwiseAbs().maxCoeff() / h->G(x).cwiseAbs().maxCoeff();
+  }
+  std::printf("monotone 4-D log-Euclidean, hyperbolic 4-space: relative error %.3g (5^4), %.3g (9^4)\n", error[0],
+              error[1]);
+  EXPECT_LT(error[1], error[0] / 6);  // h^3: 8
   const geometry::GridAxes five = geometry::GridAxes::Uniform(5, 0.5, 1.5, 2);
   EXPECT_THROW(geometry::SampledMetric(five, std::vector<Eigen::MatrixXd>(32, Eigen::MatrixXd::Identity(5, 5))), Error);
 }

@@ -36,7 +36,7 @@ struct LatticeOptions {
   // The grid: explicit axes (e.g. a sampled field's own nodes), or
   // `resolution` equally spaced nodes per axis over the box [lower, upper].
   std::vector<std::vector<double>> axes;
-  int resolution = 101;
+  int resolution = 0;  // 0: 101 in 2-D, 21 in 3-D (about 10^4 nodes)
   // Empty: each axis spans the domain where its bounds are finite and
   // closed; otherwise the endpoints' range widened by margin times the
   // largest endpoint separation on either side (kept inside an open bound).
