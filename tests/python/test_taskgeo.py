@@ -24,6 +24,18 @@ def test_minimal_script_of_the_issue():
     np.testing.assert_array_equal(f.metric, (f.zeta + np.swapaxes(f.zeta, -1, -2)) / 2)
 
 
+def test_three_features_field_and_geodesic_equal_the_cli(cli):
+    m = taskgeo.gridworld(size=4, slip=0.1, features=3)
+    assert m.features.shape[-1] == 3
+    r = taskgeo.friction(m, [0.2, 0.6, 0.1], alpha=0.2)
+    j = cli("friction", "--size", "4", "--slip", "0.1", "--features", "3", "--lambda", "0.2,0.6,0.1")
+    np.testing.assert_allclose(r.zeta, j["zeta"], rtol=1e-14, atol=0)
+    f = taskgeo.metric_field(m, alpha=0.2, range=(-1, 1), resolution=5)
+    assert f.zeta.shape == (5, 5, 5, 3, 3)
+    path = taskgeo.geodesic(taskgeo.SampledMetric(f), [0.8, -0.5, -0.3], [0.9, 0.3, 0.2], solver="lattice")
+    assert path.points.shape[1] == 3 and path.summary.termination == "converged"
+
+
 @pytest.mark.parametrize("method, extra, cli_extra", [
     ("exact", {}, []),
     ("truncated", {"horizon": 500}, ["--T", "500"]),

@@ -7,7 +7,7 @@
 //             solves for the initial velocity (Jacobian from forward sensitivities);
 //             multiple shooting splits [0, 1] into segments   (shooting.h)
 //   relax     the discrete energy of an N-point path minimised by Ceres   (relaxation.h)
-//   lattice   Dijkstra (Boost.Graph) on a lambda grid, 4/8/16/32 stencil (lattice.h)
+//   lattice   Dijkstra (Boost.Graph) on a 2-D or 3-D lambda grid, 4/8/16/32 or 6/18/26 stencil (lattice.h)
 //   spectral  the path as a Chebyshev series, energy minimised by NLopt   (spectral.h)
 //   auto      lattice for the global route, relax to refine, shooting to polish (pipeline.h)
 //
