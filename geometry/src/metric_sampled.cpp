@@ -280,41 +280,64 @@ void SampledMetric::InterpolateIn(const Eigen::VectorXd& lambda, double* S, doub
   if (d2S) std::fill(d2S, d2S + P * M, 0.0);
   size_t base = 0;
   for (int k = 0; k < D; ++k) base += cell[k] * stride[k];
+  // Without derivatives (the lattice's edge quadrature, millions of calls):
+  // the same sums as below, with nothing else in the loop.
+  if (!dS) {
+    for (int corner = 0; corner < T; ++corner) {
+      size_t node = base;
+      for (int k = 0; k < D; ++k) node += size_t(corner >> (D - 1 - k) & 1) * stride[k];
+      const double* data = &data_[node * size_t(T) * size_t(M)];
+      double sum[M] = {};
+      for (int subset = 0; subset < T; ++subset) {
+        double scale = 1, w[D];
+        for (int k = 0; k < D; ++k) {
+          const int kind = subset >> k & 1;
+          if (kind) scale *= h[k];
+          w[k] = B[k][corner >> (D - 1 - k) & 1][kind][0];
+        }
+        for (int c = 0; c < M; ++c) {
+          double v = scale * data[subset * M + c];
+          for (int k = 0; k < D; ++k) v *= w[k];
+          sum[c] += v;
+        }
+      }
+      for (int c = 0; c < M; ++c) S[c] += sum[c];
+    }
+    return;
+  }
   for (int corner = 0; corner < T; ++corner) {
     size_t node = base;
     for (int k = 0; k < D; ++k) node += size_t(corner >> (D - 1 - k) & 1) * stride[k];
     const double* data = &data_[node * size_t(T) * size_t(M)];
     double sum[M] = {}, dsum[D][M] = {}, d2sum[P][M] = {};
     for (int subset = 0; subset < T; ++subset) {
-      double scale = 1;
-      int side[D], kind[D];
+      // w[k]: the basis on axis k (value or slope) and its two derivatives.
+      double scale = 1, w[D][3];
       for (int k = 0; k < D; ++k) {
-        side[k] = corner >> (D - 1 - k) & 1;
-        kind[k] = subset >> k & 1;
-        if (kind[k]) scale *= h[k];
+        const int kind = subset >> k & 1;
+        if (kind) scale *= h[k];
+        const double* b = B[k][corner >> (D - 1 - k) & 1][kind];
+        w[k][0] = b[0];
+        w[k][1] = b[1];
+        w[k][2] = b[2];
       }
-      // The basis product with derivative orders order[k] on each axis.
-      auto product = [&](double f, const int* order) {
-        for (int k = 0; k < D; ++k) f *= B[k][side[k]][kind[k]][order[k]];
-        return f;
-      };
-      int order[D] = {};
       for (int c = 0; c < M; ++c) {
         const double f = scale * data[subset * M + c];
-        sum[c] += product(f, order);
+        double v = f;
+        for (int k = 0; k < D; ++k) v *= w[k][0];
+        sum[c] += v;
         if (!dS) continue;
         for (int k = 0; k < D; ++k) {
-          order[k] = 1;
-          dsum[k][c] += product(f, order);
-          order[k] = 0;
+          double dv = f;
+          for (int j = 0; j < D; ++j) dv *= w[j][j == k];
+          dsum[k][c] += dv;
         }
         if (!d2S) continue;
         for (int k = 0, p = 0; k < D; ++k)
           for (int l = k; l < D; ++l, ++p) {
-            ++order[k];
-            ++order[l];
-            d2sum[p][c] += product(f, order);
-            order[k] = order[l] = 0;
+            double d2v = f;
+            for (int j = 0; j < D; ++j) d2v *= w[j][(j == k) + (j == l)];
+            d2sum[p][c] += d2v;
           }
       }
     }

@@ -9,6 +9,7 @@
 #include "taskgeo/curricula/agent.h"
 #include "taskgeo/curricula/optimal_schedule.h"
 #include "taskgeo/curricula/regret.h"
+#include "taskgeo/geometry/metric_field.h"
 #include "taskgeo/geometry/path.h"
 #include "taskgeo/mdp/builders.h"
 #include "taskgeo/mdp/maxent.h"
@@ -80,6 +81,32 @@ TEST(Curriculum3d, ConstantMetricSpeedSpacesStagesEquallyInLength) {
   // The stages lie on the straight line: their total is its length, which
   // exceeds the geodesic distance.
   EXPECT_GT(total, geometry::PoincareDistance(Eigen::Vector3d(-1, 0.2, 0.3), Eigen::Vector3d(1, -0.3, 1.5)));
+}
+
+// The regret-optimal lag schedule over a 3-D field (the layered DP over
+// the field's nodes, then refined) never loses to the straight line.
+TEST(OptimalSchedule3d, NeverCostsMoreThanTheStraightLine) {
+  const mdp::Mdp m = mdp::GridWorld({4, 0.1, 3});
+  geometry::MetricFieldOptions fo;
+  fo.progress = false;
+  fo.threads = 2;
+  fo.maxent.alpha = 0.3;
+  const geometry::MetricField field = geometry::SampleMetricField(m, geometry::GridAxes::Uniform(3, -1.0, 1.0, 5), fo);
+  const Eigen::Vector3d from(-1.0, 0.5, 0.0), to(0.5, -1.0, 0.5);  // nodes of the 5^3 grid
+  const int K = 8;
+  OptimalScheduleOptions oo;
+  oo.stages = K;
+  oo.radius = 1.8;
+  oo.max_iterations = 10;
+  OptimalScheduleSummary summary;
+  const Schedule best = OptimalSchedule(m, field, from, to, oo, &summary);
+  ASSERT_EQ(best.dimension(), 3);
+  const double cost = EvaluateCurriculum(m, best, Lag(0.3)).cumulative_regret;
+  const double line = EvaluateCurriculum(m, LinearSchedule(from, to, K), Lag(0.3)).cumulative_regret;
+  std::printf("%s\n", summary.BriefReport().c_str());
+  EXPECT_LE(cost, line + 1e-9);
+  EXPECT_NEAR(cost, summary.refined_cost, 1e-9);
+  EXPECT_LE(summary.refined_cost, summary.other_start_cost);
 }
 
 }  // namespace
