@@ -269,11 +269,18 @@ void SampledMetric::InterpolateIn(const Eigen::VectorXd& lambda, double* S, doub
     h[k] = a[cell[k] + 1] - a[cell[k]];
     const double u = (lambda[k] - a[cell[k]]) / h[k];
     // Hermite basis: H (values), K (slopes), and their first and second derivatives.
-    const double v[2][2][3] = {{{1 - u * u * (3 - 2 * u), 6 * u * (u - 1), 12 * u - 6},
-                                {u * (1 - u) * (1 - u), (1 - u) * (1 - 3 * u), 6 * u - 4}},
-                               {{u * u * (3 - 2 * u), 6 * u * (1 - u), 6 - 12 * u},
-                                {u * u * (u - 1), u * (3 * u - 2), 6 * u - 2}}};
-    std::copy(&v[0][0][0], &v[0][0][0] + 12, &B[k][0][0][0]);
+    B[k][0][0][0] = 1 - u * u * (3 - 2 * u);
+    B[k][0][1][0] = u * (1 - u) * (1 - u);
+    B[k][1][0][0] = u * u * (3 - 2 * u);
+    B[k][1][1][0] = u * u * (u - 1);
+    if (!dS) continue;
+    const double v[2][2][2] = {{{6 * u * (u - 1), 12 * u - 6}, {(1 - u) * (1 - 3 * u), 6 * u - 4}},
+                               {{6 * u * (1 - u), 6 - 12 * u}, {u * (3 * u - 2), 6 * u - 2}}};
+    for (int side = 0; side < 2; ++side)
+      for (int kind = 0; kind < 2; ++kind) {
+        B[k][side][kind][1] = v[side][kind][0];
+        B[k][side][kind][2] = v[side][kind][1];
+      }
   }
   for (int c = 0; c < M; ++c) S[c] = 0;
   if (dS) std::fill(dS, dS + D * M, 0.0);
