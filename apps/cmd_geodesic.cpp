@@ -50,7 +50,7 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
   auto to = std::make_shared<std::string>();
   auto solver = std::make_shared<std::string>("auto");
   auto interpolation = std::make_shared<std::string>("auto");
-  auto stencil = std::make_shared<int>(16);
+  auto stencil = std::make_shared<int>(0);
   auto points = std::make_shared<int>(129);
   auto resolution = std::make_shared<int>(0);
   auto segments = std::make_shared<int>(1);
@@ -77,13 +77,13 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
                  "(spline for shooting and spectral, monotone otherwise)")
       ->capture_default_str();
   smooth->Add(app, "FIELD.npy");
-  app.add_option("--stencil", *stencil, "lattice neighbours: 4, 8, 16 or 32")->capture_default_str();
+  app.add_option("--stencil", *stencil, "lattice neighbours: 4, 8, 16 or 32 (2-D), 6, 18 or 26 (3-D); 0: 16 in 2-D, 26 in 3-D")->capture_default_str();
   app.add_option("--points", *points, "relax: path points; shooting, spectral: output samples")->capture_default_str();
   app.add_option("--length-tolerance", *length_tolerance,
                  "relax (and auto's relax stage; a shooting polish replaces its estimate): refine by doubling the "
                  "points until the estimated relative length error is below this (0: off)")
       ->capture_default_str();
-  app.add_option("--resolution", *resolution, "lattice nodes per axis, >= 2 (0: a field's own grid, else 101)")
+  app.add_option("--resolution", *resolution, "lattice nodes per axis, >= 2 (0: a field's own grid, else 101 in 2-D, 21 in 3-D)")
       ->capture_default_str();
   app.add_option("--segments", *segments, "shooting: multiple-shooting segments")->capture_default_str();
   app.add_option("--terms", *terms, "spectral: Chebyshev terms per coordinate")->capture_default_str();
