@@ -215,7 +215,7 @@ def ridge(out, vals, tables):
     tables["ridge-alpha"] = "\n".join(lines)
     neg = load(os.path.join(out, "ridge", "negative.json"))
     vals["ridge/negative/zeta11"] = neg["zeta"][0][0]
-    for w in ("reference-code", "sokal"):
+    for w in ("full", "sokal"):
         j = load(os.path.join(out, "ridge", f"sampled_{w}.json"))
         vals[f"ridge/sampled/{w}/zeta11"] = j["zeta"][0][0]
         vals[f"ridge/sampled/{w}/accuracy"] = j["accuracy"]

@@ -114,7 +114,7 @@ echo "== ridge" >&2
   echo "$(q "$T") friction $GW --alpha 0.2 --lambda -0.5,-0.5 --json > $OUT/ridge/negative.json"
   # The reference code's estimator (the full lag window) against Sokal's and the
   # exact value, at a point where the chain mixes (both weights negative).
-  for w in reference-code sokal; do
+  for w in full sokal; do
     echo "$(q "$T") friction $GW --alpha 0.2 --lambda -0.5,-0.5 --method sampled --window $w --samples 5000 --replicas 16 --seed 1 --json > $OUT/ridge/sampled_$w.json"
   done
 } | pool
