@@ -79,7 +79,7 @@ Registration anneal_command({"anneal", "Temperature annealing on an exact tabula
     a.alpha0 = o->alpha0;
     a.alpha_final = o->alpha_final;
     a.steps = o->steps;
-    a.schedule = rl::AnnealScheduleFromString(o->schedule);
+    a.schedule = rl::TemperatureScheduleFromString(o->schedule);
     a.convention = rl::MewConventionFromString(o->convention);
     a.friction = rl::FrictionSourceFromString(o->friction);
     a.samples = o->samples;
@@ -108,20 +108,20 @@ Registration anneal_command({"anneal", "Temperature annealing on an exact tabula
                           {"regret", regret},
                           {"max_residual", r.run.max_residual},
                           {"wall_seconds", r.wall_seconds}};
-      if (a.schedule == rl::AnnealSchedule::kMew) {
+      if (a.schedule == rl::TemperatureSchedule::kMew) {
         j["convention"] = rl::ToString(a.convention);
         j["friction"] = rl::ToString(a.friction);
         j["eta"] = r.speed;
         j["calibration_trials"] = r.calibration_trials;
         j["calibration_mismatch"] = r.calibration_mismatch;
       }
-      if (a.schedule == rl::AnnealSchedule::kEntropyTarget) {
+      if (a.schedule == rl::TemperatureSchedule::kEntropyTarget) {
         j["target_entropy"] = r.target_entropy;
         j["learning_rate"] = r.speed;
         j["calibration_trials"] = r.calibration_trials;
         j["calibration_mismatch"] = r.calibration_mismatch;
       }
-      if (a.schedule == rl::AnnealSchedule::kOptimal)
+      if (a.schedule == rl::TemperatureSchedule::kOptimal)
         j["optimal"] = {{"grid_points", r.optimal.grid_points},
                         {"grid_regret", r.optimal.grid_regret},
                         {"lag_regret", r.optimal.regret},
@@ -131,7 +131,7 @@ Registration anneal_command({"anneal", "Temperature annealing on an exact tabula
       std::cout << j.dump(2) << "\n";
     } else {
       std::printf("%s\n", r.BriefReport().c_str());
-      if (a.schedule == rl::AnnealSchedule::kOptimal) std::printf("%s\n", r.optimal.BriefReport().c_str());
+      if (a.schedule == rl::TemperatureSchedule::kOptimal) std::printf("%s\n", r.optimal.BriefReport().c_str());
     }
   };
 }});

@@ -15,6 +15,10 @@ struct TrainCli {
   asac::TrainOptions o;
   std::string env = "humanoid";
   std::string temperature = "mew";
+  // The named choices as spelled on the command line (rl/types.h).
+  std::string convention = rl::ToString(o.temperature.convention);
+  std::string window = rl::ToString(o.temperature.window);
+  std::string estimator = rl::ToString(o.temperature.estimator);
   std::string hidden = "256,256";
   std::string variant = "average";
   std::string resume;
@@ -34,9 +38,9 @@ struct TrainCli {
     app.add_option("--alpha0", o.temperature.alpha0, "initial temperature (const:ALPHA overrides)")->capture_default_str();
     app.add_option("--eta", o.temperature.eta, "MEW thermodynamic speed")->capture_default_str();
     app.add_option("--recency", o.temperature.recency, "MEW: rewards in the friction window")->capture_default_str();
-    app.add_option("--convention", o.temperature.convention, "MEW: text | algorithm1 | reference-code | bregman")
+    app.add_option("--convention", convention, "MEW: text | algorithm1 | reference-code | bregman")
         ->capture_default_str();
-    app.add_option("--window", o.temperature.window,
+    app.add_option("--window", window,
                    "MEW friction estimator: sokal | geyer | geyer-ips | batch-means | reference-code (degenerate)")
         ->capture_default_str();
     app.add_option("--sokal-c", o.temperature.sokal_c, "MEW, sokal: window constant c (M >= c tau_int(M))")
@@ -49,7 +53,7 @@ struct TrainCli {
         ->capture_default_str();
     app.add_flag("!--no-hold", o.temperature.hold_unresolved,
                  "MEW: step even on a non-positive or unresolved friction estimate");
-    app.add_option("--estimator", o.temperature.estimator, "MEW friction estimator: fft | rolling")
+    app.add_option("--estimator", estimator, "MEW friction estimator: fft | rolling")
         ->capture_default_str();
     app.add_option("--variant", variant, "average (ASAC, gamma = 1) | discounted (SAC)")->capture_default_str();
     app.add_option("--gamma", o.agent.gamma, "discount of the discounted variant")->capture_default_str();
@@ -88,6 +92,9 @@ struct TrainCli {
               "--model applies to --env humanoid only, not '" + env + "'");
     }
     asac::ParseTemperature(temperature, &out.temperature);
+    out.temperature.convention = rl::MewConventionFromString(convention);
+    out.temperature.window = rl::FrictionWindowFromString(window);
+    out.temperature.estimator = rl::FrictionEstimatorKindFromString(estimator);
     out.agent.variant = asac::VariantFromString(variant);
     out.agent.hidden.clear();
     for (double h : ParseVector(hidden, "--hidden")) {

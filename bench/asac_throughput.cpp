@@ -126,7 +126,7 @@ int main(int argc, char** argv) {
       ao.threads = t;
       Agent agent(obs_dim, act_dim, ao, 1);
       rl::TemperatureOptions to;
-      to.mode = mode;
+      to.mode = rl::TemperatureScheduleFromString(mode);
       to.target_entropy = -act_dim;
       auto scheduler = rl::MakeTemperatureScheduler(to);
       ReplayBatch batch;

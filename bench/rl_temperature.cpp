@@ -61,7 +61,7 @@ int main() {
     for (const char* window : {"reference-code", "sokal"}) {
       TemperatureOptions o;
       o.recency = N;
-      o.window = window;
+      o.window = FrictionWindowFromString(window);
       MewScheduler s(o);
       size_t offset = 0;
       const double t = MedianSeconds(N >= 50000 ? 300 : 2000, [&] {
@@ -154,16 +154,16 @@ int main() {
               "exact friction, eps = 0: cumulative regret / the lag-optimal schedule's\n");
   struct Spec {
     const char* label;
-    AnnealSchedule schedule;
+    TemperatureSchedule schedule;
     MewConvention convention;
   };
-  const Spec specs[] = {{"linear-beta", AnnealSchedule::kLinearBeta, MewConvention::kText},
-                        {"exp", AnnealSchedule::kExponential, MewConvention::kText},
-                        {"entropy-target", AnnealSchedule::kEntropyTarget, MewConvention::kText},
-                        {"text", AnnealSchedule::kMew, MewConvention::kText},
-                        {"algorithm1", AnnealSchedule::kMew, MewConvention::kAlgorithm1},
-                        {"reference-code", AnnealSchedule::kMew, MewConvention::kReferenceCode},
-                        {"bregman", AnnealSchedule::kMew, MewConvention::kBregman}};
+  const Spec specs[] = {{"linear-beta", TemperatureSchedule::kLinearBeta, MewConvention::kText},
+                        {"exp", TemperatureSchedule::kExponential, MewConvention::kText},
+                        {"entropy-target", TemperatureSchedule::kEntropyTarget, MewConvention::kText},
+                        {"text", TemperatureSchedule::kMew, MewConvention::kText},
+                        {"algorithm1", TemperatureSchedule::kMew, MewConvention::kAlgorithm1},
+                        {"reference-code", TemperatureSchedule::kMew, MewConvention::kReferenceCode},
+                        {"bregman", TemperatureSchedule::kMew, MewConvention::kBregman}};
   std::printf("%-28s %4s %11s", "MDP", "S", "optimum");
   for (const Spec& sp : specs) std::printf(" %14s", sp.label);
   std::printf("\n");
@@ -180,7 +180,7 @@ int main() {
         o.alpha_final = 0.05;
         o.steps = S;
         o.eps = 0;
-        o.schedule = AnnealSchedule::kOptimal;
+        o.schedule = TemperatureSchedule::kOptimal;
         const double opt = RunAnnealing(m, r, o).cumulative_regret;
         std::printf("%-28s %4d %11.4e", (m.name() + (deterministic ? " deterministic" : " stochastic")).c_str(), S, opt);
         for (const Spec& sp : specs) {

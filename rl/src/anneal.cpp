@@ -15,34 +15,6 @@ namespace taskgeo::rl {
 using mdp::MaxEntSolution;
 using mdp::Mdp;
 
-std::string ToString(AnnealSchedule schedule) {
-  switch (schedule) {
-    case AnnealSchedule::kMew: return "mew";
-    case AnnealSchedule::kLinearBeta: return "linear-beta";
-    case AnnealSchedule::kExponential: return "exp";
-    case AnnealSchedule::kEntropyTarget: return "entropy-target";
-    case AnnealSchedule::kOptimal: return "optimal";
-  }
-  return "unknown";
-}
-
-AnnealSchedule AnnealScheduleFromString(const std::string& name) {
-  if (name == "mew") return AnnealSchedule::kMew;
-  if (name == "linear-beta") return AnnealSchedule::kLinearBeta;
-  if (name == "exp") return AnnealSchedule::kExponential;
-  if (name == "entropy-target" || name == "auto") return AnnealSchedule::kEntropyTarget;
-  if (name == "optimal") return AnnealSchedule::kOptimal;
-  throw Error("unknown schedule '" + name + "' (expected mew, linear-beta, exp, entropy-target or optimal)");
-}
-
-std::string ToString(FrictionSource source) { return source == FrictionSource::kExact ? "exact" : "sampled"; }
-
-FrictionSource FrictionSourceFromString(const std::string& name) {
-  if (name == "exact") return FrictionSource::kExact;
-  if (name == "sampled") return FrictionSource::kSampled;
-  throw Error("unknown friction source '" + name + "' (expected exact or sampled)");
-}
-
 TemperaturePoint ExactTemperaturePoint(const Mdp& mdp, const Eigen::VectorXd& reward, double beta,
                                        const mdp::MaxEntOptions& solver, bool with_friction,
                                        const Eigen::VectorXd& warm_bias) {
@@ -349,6 +321,7 @@ bool AnnealOptions::IsValid(std::string* why) const {
   if (!(std::isfinite(alpha_final) && alpha_final > 0 && alpha_final < alpha0))
     return fail("alpha_final must lie in (0, alpha0 = " + std::to_string(alpha0) + "), got " + std::to_string(alpha_final));
   if (steps < 1) return fail("steps S must be >= 1, got " + std::to_string(steps));
+  if (schedule == TemperatureSchedule::kConstant) return fail("schedule const never reaches alpha_final");
   if (!(std::isfinite(eps) && eps >= 0)) return fail("eps must be >= 0, got " + std::to_string(eps));
   if (friction == FrictionSource::kSampled && samples < 16)
     return fail("samples N must be >= 16, got " + std::to_string(samples));
@@ -365,9 +338,9 @@ std::string AnnealResult::BriefReport() const {
   std::ostringstream s;
   s.precision(10);
   s << "anneal " << ToString(options.schedule);
-  if (options.schedule == AnnealSchedule::kMew)
+  if (options.schedule == TemperatureSchedule::kMew)
     s << "/" << ToString(options.convention) << " (" << ToString(options.friction) << " friction, eta " << speed << ")";
-  if (options.schedule == AnnealSchedule::kEntropyTarget)
+  if (options.schedule == TemperatureSchedule::kEntropyTarget)
     s << " (target entropy " << target_entropy << ", learning rate " << speed << ")";
   s << ": alpha " << options.alpha0 << " -> " << final_alpha << " in " << options.steps << " steps, agent "
     << curricula::ToString(options.agent) << ", cumulative regret " << cumulative_regret << " (" << wall_seconds
@@ -430,10 +403,10 @@ AnnealResult RunAnnealing(const Mdp& mdp, const Eigen::VectorXd& reward, const A
   std::vector<double> alphas;
 
   switch (options.schedule) {
-    case AnnealSchedule::kLinearBeta:
-    case AnnealSchedule::kExponential: {
+    case TemperatureSchedule::kLinearBeta:
+    case TemperatureSchedule::kExponential: {
       TemperatureOptions t;
-      t.mode = options.schedule == AnnealSchedule::kLinearBeta ? "linear-beta" : "exp";
+      t.mode = options.schedule;
       t.alpha0 = options.alpha0;
       t.alpha_final = options.alpha_final;
       t.total_steps = S;
@@ -442,12 +415,12 @@ AnnealResult RunAnnealing(const Mdp& mdp, const Eigen::VectorXd& reward, const A
       for (int k = 1; k <= S; ++k) alphas.push_back(scheduler->Update({}).alpha);
       break;
     }
-    case AnnealSchedule::kOptimal: {
+    case TemperatureSchedule::kOptimal: {
       res.optimal = OptimalLagSchedule(mdp, reward, beta0, beta_final, S, options.solver, options.optimal);
       alphas = Alphas(res.optimal.betas);
       break;
     }
-    case AnnealSchedule::kMew: {
+    case TemperatureSchedule::kMew: {
       RewardFrictionEstimator estimator(FrictionOptions{options.window, options.sokal_c});
       // The friction the scheduler sees at beta (stage k): exact, or the FFT
       // estimate from N fresh rewards of pi*(beta).
@@ -474,7 +447,7 @@ AnnealResult RunAnnealing(const Mdp& mdp, const Eigen::VectorXd& reward, const A
       auto run = [&](double eta) {
         TemperatureOptions t;
         t.alpha0 = options.alpha0;
-        t.convention = ToString(options.convention);
+        t.convention = options.convention;
         t.eta = eta;
         t.eps = options.eps;
         // The tabular experiments take every step the rule gives (the
@@ -537,7 +510,7 @@ AnnealResult RunAnnealing(const Mdp& mdp, const Eigen::VectorXd& reward, const A
       if (options.friction == FrictionSource::kSampled) res.friction_stderr = best.stderr_;
       break;
     }
-    case AnnealSchedule::kEntropyTarget: {
+    case TemperatureSchedule::kEntropyTarget: {
       // The controller's fixed point is alpha_final when its target is the
       // entropy rate of pi*(alpha_final); the learning rate is the one with
       // which it first reaches alpha_final at stage S.
@@ -546,7 +519,7 @@ AnnealResult RunAnnealing(const Mdp& mdp, const Eigen::VectorXd& reward, const A
       std::vector<double> trial_alphas;
       auto f = [&](double u) {
         TemperatureOptions t;
-        t.mode = "auto";
+        t.mode = TemperatureSchedule::kEntropyTarget;
         t.alpha0 = options.alpha0;
         t.target_entropy = res.target_entropy;
         t.learning_rate = std::exp(u);
@@ -579,6 +552,7 @@ AnnealResult RunAnnealing(const Mdp& mdp, const Eigen::VectorXd& reward, const A
       alphas = trial_alphas;
       break;
     }
+    case TemperatureSchedule::kConstant: break;  // refused by IsValid
   }
   alphas.back() = options.alpha_final;
   res.alphas = alphas;

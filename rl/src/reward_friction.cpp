@@ -9,25 +9,6 @@
 
 namespace taskgeo::rl {
 
-std::string ToString(FrictionWindow window) {
-  switch (window) {
-    case FrictionWindow::kSokal: return "sokal";
-    case FrictionWindow::kGeyerMonotone: return "geyer";
-    case FrictionWindow::kGeyerPositive: return "geyer-ips";
-    case FrictionWindow::kBatchMeans: return "batch-means";
-    case FrictionWindow::kReferenceCode: return "reference-code";
-  }
-  return "unknown";
-}
-
-FrictionWindow FrictionWindowFromString(const std::string& name) {
-  for (FrictionWindow w : {FrictionWindow::kSokal, FrictionWindow::kGeyerMonotone, FrictionWindow::kGeyerPositive,
-                           FrictionWindow::kBatchMeans, FrictionWindow::kReferenceCode})
-    if (ToString(w) == name) return w;
-  throw Error("unknown friction window '" + name +
-              "' (expected sokal, geyer, geyer-ips, batch-means or reference-code)");
-}
-
 namespace {
 
 // Bartlett's standard error of sum_{k=0}^{M} C(k) (see RewardFriction).

@@ -10,52 +10,6 @@ namespace taskgeo::rl {
 
 using nlohmann::json;
 
-std::string ToString(TemperatureMode mode) {
-  switch (mode) {
-    case TemperatureMode::kMew: return "mew";
-    case TemperatureMode::kConstant: return "const";
-    case TemperatureMode::kEntropyTarget: return "auto";
-    case TemperatureMode::kLinearBeta: return "linear-beta";
-    case TemperatureMode::kExponential: return "exp";
-  }
-  return "unknown";
-}
-
-TemperatureMode TemperatureModeFromString(const std::string& name) {
-  if (name == "mew") return TemperatureMode::kMew;
-  if (name == "const" || name == "constant") return TemperatureMode::kConstant;
-  if (name == "auto" || name == "entropy-target") return TemperatureMode::kEntropyTarget;
-  if (name == "linear-beta") return TemperatureMode::kLinearBeta;
-  if (name == "exp") return TemperatureMode::kExponential;
-  throw Error("unknown temperature mode '" + name + "' (expected mew, const, auto, linear-beta or exp)");
-}
-
-std::string ToString(MewConvention convention) {
-  switch (convention) {
-    case MewConvention::kText: return "text";
-    case MewConvention::kAlgorithm1: return "algorithm1";
-    case MewConvention::kReferenceCode: return "reference-code";
-    case MewConvention::kBregman: return "bregman";
-  }
-  return "unknown";
-}
-
-MewConvention MewConventionFromString(const std::string& name) {
-  if (name == "text") return MewConvention::kText;
-  if (name == "algorithm1") return MewConvention::kAlgorithm1;
-  if (name == "reference-code") return MewConvention::kReferenceCode;
-  if (name == "bregman") return MewConvention::kBregman;
-  throw Error("unknown MEW convention '" + name + "' (expected text, algorithm1, reference-code or bregman)");
-}
-
-std::string ToString(FrictionEstimatorKind kind) { return kind == FrictionEstimatorKind::kFft ? "fft" : "rolling"; }
-
-FrictionEstimatorKind FrictionEstimatorKindFromString(const std::string& name) {
-  if (name == "fft") return FrictionEstimatorKind::kFft;
-  if (name == "rolling") return FrictionEstimatorKind::kRolling;
-  throw Error("unknown friction estimator '" + name + "' (expected fft or rolling)");
-}
-
 // The authors' code floors beta * sum C here before the root.
 constexpr double kReferenceCodeFloor = 1e-3;
 
@@ -79,21 +33,14 @@ bool TemperatureOptions::IsValid(std::string* why) const {
     if (why) *why = m;
     return false;
   };
-  TemperatureMode m;
-  try {
-    m = TemperatureModeFromString(mode);
-    MewConventionFromString(convention);
-    FrictionWindowFromString(window);
-    FrictionEstimatorKindFromString(estimator);
-  } catch (const Error& e) {
-    return fail(e.what());
-  }
+  if (mode == TemperatureSchedule::kOptimal)
+    return fail("the optimal schedule needs the exact MDP (rl/anneal.h), not a reward stream");
   if (!(std::isfinite(alpha0) && alpha0 > 0)) return fail("alpha0 must be positive, got " + std::to_string(alpha0));
   if (!(std::isfinite(alpha_min) && alpha_min >= 0))
     return fail("alpha_min must be >= 0, got " + std::to_string(alpha_min));
   if (alpha_min > alpha0) return fail("alpha_min " + std::to_string(alpha_min) + " exceeds alpha0 " + std::to_string(alpha0));
   if (warmup < 0) return fail("warmup must be >= 0, got " + std::to_string(warmup));
-  if (m == TemperatureMode::kMew) {
+  if (mode == TemperatureSchedule::kMew) {
     if (!(std::isfinite(eta) && eta >= 0)) return fail("eta must be >= 0, got " + std::to_string(eta));
     if (recency < 2) return fail("recency N must be >= 2, got " + std::to_string(recency));
     if (!(std::isfinite(eps) && eps >= 0)) return fail("eps must be >= 0, got " + std::to_string(eps));
@@ -102,15 +49,15 @@ bool TemperatureOptions::IsValid(std::string* why) const {
       return fail("max_relative_stderr must be positive, got " + std::to_string(max_relative_stderr));
     if (!(std::isfinite(max_relative_step) && max_relative_step >= 0))
       return fail("max_relative_step must be >= 0, got " + std::to_string(max_relative_step));
-    if (estimator == "rolling" && (max_lag < 0 || max_lag >= recency))
+    if (estimator == FrictionEstimatorKind::kRolling && (max_lag < 0 || max_lag >= recency))
       return fail("max_lag must lie in [0, recency - 1], got " + std::to_string(max_lag));
   }
-  if (m == TemperatureMode::kLinearBeta || m == TemperatureMode::kExponential) {
-    if (total_steps < 1) return fail("total_steps must be >= 1 for " + mode + ", got " + std::to_string(total_steps));
+  if (mode == TemperatureSchedule::kLinearBeta || mode == TemperatureSchedule::kExponential) {
+    if (total_steps < 1) return fail("total_steps must be >= 1 for " + ToString(mode) + ", got " + std::to_string(total_steps));
     if (!(std::isfinite(alpha_final) && alpha_final > 0))
       return fail("alpha_final must be positive, got " + std::to_string(alpha_final));
   }
-  if (m == TemperatureMode::kEntropyTarget) {
+  if (mode == TemperatureSchedule::kEntropyTarget) {
     if (!(std::isfinite(learning_rate) && learning_rate >= 0))
       return fail("learning_rate must be >= 0, got " + std::to_string(learning_rate));
     if (!std::isfinite(target_entropy)) return fail("target_entropy must be finite");
@@ -169,8 +116,8 @@ class ConstantScheduler : public TemperatureScheduler {
 // warm-up, reaching alpha_final after total_steps and staying there.
 class ProgrammedScheduler : public TemperatureScheduler {
  public:
-  ProgrammedScheduler(const TemperatureOptions& o, TemperatureMode mode) : o_(o), mode_(mode) {}
-  std::string name() const override { return ToString(mode_); }
+  explicit ProgrammedScheduler(const TemperatureOptions& o) : o_(o) {}
+  std::string name() const override { return ToString(o_.mode); }
   double alpha() const override { return 1.0 / BetaAt(updates_); }
   SchedulerReport Update(const SchedulerInput&) override {
     const double before = BetaAt(updates_);
@@ -187,14 +134,13 @@ class ProgrammedScheduler : public TemperatureScheduler {
  private:
   double BetaAt(int64_t updates) const {
     const double f = double(std::clamp<int64_t>(updates - o_.warmup, 0, o_.total_steps)) / double(o_.total_steps);
-    double beta = mode_ == TemperatureMode::kLinearBeta
+    double beta = o_.mode == TemperatureSchedule::kLinearBeta
                       ? 1.0 / o_.alpha0 + f * (1.0 / o_.alpha_final - 1.0 / o_.alpha0)
                       : 1.0 / (o_.alpha0 * std::pow(o_.alpha_final / o_.alpha0, f));
     Floor(beta, o_.alpha_min);
     return beta;
   }
   TemperatureOptions o_;
-  TemperatureMode mode_;
   int64_t updates_ = 0;
 };
 
@@ -250,35 +196,26 @@ class EntropyTargetScheduler : public TemperatureScheduler {
   int64_t adam_steps_ = 0, updates_ = 0;
 };
 
-FrictionOptions FrictionOptionsOf(const TemperatureOptions& o) {
-  FrictionOptions f;
-  f.window = FrictionWindowFromString(o.window);
-  f.sokal_c = o.sokal_c;
-  return f;
-}
-
 }  // namespace
 
 MewScheduler::MewScheduler(const TemperatureOptions& options)
     : options_(options),
-      convention_(MewConventionFromString(options.convention)),
-      estimator_kind_(FrictionEstimatorKindFromString(options.estimator)),
-      friction_options_(FrictionOptionsOf(options)),
+      friction_options_{options.window, options.sokal_c},
       beta_(1.0 / options.alpha0),
       fft_(friction_options_) {
   RequireValid(options, "temperature options");
-  if (estimator_kind_ == FrictionEstimatorKind::kRolling)
+  if (options_.estimator == FrictionEstimatorKind::kRolling)
     rolling_ = std::make_unique<RollingAutocovariance>(options.recency, options.max_lag);
 }
 
-std::string MewScheduler::name() const { return "mew/" + ToString(convention_); }
+std::string MewScheduler::name() const { return "mew/" + ToString(options_.convention); }
 double MewScheduler::alpha() const { return 1.0 / beta_; }
 
 RewardFriction MewScheduler::EstimateFriction(const SchedulerInput& input) {
   if (input.rewards == nullptr && input.num_rewards != 0) throw Error("MEW scheduler: rewards pointer is null");
   const int64_t n = std::min(input.num_rewards, options_.recency);
   const double* recent = input.rewards + (input.num_rewards - n);
-  if (estimator_kind_ == FrictionEstimatorKind::kFft) {
+  if (options_.estimator == FrictionEstimatorKind::kFft) {
     if (n < 2) throw Error("MEW scheduler: needs at least 2 rewards, got " + std::to_string(input.num_rewards));
     return fft_.Estimate(recent, n);
   }
@@ -317,7 +254,7 @@ SchedulerReport MewScheduler::Step(const RewardFriction& f) {
       ++held_;
     } else {
       const double before = beta_;
-      double step = MewStep(convention_, beta_, options_.eta, options_.eps, f.one_sided, f.two_sided);
+      double step = MewStep(options_.convention, beta_, options_.eta, options_.eps, f.one_sided, f.two_sided);
       if (options_.max_relative_step > 0 && std::abs(step) > options_.max_relative_step * beta_) {
         step = std::copysign(options_.max_relative_step * beta_, step);
         r.capped = true;
@@ -372,15 +309,15 @@ void MewScheduler::LoadState(const std::string& state) {
 
 std::unique_ptr<TemperatureScheduler> MakeTemperatureScheduler(const TemperatureOptions& options) {
   RequireValid(options, "temperature options");
-  switch (TemperatureModeFromString(options.mode)) {
-    case TemperatureMode::kMew: return std::make_unique<MewScheduler>(options);
-    case TemperatureMode::kConstant: return std::make_unique<ConstantScheduler>(options);
-    case TemperatureMode::kEntropyTarget: return std::make_unique<EntropyTargetScheduler>(options);
-    case TemperatureMode::kLinearBeta:
-    case TemperatureMode::kExponential:
-      return std::make_unique<ProgrammedScheduler>(options, TemperatureModeFromString(options.mode));
+  switch (options.mode) {
+    case TemperatureSchedule::kMew: return std::make_unique<MewScheduler>(options);
+    case TemperatureSchedule::kConstant: return std::make_unique<ConstantScheduler>(options);
+    case TemperatureSchedule::kEntropyTarget: return std::make_unique<EntropyTargetScheduler>(options);
+    case TemperatureSchedule::kLinearBeta:
+    case TemperatureSchedule::kExponential: return std::make_unique<ProgrammedScheduler>(options);
+    case TemperatureSchedule::kOptimal: break;  // refused by IsValid
   }
-  throw Error("temperature scheduler: unhandled mode '" + options.mode + "'");
+  throw Error("temperature scheduler: no online scheduler for '" + ToString(options.mode) + "'");
 }
 
 }  // namespace taskgeo::rl

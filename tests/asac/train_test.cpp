@@ -84,14 +84,14 @@ TEST(Train, OptionsValidateAndRoundTripThroughJson) {
   const TrainOptions back = TrainOptions::FromJson(o.ToJson());
   EXPECT_EQ(back.ToJson(), o.ToJson());
   // A run.json from before the estimator rename still resumes.
-  EXPECT_EQ(TrainOptions::FromJson(R"({"temperature": {"window": "full"}})").temperature.window, "reference-code");
+  EXPECT_EQ(TrainOptions::FromJson(R"({"temperature": {"window": "full"}})").temperature.window, rl::FrictionWindow::kReferenceCode);
   std::string why;
   o.eval_every = 1500;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("1500"), std::string::npos);
   rl::TemperatureOptions t;
   ParseTemperature("const:0.05", &t);
-  EXPECT_EQ(t.mode, "const");
+  EXPECT_EQ(t.mode, rl::TemperatureSchedule::kConstant);
   EXPECT_DOUBLE_EQ(t.alpha0, 0.05);
   EXPECT_THROW(ParseTemperature("const:x", &t), Error);
   EXPECT_THROW(ParseTemperature("warm", &t), Error);
@@ -120,7 +120,7 @@ TEST_P(Learning, ReachesStatedReturn) {
   ParseTemperature(c.temperature, &o.temperature);
   o.temperature.eta = 1e-5;
   o.temperature.recency = 2000;
-  o.temperature.window = "sokal";
+  o.temperature.window = rl::FrictionWindow::kSokal;
   o.agent.hidden = {64, 64};
   o.batch = 128;
   o.steps = c.steps;

@@ -113,7 +113,7 @@ TEST(FrictionEstimator, AgreesWithTheExactFrictionWithinItsErrorBars) {
   CheckEstimator(rm, rm.Reward(Eigen::Vector2d(1.0, 0.5)), 2.0, 50.0);
 }
 
-AnnealResult Anneal(const mdp::Mdp& m, const Eigen::VectorXd& r, AnnealSchedule s, int steps,
+AnnealResult Anneal(const mdp::Mdp& m, const Eigen::VectorXd& r, TemperatureSchedule s, int steps,
                     MewConvention c = MewConvention::kText, double eps = 1e-8) {
   AnnealOptions o;
   o.schedule = s;
@@ -130,15 +130,15 @@ TEST(Annealing, EveryScheduleSpansAlpha0ToAlphaFinalAndNoneBeatsTheOptimum) {
     const Eigen::VectorXd r = grid ? GridReward(m) : m.Reward(Eigen::Vector2d(1.0, 0.5));
     SCOPED_TRACE(m.name());
     const int S = 20;
-    const AnnealResult best = Anneal(m, r, AnnealSchedule::kOptimal, S);
+    const AnnealResult best = Anneal(m, r, TemperatureSchedule::kOptimal, S);
     EXPECT_LE(best.optimal.regret, best.optimal.grid_regret);
     EXPECT_NEAR(best.cumulative_regret, best.optimal.regret, 1e-10);  // agent model vs Bregman formula
     std::vector<AnnealResult> others;
-    for (AnnealSchedule s : {AnnealSchedule::kLinearBeta, AnnealSchedule::kExponential, AnnealSchedule::kEntropyTarget})
+    for (TemperatureSchedule s : {TemperatureSchedule::kLinearBeta, TemperatureSchedule::kExponential, TemperatureSchedule::kEntropyTarget})
       others.push_back(Anneal(m, r, s, S));
     for (MewConvention c : {MewConvention::kText, MewConvention::kAlgorithm1, MewConvention::kReferenceCode,
                             MewConvention::kBregman})
-      others.push_back(Anneal(m, r, AnnealSchedule::kMew, S, c));
+      others.push_back(Anneal(m, r, TemperatureSchedule::kMew, S, c));
     for (const AnnealResult& o : others) {
       SCOPED_TRACE(o.BriefReport());
       ASSERT_EQ(o.alphas.size(), size_t(S) + 1);
@@ -157,8 +157,8 @@ TEST(Annealing, BregmanScheduleApproachesTheOptimumAsStepsGrow) {
   const Eigen::VectorXd r = GridReward(m);
   std::vector<double> excess;
   for (int S : {10, 20, 40, 80}) {
-    const double opt = Anneal(m, r, AnnealSchedule::kOptimal, S).cumulative_regret;
-    const double bregman = Anneal(m, r, AnnealSchedule::kMew, S, MewConvention::kBregman, 0.0).cumulative_regret;
+    const double opt = Anneal(m, r, TemperatureSchedule::kOptimal, S).cumulative_regret;
+    const double bregman = Anneal(m, r, TemperatureSchedule::kMew, S, MewConvention::kBregman, 0.0).cumulative_regret;
     EXPECT_GE(bregman, opt);
     excess.push_back(bregman / opt - 1);
   }
@@ -209,8 +209,8 @@ TEST(Annealing, RejectsBadOptionsByName) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("alpha_final"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(AnnealScheduleFromString("cosine"), Error);
-  EXPECT_EQ(AnnealScheduleFromString(ToString(AnnealSchedule::kEntropyTarget)), AnnealSchedule::kEntropyTarget);
+  EXPECT_THROW(TemperatureScheduleFromString("cosine"), Error);
+  EXPECT_EQ(TemperatureScheduleFromString(ToString(TemperatureSchedule::kEntropyTarget)), TemperatureSchedule::kEntropyTarget);
 }
 
 }  // namespace

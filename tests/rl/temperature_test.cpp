@@ -211,15 +211,19 @@ TEST(TemperatureOptions, RejectsBadValuesByName) {
   TemperatureOptions o;
   std::string why;
   EXPECT_TRUE(o.IsValid(&why)) << why;
-  o.convention = "sqrt";
-  EXPECT_FALSE(o.IsValid(&why));
+  try {
+    MewConventionFromString("sqrt");
+    ADD_FAILURE() << "sqrt accepted as a MEW convention";
+  } catch (const Error& e) {
+    why = e.what();
+  }
   EXPECT_NE(why.find("sqrt"), std::string::npos);
   o = {};
   o.alpha0 = -1;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("alpha0"), std::string::npos);
   o = {};
-  o.mode = "exp";
+  o.mode = TemperatureScheduleFromString("exp");
   EXPECT_FALSE(o.IsValid(&why));  // total_steps missing
   EXPECT_NE(why.find("total_steps"), std::string::npos);
   EXPECT_THROW(MakeTemperatureScheduler(o), Error);
@@ -232,14 +236,14 @@ TEST(Baselines, ReachAlphaFinalInTotalSteps) {
   o.total_steps = 10;
   o.warmup = 3;
   for (const char* mode : {"linear-beta", "exp"}) {
-    o.mode = mode;
+    o.mode = TemperatureScheduleFromString(mode);
     auto s = MakeTemperatureScheduler(o);
     SchedulerReport r;
     for (int k = 0; k < 3; ++k) EXPECT_FALSE(s->Update({}).updated);
     EXPECT_DOUBLE_EQ(s->alpha(), 0.2);
     for (int k = 0; k < 5; ++k) r = s->Update({});
     // Half way: beta midway (linear-beta) or alpha geometric mean (exp).
-    if (o.mode == "linear-beta") {
+    if (o.mode == TemperatureSchedule::kLinearBeta) {
       EXPECT_NEAR(r.beta, 0.5 * (5 + 50), 1e-12);
     } else {
       EXPECT_NEAR(r.alpha, std::sqrt(0.2 * 0.02), 1e-15);
@@ -247,13 +251,13 @@ TEST(Baselines, ReachAlphaFinalInTotalSteps) {
     for (int k = 0; k < 10; ++k) r = s->Update({});
     EXPECT_NEAR(r.alpha, 0.02, 1e-15) << mode;
   }
-  o.mode = "const";
+  o.mode = TemperatureScheduleFromString("const");
   EXPECT_DOUBLE_EQ(MakeTemperatureScheduler(o)->Update({}).alpha, 0.2);
 }
 
 TEST(EntropyTarget, AdamOnLogAlphaMovesTowardTheTarget) {
   TemperatureOptions o;
-  o.mode = "auto";
+  o.mode = TemperatureScheduleFromString("auto");
   o.target_entropy = -1.0;
   o.learning_rate = 0.01;
   auto s = MakeTemperatureScheduler(o);
@@ -271,7 +275,7 @@ TEST(EntropyTarget, AdamOnLogAlphaMovesTowardTheTarget) {
 // Saves mid-run, restores into a fresh scheduler, continues both with the
 // same inputs: every later alpha must agree bit for bit.
 void CheckRoundTrip(const TemperatureOptions& o) {
-  SCOPED_TRACE(o.mode + "/" + o.convention + "/" + o.estimator + "/" + o.window);
+  SCOPED_TRACE(ToString(o.mode) + "/" + ToString(o.convention) + "/" + ToString(o.estimator) + "/" + ToString(o.window));
   const std::vector<double> rewards = Ar1(3000, 0.8, 7, 1.5);
   auto a = MakeTemperatureScheduler(o);
   auto feed = [&](TemperatureScheduler& s, int64_t t) {
@@ -301,18 +305,18 @@ TEST(Checkpoint, SaveLoadRoundTripIsExact) {
   o.eta = 1e-2;
   o.warmup = 5;
   for (const char* c : {"text", "algorithm1", "reference-code", "bregman"}) {
-    o.convention = c;
+    o.convention = MewConventionFromString(c);
     CheckRoundTrip(o);
   }
-  o.estimator = "rolling";
+  o.estimator = FrictionEstimatorKindFromString("rolling");
   o.max_lag = 200;
-  o.window = "sokal";
+  o.window = FrictionWindowFromString("sokal");
   CheckRoundTrip(o);
   TemperatureOptions b;
-  b.mode = "auto";
+  b.mode = TemperatureScheduleFromString("auto");
   b.learning_rate = 1e-2;
   CheckRoundTrip(b);
-  b.mode = "exp";
+  b.mode = TemperatureScheduleFromString("exp");
   b.total_steps = 100;
   CheckRoundTrip(b);
   // A state from another scheduler is refused, naming both.
@@ -418,7 +422,7 @@ TEST(Geodesic, SchedulerDrivenByTheExactMetricReproducesTheClosedForm) {
     for (int i = 0; i < 2; ++i) {
       TemperatureOptions o;
       o.alpha0 = 1 / beta0;
-      o.convention = c.convention;
+      o.convention = MewConventionFromString(c.convention);
       o.eps = 0;
       o.eta = length / double(steps[i]);
       MewScheduler s(o);

@@ -202,15 +202,15 @@ json AgentToJson(const AgentOptions& a) {
 }
 
 json TemperatureToJson(const rl::TemperatureOptions& t) {
-  return {{"mode", t.mode},
-          {"convention", t.convention},
+  return {{"mode", rl::ToString(t.mode)},
+          {"convention", rl::ToString(t.convention)},
           {"alpha0", t.alpha0},
           {"eta", t.eta},
           {"recency", t.recency},
           {"eps", t.eps},
           {"warmup", t.warmup},
           {"alpha_min", t.alpha_min},
-          {"window", t.window},
+          {"window", rl::ToString(t.window)},
           {"hold_unresolved", t.hold_unresolved},
           {"max_relative_stderr", t.max_relative_stderr},
           {"max_relative_step", t.max_relative_step},
@@ -218,7 +218,7 @@ json TemperatureToJson(const rl::TemperatureOptions& t) {
           {"learning_rate", t.learning_rate},
           {"total_steps", t.total_steps},
           {"alpha_final", t.alpha_final},
-          {"estimator", t.estimator},
+          {"estimator", rl::ToString(t.estimator)},
           {"max_lag", t.max_lag},
           {"sokal_c", t.sokal_c},
           {"adam_beta1", t.adam_beta1},
@@ -229,6 +229,12 @@ json TemperatureToJson(const rl::TemperatureOptions& t) {
 template <typename T>
 void Get(const json& j, const char* key, T* out) {
   if (j.contains(key)) *out = j.at(key).get<T>();
+}
+
+// A named choice (rl/types.h), read through its spelling table.
+template <typename T, typename FromString>
+void GetNamed(const json& j, const char* key, FromString from_string, T* out) {
+  if (j.contains(key)) *out = from_string(j.at(key).get<std::string>());
 }
 
 }  // namespace
@@ -307,17 +313,18 @@ TrainOptions TrainOptions::FromJson(const std::string& text) {
     }
     if (j.contains("temperature")) {
       const json& t = j.at("temperature");
-      Get(t, "mode", &o.temperature.mode);
-      Get(t, "convention", &o.temperature.convention);
+      GetNamed(t, "mode", rl::TemperatureScheduleFromString, &o.temperature.mode);
+      GetNamed(t, "convention", rl::MewConventionFromString, &o.temperature.convention);
       Get(t, "alpha0", &o.temperature.alpha0);
       Get(t, "eta", &o.temperature.eta);
       Get(t, "recency", &o.temperature.recency);
       Get(t, "eps", &o.temperature.eps);
       Get(t, "warmup", &o.temperature.warmup);
       Get(t, "alpha_min", &o.temperature.alpha_min);
-      Get(t, "window", &o.temperature.window);
       // run.json files written before the rename call the full lag sum "full".
-      if (o.temperature.window == "full") o.temperature.window = "reference-code";
+      GetNamed(t, "window", [](const std::string& w) {
+        return rl::FrictionWindowFromString(w == "full" ? "reference-code" : w);
+      }, &o.temperature.window);
       Get(t, "hold_unresolved", &o.temperature.hold_unresolved);
       Get(t, "max_relative_stderr", &o.temperature.max_relative_stderr);
       Get(t, "max_relative_step", &o.temperature.max_relative_step);
@@ -325,7 +332,7 @@ TrainOptions TrainOptions::FromJson(const std::string& text) {
       Get(t, "learning_rate", &o.temperature.learning_rate);
       Get(t, "total_steps", &o.temperature.total_steps);
       Get(t, "alpha_final", &o.temperature.alpha_final);
-      Get(t, "estimator", &o.temperature.estimator);
+      GetNamed(t, "estimator", rl::FrictionEstimatorKindFromString, &o.temperature.estimator);
       Get(t, "max_lag", &o.temperature.max_lag);
       Get(t, "sokal_c", &o.temperature.sokal_c);
       Get(t, "adam_beta1", &o.temperature.adam_beta1);
@@ -351,10 +358,11 @@ TrainOptions TrainOptions::FromJson(const std::string& text) {
 
 void ParseTemperature(const std::string& text, rl::TemperatureOptions* out) {
   const size_t colon = text.find(':');
-  const std::string mode = text.substr(0, colon);
-  if (mode != "mew" && mode != "auto" && mode != "const" && mode != "linear-beta" && mode != "exp")
-    throw Error("unknown temperature '" + text + "' (expected mew, auto, const:ALPHA, linear-beta or exp)");
-  out->mode = mode;
+  try {
+    out->mode = rl::TemperatureScheduleFromString(text.substr(0, colon));
+  } catch (const Error& e) {
+    throw Error("temperature '" + text + "': " + e.what() + "; const:ALPHA sets alpha0");
+  }
   if (colon != std::string::npos) out->alpha0 = ParseFinite(text.substr(colon + 1), "temperature alpha in '" + text + "'");
 }
 
@@ -409,7 +417,7 @@ class Run {
         rng_(Mix(o_.seed, 0)),
         obs_(static_cast<size_t>(env_.obs_dim())) {
     rl::TemperatureOptions t = o_.temperature;
-    if (t.mode == "auto" && t.target_entropy == 0) t.target_entropy = -static_cast<double>(env_.act_dim());
+    if (t.mode == rl::TemperatureSchedule::kEntropyTarget && t.target_entropy == 0) t.target_entropy = -static_cast<double>(env_.act_dim());
     std::string why;
     if (!t.IsValid(&why)) throw Error("temperature options: " + why);
     scheduler_ = rl::MakeTemperatureScheduler(t);

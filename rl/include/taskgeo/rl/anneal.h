@@ -54,25 +54,6 @@ TemperaturePoint ExactTemperaturePoint(const mdp::Mdp& mdp, const Eigen::VectorX
 // The one-stage-lag regret of the step a -> b (the formula above).
 double LagStepRegret(const TemperaturePoint& a, const TemperaturePoint& b);
 
-enum class AnnealSchedule {
-  kMew,            // "mew": the MEW scheduler (a convention), speed eta calibrated to arrive in S steps
-  kLinearBeta,     // "linear-beta"
-  kExponential,    // "exp": alpha geometric
-  kEntropyTarget,  // "entropy-target": SAC's controller (Adam on log alpha) with target
-                   // H(pi*(alpha_final)), the agent's own entropy rate as its input, and
-                   // the learning rate with which it first reaches alpha_final at stage S
-  kOptimal,        // "optimal": the lag-regret-optimal schedule (OptimalLagSchedule)
-};
-std::string ToString(AnnealSchedule schedule);
-AnnealSchedule AnnealScheduleFromString(const std::string& name);
-
-enum class FrictionSource {
-  kExact,    // "exact": the exact zeta(beta), S2(beta) at the current beta
-  kSampled,  // "sampled": the FFT estimator on N rewards of pi*(beta), fresh each stage
-};
-std::string ToString(FrictionSource source);
-FrictionSource FrictionSourceFromString(const std::string& name);
-
 struct OptimalScheduleOptions {
   // DP nodes between beta_0 and beta_final, spaced half uniformly in the
   // bregman metric's arc length sqrt(theta_s''/beta) d beta and half in log beta.
@@ -115,7 +96,12 @@ struct AnnealOptions {
   double alpha0 = 0.2;        // the paper's initial temperature
   double alpha_final = 0.02;  // where every schedule ends
   int steps = 100;            // S stages after stage 0
-  AnnealSchedule schedule = AnnealSchedule::kMew;
+  // Any but const (which never reaches alpha_final). mew: the MEW scheduler,
+  // speed eta calibrated to arrive in S steps; entropy-target: SAC's
+  // controller (Adam on log alpha) with target H(pi*(alpha_final)), the
+  // agent's own entropy rate as its input, and the learning rate with which
+  // it first reaches alpha_final at stage S; optimal: OptimalLagSchedule.
+  TemperatureSchedule schedule = TemperatureSchedule::kMew;
   // mew: the rule, its eps, and what drives it.
   MewConvention convention = MewConvention::kText;
   double eps = 1e-8;

@@ -24,34 +24,9 @@
 
 #include "taskgeo/geometry/autocovariance.h"
 #include "taskgeo/mdp/mdp.h"
+#include "taskgeo/rl/types.h"
 
 namespace taskgeo::rl {
-
-// Which estimator of zeta a window of rewards gets.
-enum class FrictionWindow {
-  // "sokal" (default): sum C(k) over k <= M, M the smallest lag with
-  // M >= c tau_int(M), tau_int(M) = 1/2 + sum_{k=1}^{M} C(k)/C(0): the fixed
-  // point of M <- c tau_int(M) (Sokal 1989), so the window adapts to the
-  // correlation time it measures.
-  kSokal,
-  // "geyer": Geyer's (1992) initial monotone sequence. G_m = C(2m) + C(2m+1)
-  // summed while positive, each G_m lowered to min(G_m, G_{m-1});
-  // zeta = sum G_m, the last lag 2m+1. Needs no constant; for reversible
-  // chains the sequence it truncates is positive and decreasing.
-  kGeyerMonotone,
-  // "geyer-ips": the initial positive sequence (the same without the
-  // monotone lowering).
-  kGeyerPositive,
-  // "batch-means": S2 = b * (sample variance of the means of B = n / b
-  // batches of b = floor(sqrt n) rewards), zeta = (S2 + C(0)) / 2. A check
-  // on the lag sums that never looks at single lags.
-  kBatchMeans,
-  // "reference-code": every lag, k = 0..n-1. Degenerate (see above); kept to
-  // reproduce the authors' code only.
-  kReferenceCode,
-};
-std::string ToString(FrictionWindow window);
-FrictionWindow FrictionWindowFromString(const std::string& name);  // throws Error naming the text
 
 struct FrictionOptions {
   FrictionWindow window = FrictionWindow::kSokal;

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "taskgeo/rl/reward_friction.h"
+#include "taskgeo/rl/types.h"
 
 namespace taskgeo::rl {
 
@@ -52,36 +53,6 @@ class TemperatureScheduler {
   virtual void LoadState(const std::string& state) = 0;
 };
 
-enum class TemperatureMode {
-  kMew,            // "mew": constant thermodynamic speed from the reward friction
-  kConstant,       // "const": alpha = alpha0
-  kEntropyTarget,  // "auto" (alias "entropy-target"): SAC's controller, Adam on log alpha
-  kLinearBeta,     // "linear-beta": beta linear in the update count
-  kExponential,    // "exp": alpha geometric in the update count
-};
-std::string ToString(TemperatureMode mode);
-TemperatureMode TemperatureModeFromString(const std::string& name);
-
-// The four update rules of definitions §5. zeta = the one-sided reward
-// autocovariance sum (no beta prefactor), S2 the two-sided sum.
-enum class MewConvention {
-  kText,           // "text" (the paper's text, default): d beta = eta / sqrt(zeta + eps)
-  kAlgorithm1,     // "algorithm1": d beta = eta / (beta sqrt(zeta + eps))
-  kReferenceCode,  // "reference-code": d beta = eta / sqrt(max(beta zeta, 1e-3))
-  kBregman,        // "bregman": d beta = eta sqrt(beta / (S2 + eps)), constant speed in
-                   // theta_s''(beta) / beta, the exact lag regret's metric
-};
-std::string ToString(MewConvention convention);
-MewConvention MewConventionFromString(const std::string& name);
-
-// Which estimator turns the reward window into a friction.
-enum class FrictionEstimatorKind {
-  kFft,      // "fft": recompute the whole window by FFT at every update (reference)
-  kRolling,  // "rolling": lags 0..max_lag kept up to date as rewards arrive
-};
-std::string ToString(FrictionEstimatorKind kind);
-FrictionEstimatorKind FrictionEstimatorKindFromString(const std::string& name);
-
 // The step in beta of one MEW update, given the friction. A negative
 // estimate (reference-code's full window gives them) is clipped to 0 before
 // eps is added; reference-code floors beta * zeta at 1e-3 as the authors' code does.
@@ -90,16 +61,15 @@ double MewStep(MewConvention convention, double beta, double eta, double eps, do
 
 // Options for MakeTemperatureScheduler; see rl/src for the defaults' sources.
 struct TemperatureOptions {
-  std::string mode = "mew";            // mew | const | auto (entropy-target) | linear-beta | exp
-  std::string convention = "text";     // mew: text | algorithm1 | reference-code | bregman
+  TemperatureSchedule mode = TemperatureSchedule::kMew;      // any but optimal (that one needs the exact MDP: rl/anneal.h)
+  MewConvention convention = MewConvention::kText;  // mew: the update rule
   double alpha0 = 0.2;                 // the paper's initial temperature
   double eta = 1e-5;                   // mew: thermodynamic speed (paper sweeps 1e-7..1e-4)
   int64_t recency = 5000;              // mew: N most recent rewards (paper: 5000)
   double eps = 1e-8;                   // mew: zeta + eps under the root
   int64_t warmup = 0;                  // updates before the first change
   double alpha_min = 0;                // optional floor (0: none)
-  std::string window = "sokal";        // mew: friction estimator, sokal | geyer | geyer-ips |
-                                       // batch-means | reference-code (degenerate; the authors' code)
+  FrictionWindow window = FrictionWindow::kSokal;  // mew: the friction estimator's window
   // mew: no step from an unresolved estimate. With hold_unresolved, beta is
   // held (and the update counted as held) when
   //   zeta <= 0,  or the window rule was not met,  or  se(zeta) / zeta > max_relative_stderr.
@@ -114,7 +84,7 @@ struct TemperatureOptions {
   double learning_rate = 3e-4;         // auto: Adam step on log alpha (SAC's default)
   int64_t total_steps = 0;             // linear-beta / exp: steps from alpha0 to alpha_final
   double alpha_final = 0.02;           // linear-beta / exp
-  std::string estimator = "fft";       // mew: fft (reference) | rolling
+  FrictionEstimatorKind estimator = FrictionEstimatorKind::kFft;  // mew: fft (reference) | rolling
   int max_lag = 1000;                  // mew, rolling: last lag held
   double sokal_c = 5.0;                // mew, sokal window: M >= c tau_int(M)
   // auto: Adam's constants (PyTorch defaults, as SAC uses them).
@@ -143,8 +113,6 @@ class MewScheduler : public TemperatureScheduler {
  private:
   RewardFriction EstimateFriction(const SchedulerInput& input);
   TemperatureOptions options_;
-  MewConvention convention_;
-  FrictionEstimatorKind estimator_kind_;
   FrictionOptions friction_options_;
   double beta_;
   int64_t updates_ = 0, held_ = 0, capped_ = 0;

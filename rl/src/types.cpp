@@ -1,0 +1,91 @@
+#include "taskgeo/rl/types.h"
+
+#include "taskgeo/core/error.h"
+
+namespace taskgeo::rl {
+namespace {
+
+// One spelling table row: the value, its canonical name, an optional alias.
+template <class E>
+struct Spelling {
+  E value;
+  const char* name;
+  const char* alias;
+};
+
+// Adding a value to an enum of types.h: one row here.
+constexpr Spelling<TemperatureSchedule> kSchedules[] = {
+    {TemperatureSchedule::kMew, "mew", nullptr},
+    {TemperatureSchedule::kConstant, "const", "constant"},
+    {TemperatureSchedule::kEntropyTarget, "auto", "entropy-target"},
+    {TemperatureSchedule::kLinearBeta, "linear-beta", nullptr},
+    {TemperatureSchedule::kExponential, "exp", nullptr},
+    {TemperatureSchedule::kOptimal, "optimal", nullptr},
+};
+constexpr Spelling<MewConvention> kConventions[] = {
+    {MewConvention::kText, "text", nullptr},
+    {MewConvention::kAlgorithm1, "algorithm1", nullptr},
+    {MewConvention::kReferenceCode, "reference-code", nullptr},
+    {MewConvention::kBregman, "bregman", nullptr},
+};
+constexpr Spelling<FrictionWindow> kWindows[] = {
+    {FrictionWindow::kSokal, "sokal", nullptr},
+    {FrictionWindow::kGeyerMonotone, "geyer", nullptr},
+    {FrictionWindow::kGeyerPositive, "geyer-ips", nullptr},
+    {FrictionWindow::kBatchMeans, "batch-means", nullptr},
+    {FrictionWindow::kReferenceCode, "reference-code", nullptr},
+};
+constexpr Spelling<FrictionEstimatorKind> kEstimators[] = {
+    {FrictionEstimatorKind::kFft, "fft", nullptr},
+    {FrictionEstimatorKind::kRolling, "rolling", nullptr},
+};
+constexpr Spelling<FrictionSource> kSources[] = {
+    {FrictionSource::kExact, "exact", nullptr},
+    {FrictionSource::kSampled, "sampled", nullptr},
+};
+
+template <class E, size_t N>
+std::string NameOf(const Spelling<E> (&table)[N], E value) {
+  for (const Spelling<E>& s : table)
+    if (s.value == value) return s.name;
+  return "unknown";
+}
+
+// "a, b or c" of the canonical names.
+template <class E, size_t N>
+std::string Expected(const Spelling<E> (&table)[N]) {
+  std::string out;
+  for (size_t i = 0; i < N; ++i) out += (i == 0 ? "" : i + 1 == N ? " or " : ", ") + std::string(table[i].name);
+  return out;
+}
+
+template <class E, size_t N>
+E ValueOf(const Spelling<E> (&table)[N], const std::string& name, const char* what) {
+  for (const Spelling<E>& s : table)
+    if (name == s.name || (s.alias && name == s.alias)) return s.value;
+  throw Error("unknown " + std::string(what) + " '" + name + "' (expected " + Expected(table) + ")");
+}
+
+}  // namespace
+
+std::string ToString(TemperatureSchedule schedule) { return NameOf(kSchedules, schedule); }
+std::string ToString(MewConvention convention) { return NameOf(kConventions, convention); }
+std::string ToString(FrictionWindow window) { return NameOf(kWindows, window); }
+std::string ToString(FrictionEstimatorKind kind) { return NameOf(kEstimators, kind); }
+std::string ToString(FrictionSource source) { return NameOf(kSources, source); }
+
+TemperatureSchedule TemperatureScheduleFromString(const std::string& name) { return ValueOf(kSchedules, name, "schedule"); }
+MewConvention MewConventionFromString(const std::string& name) {
+  return ValueOf(kConventions, name, "MEW convention");
+}
+FrictionWindow FrictionWindowFromString(const std::string& name) {
+  return ValueOf(kWindows, name, "friction window");
+}
+FrictionEstimatorKind FrictionEstimatorKindFromString(const std::string& name) {
+  return ValueOf(kEstimators, name, "friction estimator");
+}
+FrictionSource FrictionSourceFromString(const std::string& name) {
+  return ValueOf(kSources, name, "friction source");
+}
+
+}  // namespace taskgeo::rl
