@@ -117,14 +117,17 @@ LagSum SumLags(const std::vector<double>& c, const LagSumOptions& options) {
   Require(n >= 1, "lag sum: empty autocovariance");
   LagSum out;
   out.variance = c[0];
+  out.samples = n;
   int M = n - 1;
   if (options.window == LagWindow::kSokal && c[0] > 0) {
+    out.resolved = false;
     double tau = 0.5;  // tau_int(M) = 1/2 + sum_{k=1}^{M} C(k)/C(0)
     M = n - 1;
     for (int k = 1; k < n; ++k) {
       tau += c[static_cast<size_t>(k)] / c[0];
       if (k >= options.sokal_c * tau) {
         M = k;
+        out.resolved = true;
         break;
       }
     }

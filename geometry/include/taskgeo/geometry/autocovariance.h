@@ -7,6 +7,7 @@
 // computed by FFT with zero padding to >= 2n (Wiener-Khinchin), so the
 // circular wrap-around never mixes lags.
 #include <Eigen/Dense>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -26,14 +27,24 @@ struct LagSumOptions {
   double sokal_c = 5.0;  // window constant c (Sokal suggests 4..10)
 };
 
+// A sum over the lags of an autocovariance: the one home of these numbers,
+// for the geometry's feature traces and the rl layer's reward windows
+// (rl::RewardFriction is this type).
 struct LagSum {
   double one_sided = 0;       // sum_{k=0}^{M} C(k): the friction's sum (definitions §2)
   double two_sided = 0;       // C(0) + 2 sum_{k=1}^{M} C(k)
   double variance = 0;        // C(0)
-  int window = 0;             // M, the last lag summed
-  // Madras-Sokal large-n error, sqrt(2 (2M + 1) / n) |two_sided|, applied to
-  // the one-sided sum; for the full window it shows how noisy that sum is.
+  int window = 0;             // M, the last lag summed (batch means: the batch length)
+  // Standard error of one_sided, by the estimator's own formula: SumLags
+  // uses Madras-Sokal's large-n error sqrt(2 (2M + 1) / n) |two_sided| (for
+  // the full window it shows how noisy that sum is); rl/reward_friction.h
+  // documents its lag windows' and batch means'.
   double standard_error = 0;
+  // The window rule was met within the lags available (sokal: some M with
+  // M >= c tau_int(M); geyer: a non-positive pair ended the sequence). When
+  // false the estimate is a lower bound of unknown quality.
+  bool resolved = true;
+  int64_t samples = 0;        // n, the length of the series
 };
 
 // Reusable FFT plans for sequences of one length n (FFTW). Plan creation is

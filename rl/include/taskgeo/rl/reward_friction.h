@@ -33,23 +33,13 @@ struct FrictionOptions {
   double sokal_c = 5.0;  // sokal: window constant c (Sokal suggests 4..10)
 };
 
-struct RewardFriction {
-  double one_sided = 0;       // zeta = sum_{k=0}^{M} C(k): the MEW friction
-  double two_sided = 0;       // S2 = C(0) + 2 sum_{k=1}^{M} C(k): the bregman metric's sum
-  double variance = 0;        // C(0)
-  // Standard error of one_sided. Lag windows: Bartlett's large-n variance of
-  // a lag-window sum, sum_{|k|<=M} w_k C(k) with w_0 = 1, w_k = 1/2:
-  //   n Var = 2 sum_{k,l} w_k w_l g(l - k),  g(d) = sum_m C(m) C(m + d),
-  // which for M beyond the correlation time is (M + 3/2) S2^2 + g(0)/2
-  // (g(0) from the lags summed). Batch means: S2 sqrt(2/(B-1)) / 2.
-  double standard_error = 0;
-  int window = 0;             // M, the last lag summed (batch means: the batch length)
-  // The window rule was met within the lags available (sokal: some M with
-  // M >= c tau_int(M); geyer: a non-positive pair ended the sequence). When
-  // false the estimate is a lower bound of unknown quality.
-  bool resolved = true;
-  int64_t samples = 0;        // n
-};
+// The friction of a reward window: a lag sum (geometry/autocovariance.h).
+// standard_error here: lag windows take Bartlett's large-n variance of a
+// lag-window sum, sum_{|k|<=M} w_k C(k) with w_0 = 1, w_k = 1/2:
+//   n Var = 2 sum_{k,l} w_k w_l g(l - k),  g(d) = sum_m C(m) C(m + d),
+// which for M beyond the correlation time is (M + 3/2) S2^2 + g(0)/2
+// (g(0) from the lags summed); batch means S2 sqrt(2/(B-1)) / 2.
+using RewardFriction = geometry::LagSum;
 
 // zeta from the autocovariance c[0..L] of a series of n samples (L <= n-1;
 // lags beyond L count as unavailable). Lag windows only: batch means needs
