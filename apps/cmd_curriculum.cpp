@@ -153,14 +153,14 @@ Registration curriculum_command(
          } else if (kind == curricula::ScheduleKind::kFile) {
            schedule = curricula::ScheduleFromCsv(ReadFile(c->schedule), m.num_features(), c->schedule);
          } else if (kind == curricula::ScheduleKind::kOptimal) {
-           curricula::OptimalScheduleOptions oo;
+           curricula::RegretOptimalScheduleOptions oo;
            oo.stages = c->stages;
            oo.radius = c->radius;
            oo.refine = !c->no_refine;
            oo.max_iterations = c->refine_iterations;
            oo.maxent = env->MaxEnt();
-           curricula::OptimalScheduleSummary s;
-           schedule = curricula::OptimalSchedule(m, field, from, to, oo, &s);
+           curricula::RegretOptimalScheduleSummary s;
+           schedule = curricula::RegretOptimalSchedule(m, field, from, to, oo, &s);
            report = s.BriefReport();
            info = {{"lattice_cost", s.lattice_cost},      {"lattice_nodes", s.lattice_nodes},
                    {"steps_per_node", s.steps_per_node},  {"refined", s.refined},

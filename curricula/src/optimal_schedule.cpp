@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/layered_path.h"
 
 namespace taskgeo::curricula {
 namespace {
@@ -42,11 +43,115 @@ std::vector<int64_t> NodeOf(const geometry::GridAxes& grid, const Eigen::VectorX
   return index;
 }
 
+// The integer offsets d with |d|_2 <= radius (in cells), the zero step among them.
+std::vector<std::vector<int>> LatticeOffsets(int L, double radius) {
+  const int r = static_cast<int>(std::floor(radius + 1e-12));
+  std::vector<std::vector<int>> offsets;
+  std::vector<int> d(static_cast<size_t>(L), -r);
+  while (true) {
+    double n2 = 0;
+    for (int v : d) n2 += double(v) * v;
+    if (n2 <= radius * radius + 1e-12) offsets.push_back(d);
+    int i = L - 1;
+    while (i >= 0 && d[static_cast<size_t>(i)] == r) d[static_cast<size_t>(i--)] = -r;
+    if (i < 0) break;
+    ++d[static_cast<size_t>(i)];
+  }
+  return offsets;
+}
+
+// K steps of length <= radius cover at most K * radius cells (Euclidean).
+void RequireWithinReach(const std::vector<int64_t>& a, const std::vector<int64_t>& b, const Eigen::VectorXd& to,
+                        const RegretOptimalScheduleOptions& options) {
+  double reach = 0;
+  for (size_t k = 0; k < a.size(); ++k) reach += std::pow(double(a[k] - b[k]), 2);
+  reach = std::sqrt(reach);
+  Require(reach <= options.stages * options.radius,
+          "optimal schedule: 'to' (" + PointText(to) + ") is " + std::to_string(reach) + " cells from 'from', beyond " +
+              std::to_string(options.stages) + " stages of radius " + std::to_string(options.radius) +
+              " (raise the radius or the stages)");
+}
+
+// The field's grid as a graph: node m joins every node m + d, d a lattice
+// offset inside the grid, at the Bregman cost of the step from the field's
+// gains and E[phi].
+class LatticeGraph {
+ public:
+  LatticeGraph(const geometry::MetricField& field, std::vector<std::vector<int>> offsets)
+      : field_(field), L_(field.grid.dimension()), shape_(field.grid.shape()), offsets_(std::move(offsets)) {
+    stride_.assign(static_cast<size_t>(L_), 1);
+    for (int d = L_ - 2; d >= 0; --d)
+      stride_[static_cast<size_t>(d)] = stride_[static_cast<size_t>(d) + 1] * shape_[static_cast<size_t>(d) + 1];
+    // Row-major copy of E[phi], so a node's gradient is contiguous.
+    const int64_t N = field.grid.num_points();
+    g_.resize(static_cast<size_t>(N * L_));
+    for (int64_t n = 0; n < N; ++n)
+      for (int k = 0; k < L_; ++k) g_[static_cast<size_t>(n * L_ + k)] = field.feature_mean(n, k);
+    idx_.resize(static_cast<size_t>(L_));
+    to_idx_.resize(static_cast<size_t>(L_));
+    step_.resize(static_cast<size_t>(L_));
+  }
+
+  const std::vector<std::vector<int>>& offsets() const { return offsets_; }
+
+  int64_t Flat(const std::vector<int64_t>& idx) const {
+    int64_t f = 0;
+    for (int k = 0; k < L_; ++k) f += idx[static_cast<size_t>(k)] * stride_[static_cast<size_t>(k)];
+    return f;
+  }
+
+  template <class Visit>
+  void ForEachEdge(int64_t m, Visit& visit) const {
+    const std::vector<std::vector<double>>& axes = field_.grid.axes;
+    int64_t rest = m;
+    for (int q = 0; q < L_; ++q) {
+      idx_[static_cast<size_t>(q)] = rest / stride_[static_cast<size_t>(q)];
+      rest %= stride_[static_cast<size_t>(q)];
+    }
+    for (const std::vector<int>& off : offsets_) {
+      bool inside = true;
+      for (int q = 0; q < L_ && inside; ++q) {
+        to_idx_[static_cast<size_t>(q)] = idx_[static_cast<size_t>(q)] + off[static_cast<size_t>(q)];
+        inside = to_idx_[static_cast<size_t>(q)] >= 0 && to_idx_[static_cast<size_t>(q)] < shape_[static_cast<size_t>(q)];
+      }
+      if (!inside) continue;
+      const int64_t n = Flat(to_idx_);
+      for (int q = 0; q < L_; ++q)
+        step_[static_cast<size_t>(q)] = axes[static_cast<size_t>(q)][static_cast<size_t>(to_idx_[static_cast<size_t>(q)])] -
+                                        axes[static_cast<size_t>(q)][static_cast<size_t>(idx_[static_cast<size_t>(q)])];
+      visit(n, BregmanCost(field_.gain[m], g_.data() + m * L_, field_.gain[n], step_.data(), L_));
+    }
+  }
+
+ private:
+  const geometry::MetricField& field_;
+  int L_;
+  std::vector<int64_t> shape_, stride_;
+  std::vector<std::vector<int>> offsets_;
+  std::vector<double> g_;
+  mutable std::vector<int64_t> idx_, to_idx_;  // scratch of ForEachEdge
+  mutable std::vector<double> step_;
+};
+
+// The schedule through the path's nodes, with the exact ends (not their node
+// coordinates).
+Schedule ScheduleThrough(const geometry::GridAxes& grid, const LayeredPath& path, const Eigen::VectorXd& from,
+                         const Eigen::VectorXd& to) {
+  const int K = static_cast<int>(path.nodes.size()) - 1;
+  Schedule s;
+  s.kind = ScheduleKind::kOptimal;
+  s.points.resize(K + 1, grid.dimension());
+  for (int k = 0; k <= K; ++k) s.points.row(k) = grid.Point(path.nodes[static_cast<size_t>(k)]).transpose();
+  s.points.row(0) = from.transpose();
+  s.points.row(K) = to.transpose();
+  return s;
+}
+
 // theta* and E[phi] at the K + 1 points, with warm starts kept between calls.
 class ExactBregmanChain : public ceres::FirstOrderFunction {
  public:
   ExactBregmanChain(const mdp::Mdp& mdp, const Eigen::MatrixXd& ends, int stages, double alpha,
-                    const OptimalScheduleOptions& options)
+                    const RegretOptimalScheduleOptions& options)
       : mdp_(mdp), ends_(ends), K_(stages), L_(static_cast<int>(ends.cols())), options_(options) {
     maxent_ = options.maxent;
     maxent_.alpha = alpha;
@@ -118,7 +223,7 @@ class ExactBregmanChain : public ceres::FirstOrderFunction {
   const mdp::Mdp& mdp_;
   Eigen::MatrixXd ends_;
   int K_, L_;
-  OptimalScheduleOptions options_;
+  RegretOptimalScheduleOptions options_;
   mdp::MaxEntOptions maxent_;
   mutable std::vector<Eigen::VectorXd> bias_;
   mutable int evaluations_ = 0;
@@ -132,7 +237,7 @@ double BregmanCost(double gain_from, const double* grad_from, double gain_to, co
   return gain_to - gain_from - linear;
 }
 
-bool OptimalScheduleOptions::IsValid(std::string* why) const {
+bool RegretOptimalScheduleOptions::IsValid(std::string* why) const {
   auto fail = [&](const std::string& m) {
     if (why) *why = m;
     return false;
@@ -150,7 +255,7 @@ bool OptimalScheduleOptions::IsValid(std::string* why) const {
   return m.IsValid(why);
 }
 
-std::string OptimalScheduleSummary::BriefReport() const {
+std::string RegretOptimalScheduleSummary::BriefReport() const {
   std::ostringstream s;
   s.precision(10);
   s << "lattice DP: " << lattice_nodes << " nodes x " << steps_per_node << " steps, cost " << lattice_cost << " ("
@@ -164,116 +269,35 @@ std::string OptimalScheduleSummary::BriefReport() const {
 }
 
 Schedule LatticeOptimalSchedule(const geometry::MetricField& field, const Eigen::VectorXd& from,
-                                const Eigen::VectorXd& to, const OptimalScheduleOptions& options,
-                                OptimalScheduleSummary* summary) {
+                                const Eigen::VectorXd& to, const RegretOptimalScheduleOptions& options,
+                                RegretOptimalScheduleSummary* summary) {
   const auto start = std::chrono::steady_clock::now();
   RequireValid(options, "optimal schedule options");
   const geometry::GridAxes& grid = field.grid;
-  const int L = grid.dimension();
   const int64_t N = grid.num_points();
-  Require(N > 0 && field.gain.size() == N && field.feature_mean.rows() == N && field.feature_mean.cols() == L,
+  Require(N > 0 && field.gain.size() == N && field.feature_mean.rows() == N &&
+              field.feature_mean.cols() == grid.dimension(),
           "optimal schedule: the metric field is empty or inconsistent");
-  const std::vector<int64_t> shape = grid.shape();
-  std::vector<int64_t> stride(static_cast<size_t>(L), 1);
-  for (int d = L - 2; d >= 0; --d) stride[static_cast<size_t>(d)] = stride[static_cast<size_t>(d) + 1] * shape[static_cast<size_t>(d) + 1];
+  const LatticeGraph graph(field, LatticeOffsets(grid.dimension(), options.radius));
   const std::vector<int64_t> a = NodeOf(grid, from, "from"), b = NodeOf(grid, to, "to");
-
-  // The integer offsets within the radius, the zero step among them.
-  const int r = static_cast<int>(std::floor(options.radius + 1e-12));
-  std::vector<std::vector<int>> offsets;
-  std::vector<int> d(static_cast<size_t>(L), -r);
-  while (true) {
-    double n2 = 0;
-    for (int v : d) n2 += double(v) * v;
-    if (n2 <= options.radius * options.radius + 1e-12) offsets.push_back(d);
-    int i = L - 1;
-    while (i >= 0 && d[static_cast<size_t>(i)] == r) d[static_cast<size_t>(i--)] = -r;
-    if (i < 0) break;
-    ++d[static_cast<size_t>(i)];
-  }
-  // K steps of length <= radius cover at most K * radius cells (Euclidean).
-  double reach = 0;
-  for (int k = 0; k < L; ++k) reach += std::pow(double(a[static_cast<size_t>(k)] - b[static_cast<size_t>(k)]), 2);
-  reach = std::sqrt(reach);
-  Require(reach <= options.stages * options.radius,
-          "optimal schedule: 'to' (" + PointText(to) + ") is " + std::to_string(reach) + " cells from 'from', beyond " +
-              std::to_string(options.stages) + " stages of radius " + std::to_string(options.radius) +
-              " (raise the radius or the stages)");
-
-  const int K = options.stages;
-  const double inf = std::numeric_limits<double>::infinity();
-  std::vector<double> cost(static_cast<size_t>(N), inf), next(static_cast<size_t>(N));
-  std::vector<int32_t> parent(static_cast<size_t>(K) * static_cast<size_t>(N), -1);
-  auto flat = [&](const std::vector<int64_t>& idx) {
-    int64_t f = 0;
-    for (int k = 0; k < L; ++k) f += idx[static_cast<size_t>(k)] * stride[static_cast<size_t>(k)];
-    return f;
-  };
-  cost[static_cast<size_t>(flat(a))] = 0;
-  const Eigen::MatrixXd& grad = field.feature_mean;
-  // Row-major copy of E[phi], so a node's gradient is contiguous.
-  std::vector<double> g(static_cast<size_t>(N * L));
-  for (int64_t n = 0; n < N; ++n)
-    for (int k = 0; k < L; ++k) g[static_cast<size_t>(n * L + k)] = grad(n, k);
-  std::vector<double> step(static_cast<size_t>(L));
-  std::vector<int64_t> idx(static_cast<size_t>(L)), to_idx(static_cast<size_t>(L));
-  for (int k = 1; k <= K; ++k) {
-    std::fill(next.begin(), next.end(), inf);
-    int32_t* par = parent.data() + static_cast<size_t>(k - 1) * static_cast<size_t>(N);
-    for (int64_t m = 0; m < N; ++m) {
-      const double c = cost[static_cast<size_t>(m)];
-      if (c == inf) continue;
-      int64_t rest = m;
-      for (int q = 0; q < L; ++q) {
-        idx[static_cast<size_t>(q)] = rest / stride[static_cast<size_t>(q)];
-        rest %= stride[static_cast<size_t>(q)];
-      }
-      for (const std::vector<int>& off : offsets) {
-        bool inside = true;
-        for (int q = 0; q < L && inside; ++q) {
-          to_idx[static_cast<size_t>(q)] = idx[static_cast<size_t>(q)] + off[static_cast<size_t>(q)];
-          inside = to_idx[static_cast<size_t>(q)] >= 0 && to_idx[static_cast<size_t>(q)] < shape[static_cast<size_t>(q)];
-        }
-        if (!inside) continue;
-        const int64_t n = flat(to_idx);
-        for (int q = 0; q < L; ++q)
-          step[static_cast<size_t>(q)] = grid.axes[static_cast<size_t>(q)][static_cast<size_t>(to_idx[static_cast<size_t>(q)])] -
-                                         grid.axes[static_cast<size_t>(q)][static_cast<size_t>(idx[static_cast<size_t>(q)])];
-        const double v = c + BregmanCost(field.gain[m], g.data() + m * L, field.gain[n], step.data(), L);
-        if (v < next[static_cast<size_t>(n)]) {
-          next[static_cast<size_t>(n)] = v;
-          par[n] = static_cast<int32_t>(m);
-        }
-      }
-    }
-    cost.swap(next);
-  }
-  const int64_t end = flat(b);
-  Require(cost[static_cast<size_t>(end)] < inf, "optimal schedule: 'to' (" + PointText(to) + ") is unreachable in " +
-                                                   std::to_string(K) + " stages of radius " +
-                                                   std::to_string(options.radius) + " (raise the radius or the stages)");
-  Schedule s;
-  s.kind = ScheduleKind::kOptimal;
-  s.points.resize(K + 1, L);
-  int64_t n = end;
-  for (int k = K; k >= 0; --k) {
-    s.points.row(k) = grid.Point(n).transpose();
-    if (k > 0) n = parent[static_cast<size_t>(k - 1) * static_cast<size_t>(N) + static_cast<size_t>(n)];
-  }
-  // The exact ends, not their node coordinates.
-  s.points.row(0) = from.transpose();
-  s.points.row(K) = to.transpose();
+  RequireWithinReach(a, b, to, options);
+  const LayeredPath path = ShortestLayeredPath(N, options.stages, graph.Flat(a), graph.Flat(b),
+                                               [&](int64_t m, auto visit) { graph.ForEachEdge(m, visit); });
+  Require(path.cost < std::numeric_limits<double>::infinity(),
+          "optimal schedule: 'to' (" + PointText(to) + ") is unreachable in " + std::to_string(options.stages) +
+              " stages of radius " + std::to_string(options.radius) + " (raise the radius or the stages)");
+  Schedule s = ScheduleThrough(grid, path, from, to);
   if (summary) {
     summary->lattice_nodes = static_cast<int>(N);
-    summary->steps_per_node = static_cast<int>(offsets.size());
-    summary->lattice_cost = cost[static_cast<size_t>(end)];
+    summary->steps_per_node = static_cast<int>(graph.offsets().size());
+    summary->lattice_cost = path.cost;
     summary->lattice_seconds = Seconds(start);
   }
   return s;
 }
 
 Schedule RefineOptimalSchedule(const mdp::Mdp& mdp, const Schedule& initial, double alpha,
-                               const OptimalScheduleOptions& options, OptimalScheduleSummary* summary) {
+                               const RegretOptimalScheduleOptions& options, RegretOptimalScheduleSummary* summary) {
   const auto start = std::chrono::steady_clock::now();
   RequireValid(options, "optimal schedule options");
   RequireValid(initial, "optimal schedule: the initial schedule");
@@ -323,17 +347,17 @@ Schedule RefineOptimalSchedule(const mdp::Mdp& mdp, const Schedule& initial, dou
   return s;
 }
 
-Schedule OptimalSchedule(const mdp::Mdp& mdp, const geometry::MetricField& field, const Eigen::VectorXd& from,
-                         const Eigen::VectorXd& to, const OptimalScheduleOptions& options,
-                         OptimalScheduleSummary* summary) {
+Schedule RegretOptimalSchedule(const mdp::Mdp& mdp, const geometry::MetricField& field, const Eigen::VectorXd& from,
+                         const Eigen::VectorXd& to, const RegretOptimalScheduleOptions& options,
+                         RegretOptimalScheduleSummary* summary) {
   const Schedule lattice = LatticeOptimalSchedule(field, from, to, options, summary);
   if (!options.refine) return lattice;
   // The refinement is local: it is run from the lattice schedule and from the
   // straight line, and the cheaper result is kept (off the first-order line
   // the straight line is often the better start: the lattice's whole-cell
   // steps cost more than its detour saves).
-  OptimalScheduleSummary from_lattice = summary ? *summary : OptimalScheduleSummary{};
-  OptimalScheduleSummary from_line = from_lattice;
+  RegretOptimalScheduleSummary from_lattice = summary ? *summary : RegretOptimalScheduleSummary{};
+  RegretOptimalScheduleSummary from_line = from_lattice;
   const Schedule a = RefineOptimalSchedule(mdp, lattice, field.alpha, options, &from_lattice);
   const Schedule b = RefineOptimalSchedule(mdp, LinearSchedule(from, to, options.stages), field.alpha, options,
                                            &from_line);

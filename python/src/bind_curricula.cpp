@@ -112,38 +112,38 @@ void BindCurricula(py::module_& m) {
         "Exact regret of the schedule under an agent model (lag, vi:M, q:ETA) and the friction's prediction "
         "(method exact or truncated with horizon T)");
 
-  py::class_<curricula::OptimalScheduleSummary>(m, "OptimalScheduleSummary")
-      .def_readonly("lattice_nodes", &curricula::OptimalScheduleSummary::lattice_nodes)
-      .def_readonly("steps_per_node", &curricula::OptimalScheduleSummary::steps_per_node)
-      .def_readonly("lattice_cost", &curricula::OptimalScheduleSummary::lattice_cost)
-      .def_readonly("lattice_seconds", &curricula::OptimalScheduleSummary::lattice_seconds)
-      .def_readonly("refined", &curricula::OptimalScheduleSummary::refined)
-      .def_readonly("initial_exact_cost", &curricula::OptimalScheduleSummary::initial_exact_cost)
-      .def_readonly("refined_cost", &curricula::OptimalScheduleSummary::refined_cost)
-      .def_readonly("refine_iterations", &curricula::OptimalScheduleSummary::refine_iterations)
-      .def_readonly("cost_evaluations", &curricula::OptimalScheduleSummary::cost_evaluations)
-      .def_readonly("refine_message", &curricula::OptimalScheduleSummary::refine_message)
-      .def_readonly("refine_seconds", &curricula::OptimalScheduleSummary::refine_seconds)
-      .def("__str__", &curricula::OptimalScheduleSummary::BriefReport);
+  py::class_<curricula::RegretOptimalScheduleSummary>(m, "OptimalScheduleSummary")
+      .def_readonly("lattice_nodes", &curricula::RegretOptimalScheduleSummary::lattice_nodes)
+      .def_readonly("steps_per_node", &curricula::RegretOptimalScheduleSummary::steps_per_node)
+      .def_readonly("lattice_cost", &curricula::RegretOptimalScheduleSummary::lattice_cost)
+      .def_readonly("lattice_seconds", &curricula::RegretOptimalScheduleSummary::lattice_seconds)
+      .def_readonly("refined", &curricula::RegretOptimalScheduleSummary::refined)
+      .def_readonly("initial_exact_cost", &curricula::RegretOptimalScheduleSummary::initial_exact_cost)
+      .def_readonly("refined_cost", &curricula::RegretOptimalScheduleSummary::refined_cost)
+      .def_readonly("refine_iterations", &curricula::RegretOptimalScheduleSummary::refine_iterations)
+      .def_readonly("cost_evaluations", &curricula::RegretOptimalScheduleSummary::cost_evaluations)
+      .def_readonly("refine_message", &curricula::RegretOptimalScheduleSummary::refine_message)
+      .def_readonly("refine_seconds", &curricula::RegretOptimalScheduleSummary::refine_seconds)
+      .def("__str__", &curricula::RegretOptimalScheduleSummary::BriefReport);
 
-  py::class_<curricula::OptimalScheduleOptions> oo(m, "OptimalScheduleOptions", "curricula/optimal_schedule.h");
+  py::class_<curricula::RegretOptimalScheduleOptions> oo(m, "OptimalScheduleOptions", "curricula/optimal_schedule.h");
   DefKeywordInit(oo);
-  oo.def_readwrite("stages", &curricula::OptimalScheduleOptions::stages)
-      .def_readwrite("radius", &curricula::OptimalScheduleOptions::radius)
-      .def_readwrite("refine", &curricula::OptimalScheduleOptions::refine)
-      .def_readwrite("maxent", &curricula::OptimalScheduleOptions::maxent)
-      .def_readwrite("function_tolerance", &curricula::OptimalScheduleOptions::function_tolerance)
-      .def_readwrite("gradient_tolerance", &curricula::OptimalScheduleOptions::gradient_tolerance)
-      .def_readwrite("parameter_tolerance", &curricula::OptimalScheduleOptions::parameter_tolerance)
-      .def_readwrite("max_iterations", &curricula::OptimalScheduleOptions::max_iterations)
-      .def_readwrite("hessian_step", &curricula::OptimalScheduleOptions::hessian_step);
+  oo.def_readwrite("stages", &curricula::RegretOptimalScheduleOptions::stages)
+      .def_readwrite("radius", &curricula::RegretOptimalScheduleOptions::radius)
+      .def_readwrite("refine", &curricula::RegretOptimalScheduleOptions::refine)
+      .def_readwrite("maxent", &curricula::RegretOptimalScheduleOptions::maxent)
+      .def_readwrite("function_tolerance", &curricula::RegretOptimalScheduleOptions::function_tolerance)
+      .def_readwrite("gradient_tolerance", &curricula::RegretOptimalScheduleOptions::gradient_tolerance)
+      .def_readwrite("parameter_tolerance", &curricula::RegretOptimalScheduleOptions::parameter_tolerance)
+      .def_readwrite("max_iterations", &curricula::RegretOptimalScheduleOptions::max_iterations)
+      .def_readwrite("hessian_step", &curricula::RegretOptimalScheduleOptions::hessian_step);
 
   m.def("optimal_schedule",
         [](const mdp::Mdp& x, const py::object& field, const py::object& a, const py::object& b, int stages,
            double radius, bool refine, const py::kwargs& kwargs) {
           const geometry::MetricField& f = FieldOf(field);
           py::dict kw(kwargs);
-          curricula::OptimalScheduleOptions o;
+          curricula::RegretOptimalScheduleOptions o;
           o.stages = stages;
           o.radius = radius;
           o.refine = refine;
@@ -153,18 +153,18 @@ void BindCurricula(py::module_& m) {
           RejectLeftover(kw, "optimal_schedule");
           const Eigen::VectorXd from = ToVector(a, "start", x.num_features());
           const Eigen::VectorXd to = ToVector(b, "end", x.num_features());
-          curricula::OptimalScheduleSummary summary;
+          curricula::RegretOptimalScheduleSummary summary;
           curricula::Schedule s;
           {
             py::gil_scoped_release release;
-            s = curricula::OptimalSchedule(x, f, from, to, o, &summary);
+            s = curricula::RegretOptimalSchedule(x, f, from, to, o, &summary);
           }
           return py::make_tuple(s, summary);
         },
         py::arg("mdp"), py::arg("field"), py::arg("start"), py::arg("end"), py::arg("stages") = 100,
         py::arg("radius") = 3.0, py::arg("refine") = true,
         "The lag agent's regret-optimal schedule: exact DP on the field's lattice, then (refine) Ceres off it. "
-        "Keywords: OptimalScheduleOptions fields (max_iterations, function_tolerance, ...). "
+        "Keywords: RegretOptimalScheduleOptions fields (max_iterations, function_tolerance, ...). "
         "Returns (schedule, summary).");
 }
 

@@ -9,15 +9,15 @@
 namespace taskgeo::python {
 
 void BindRl(py::module_& m) {
-  py::class_<rl::OptimalSchedule>(m, "AnnealOptimalSchedule", "How the lag-regret-optimal beta schedule was found")
-      .def_readonly("betas", &rl::OptimalSchedule::betas)
-      .def_readonly("grid_regret", &rl::OptimalSchedule::grid_regret)
-      .def_readonly("regret", &rl::OptimalSchedule::regret)
-      .def_readonly("grid_points", &rl::OptimalSchedule::grid_points)
-      .def_readonly("newton_iterations", &rl::OptimalSchedule::newton_iterations)
-      .def_readonly("newton_decrement", &rl::OptimalSchedule::newton_decrement)
-      .def_readonly("solves", &rl::OptimalSchedule::solves)
-      .def("__str__", &rl::OptimalSchedule::BriefReport);
+  py::class_<rl::OptimalLagScheduleResult>(m, "AnnealOptimalSchedule", "How the lag-regret-optimal beta schedule was found")
+      .def_readonly("betas", &rl::OptimalLagScheduleResult::betas)
+      .def_readonly("grid_regret", &rl::OptimalLagScheduleResult::grid_regret)
+      .def_readonly("regret", &rl::OptimalLagScheduleResult::regret)
+      .def_readonly("grid_points", &rl::OptimalLagScheduleResult::grid_points)
+      .def_readonly("newton_iterations", &rl::OptimalLagScheduleResult::newton_iterations)
+      .def_readonly("newton_decrement", &rl::OptimalLagScheduleResult::newton_decrement)
+      .def_readonly("solves", &rl::OptimalLagScheduleResult::solves)
+      .def("__str__", &rl::OptimalLagScheduleResult::BriefReport);
 
   py::class_<rl::AnnealResult>(m, "AnnealResult")
       .def_property_readonly("alphas", [](const rl::AnnealResult& r) {

@@ -145,10 +145,10 @@ TEST(OptimalSchedule, LatticeDpBeatsEveryOtherLatticeScheduleAndRefinementDoesNo
   const int K = 12;
   // Across the first-order line lambda_1 = lambda_2 > 0 (nodes on it included).
   const Eigen::VectorXd from = lat.Node(7, 13), to = lat.Node(13, 7);
-  OptimalScheduleOptions oo;
+  RegretOptimalScheduleOptions oo;
   oo.stages = K;
   oo.radius = 2.0;
-  OptimalScheduleSummary summary;
+  RegretOptimalScheduleSummary summary;
   const Schedule dp = LatticeOptimalSchedule(lat.field, from, to, oo, &summary);
   ASSERT_EQ(dp.stages(), K);
   const CurriculumOptions lag = Options("lag", lat.alpha);
@@ -192,7 +192,7 @@ TEST(OptimalSchedule, LatticeDpBeatsEveryOtherLatticeScheduleAndRefinementDoesNo
   for (const Schedule& s : others)
     EXPECT_LE(best, EvaluateCurriculum(lat.mdp, s, lag).cumulative_regret + agree);
 
-  OptimalScheduleSummary refined_summary;
+  RegretOptimalScheduleSummary refined_summary;
   oo.max_iterations = 20;
   const Schedule refined = RefineOptimalSchedule(lat.mdp, dp, lat.alpha, oo, &refined_summary);
   const double after = EvaluateCurriculum(lat.mdp, refined, lag).cumulative_regret;
@@ -212,12 +212,12 @@ TEST(OptimalSchedule, NeverCostsMoreThanTheStraightLine) {
   const int K = 12;
   for (const auto& [from, to] : {std::make_pair(lat.Node(1, 4), lat.Node(4, 1)),
                                  std::make_pair(lat.Node(7, 13), lat.Node(13, 7))}) {
-    OptimalScheduleOptions oo;
+    RegretOptimalScheduleOptions oo;
     oo.stages = K;
     oo.radius = 2.0;
     oo.max_iterations = 20;
-    OptimalScheduleSummary summary;
-    const Schedule best = OptimalSchedule(lat.mdp, lat.field, from, to, oo, &summary);
+    RegretOptimalScheduleSummary summary;
+    const Schedule best = RegretOptimalSchedule(lat.mdp, lat.field, from, to, oo, &summary);
     const CurriculumOptions lag = Options("lag", lat.alpha);
     const double cost = EvaluateCurriculum(lat.mdp, best, lag).cumulative_regret;
     const double line = EvaluateCurriculum(lat.mdp, LinearSchedule(from, to, K), lag).cumulative_regret;
@@ -231,7 +231,7 @@ TEST(OptimalSchedule, NeverCostsMoreThanTheStraightLine) {
 
 TEST(OptimalSchedule, RejectsEndsOffTheLatticeAndOutOfReach) {
   const Lattice lat;
-  OptimalScheduleOptions oo;
+  RegretOptimalScheduleOptions oo;
   oo.stages = 2;
   oo.radius = 1.0;
   try {

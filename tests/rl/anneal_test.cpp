@@ -193,7 +193,7 @@ TEST(Annealing, SchedulerDrivenByTheEstimatorTracksTheExactOne) {
 TEST(Annealing, OneStepOptimumIsTheDirectJump) {
   const mdp::Mdp m = SmallGrid();
   const Eigen::VectorXd r = GridReward(m);
-  const OptimalSchedule o = OptimalLagSchedule(m, r, 5.0, 50.0, 1, {});
+  const OptimalLagScheduleResult o = OptimalLagSchedule(m, r, 5.0, 50.0, 1, {});
   ASSERT_EQ(o.betas.size(), 2u);
   const double direct = LagStepRegret(ExactTemperaturePoint(m, r, 5.0, {}, false), ExactTemperaturePoint(m, r, 50.0, {}, false));
   EXPECT_NEAR(o.regret, direct, 1e-15);

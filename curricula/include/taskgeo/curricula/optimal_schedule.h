@@ -30,7 +30,7 @@ namespace taskgeo::curricula {
 // at l + step; the one formula the lattice DP and the refinement share.
 double BregmanCost(double gain_from, const double* grad_from, double gain_to, const double* step, int dimension);
 
-struct OptimalScheduleOptions {
+struct RegretOptimalScheduleOptions {
   int stages = 100;     // K >= 1
   // Lattice steps: integer offsets d with |d|_2 <= radius (in cells), the
   // zero step included. K * radius must reach `to` from `from`.
@@ -56,7 +56,7 @@ struct OptimalScheduleOptions {
   bool IsValid(std::string* why) const;
 };
 
-struct OptimalScheduleSummary {
+struct RegretOptimalScheduleSummary {
   int lattice_nodes = 0;
   int steps_per_node = 0;        // stencil size of the layered graph, the stay included
   double lattice_cost = 0;       // DP minimum: sum of B from the field's gains and E[phi]
@@ -68,7 +68,7 @@ struct OptimalScheduleSummary {
   int cost_evaluations = 0;
   std::string refine_message;    // Ceres' termination
   double refine_seconds = 0;
-  // OptimalSchedule: which start the kept refinement came from ("lattice" or
+  // RegretOptimalSchedule: which start the kept refinement came from ("lattice" or
   // "straight line"; the fields above describe that one) and the other's result.
   std::string start;
   double other_start_cost = 0;
@@ -80,17 +80,17 @@ struct OptimalScheduleSummary {
 // (to 1e-9 of a cell); throws taskgeo::Error naming them otherwise, or when
 // `to` is out of reach in K steps of the radius.
 Schedule LatticeOptimalSchedule(const geometry::MetricField& field, const Eigen::VectorXd& from,
-                                const Eigen::VectorXd& to, const OptimalScheduleOptions& options = {},
-                                OptimalScheduleSummary* summary = nullptr);
+                                const Eigen::VectorXd& to, const RegretOptimalScheduleOptions& options = {},
+                                RegretOptimalScheduleSummary* summary = nullptr);
 
 // Ceres refinement of the interior points with the exact Bregman cost.
 Schedule RefineOptimalSchedule(const mdp::Mdp& mdp, const Schedule& initial, double alpha,
-                               const OptimalScheduleOptions& options = {}, OptimalScheduleSummary* summary = nullptr);
+                               const RegretOptimalScheduleOptions& options = {}, RegretOptimalScheduleSummary* summary = nullptr);
 
 // The lattice DP, then (when options.refine) the refinement from the DP
 // schedule and from the straight line, keeping the cheaper.
-Schedule OptimalSchedule(const mdp::Mdp& mdp, const geometry::MetricField& field, const Eigen::VectorXd& from,
-                         const Eigen::VectorXd& to, const OptimalScheduleOptions& options = {},
-                         OptimalScheduleSummary* summary = nullptr);
+Schedule RegretOptimalSchedule(const mdp::Mdp& mdp, const geometry::MetricField& field, const Eigen::VectorXd& from,
+                         const Eigen::VectorXd& to, const RegretOptimalScheduleOptions& options = {},
+                         RegretOptimalScheduleSummary* summary = nullptr);
 
 }  // namespace taskgeo::curricula

@@ -54,7 +54,7 @@ TemperaturePoint ExactTemperaturePoint(const mdp::Mdp& mdp, const Eigen::VectorX
 // The one-stage-lag regret of the step a -> b (the formula above).
 double LagStepRegret(const TemperaturePoint& a, const TemperaturePoint& b);
 
-struct OptimalScheduleOptions {
+struct OptimalLagScheduleOptions {
   // DP nodes between beta_0 and beta_final, spaced half uniformly in the
   // bregman metric's arc length sqrt(theta_s''/beta) d beta and half in log beta.
   int grid_points = 800;
@@ -72,7 +72,7 @@ struct OptimalScheduleOptions {
   bool IsValid(std::string* why) const;
 };
 
-struct OptimalSchedule {
+struct OptimalLagScheduleResult {
   std::vector<double> betas;  // S + 1 values, beta_0 .. beta_final
   double grid_regret = 0;     // the DP optimum on the grid (lag regret)
   double regret = 0;          // after refinement (lag regret, exact)
@@ -88,9 +88,9 @@ struct OptimalSchedule {
 // node, staying allowed), then Newton on the S - 1 free values with the
 // exact gradient (theta_s, theta_s', theta_s'' at the points) and a Hessian
 // whose theta_s''' comes from differences of theta_s'' on the grid.
-OptimalSchedule OptimalLagSchedule(const mdp::Mdp& mdp, const Eigen::VectorXd& reward, double beta0,
+OptimalLagScheduleResult OptimalLagSchedule(const mdp::Mdp& mdp, const Eigen::VectorXd& reward, double beta0,
                                    double beta_final, int steps, const mdp::MaxEntOptions& solver,
-                                   const OptimalScheduleOptions& options = {});
+                                   const OptimalLagScheduleOptions& options = {});
 
 struct AnnealOptions {
   double alpha0 = 0.2;        // the paper's initial temperature
@@ -118,7 +118,7 @@ struct AnnealOptions {
   // calibration_max_iterations trials throw.
   double calibration_tolerance = 1e-12;
   int calibration_max_iterations = 200;
-  OptimalScheduleOptions optimal;
+  OptimalLagScheduleOptions optimal;
   curricula::AgentModel agent;
   mdp::MaxEntOptions solver;
 
@@ -141,7 +141,7 @@ struct AnnealResult {
   double calibration_mismatch = 0;
   std::vector<double> friction;         // mew: friction used at each step (S entries)
   std::vector<double> friction_stderr;  // mew, sampled: its standard error
-  OptimalSchedule optimal;              // optimal: how it was found
+  OptimalLagScheduleResult optimal;              // optimal: how it was found
   double wall_seconds = 0;
   std::string BriefReport() const;
 };
