@@ -4,6 +4,7 @@
 #include "command.h"
 #include "env_options.h"
 #include "json_output.h"
+#include "taskgeo/core/parse.h"
 
 namespace taskgeo::apps {
 namespace {
@@ -44,9 +45,7 @@ Registration solve_command({"solve", "Solve the MaxEnt average-reward problem at
       std::cout << j.dump(2) << "\n";
     } else {
       std::printf("%s\n", sol.BriefReport().c_str());
-      std::printf("E[phi] = [");
-      for (int k = 0; k < sol.feature_mean.size(); ++k) std::printf("%s%.12g", k ? ", " : "", sol.feature_mean[k]);
-      std::printf("], entropy rate %.12g, most visited state %ld (mu = %.6g)\n", entropy, long(top),
+      std::printf("E[phi] = [%s], entropy rate %.12g, most visited state %ld (mu = %.6g)\n", FormatVector(sol.feature_mean, 12).c_str(), entropy, long(top),
                   sol.stationary[top]);
     }
   };

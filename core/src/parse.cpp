@@ -17,6 +17,21 @@ std::string FormatNumber(double value) {
   return text;
 }
 
+std::string FormatVector(const Eigen::VectorXd& v, int precision, const std::string& separator) {
+  std::string out;
+  char text[40];
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    if (i) out += separator;
+    if (precision > 0) {
+      std::snprintf(text, sizeof text, "%.*g", precision, v[i]);
+      out += text;
+    } else {
+      out += FormatNumber(v[i]);
+    }
+  }
+  return out;
+}
+
 double ParseFinite(const std::string& text, const std::string& what) {
   const char* begin = text.c_str();
   char* end = nullptr;

@@ -9,6 +9,7 @@
 
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/layered_path.h"
+#include "taskgeo/core/parse.h"
 
 namespace taskgeo::curricula {
 namespace {
@@ -17,12 +18,7 @@ double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-std::string PointText(const Eigen::VectorXd& p) {
-  std::ostringstream s;
-  s.precision(12);
-  for (Eigen::Index i = 0; i < p.size(); ++i) s << (i ? "," : "") << p[i];
-  return s.str();
-}
+std::string PointText(const Eigen::VectorXd& p) { return FormatVector(p, 12, ","); }
 
 // Index of p on each axis, or throws: the DP's ends must be lattice nodes.
 std::vector<int64_t> NodeOf(const geometry::GridAxes& grid, const Eigen::VectorXd& p, const std::string& what) {

@@ -5,19 +5,13 @@
 #include <sstream>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/parse.h"
 
 namespace taskgeo::geometry {
 
 namespace {
 
-std::string Format(const Eigen::VectorXd& v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << "(";
-  for (Eigen::Index i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v[i];
-  s << ")";
-  return s.str();
-}
+std::string Format(const Eigen::VectorXd& v) { return "(" + FormatVector(v, 10) + ")"; }
 
 }  // namespace
 

@@ -282,9 +282,7 @@ void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& o, int64_t chun
       t1 = Clock::now();
       z = ComputeFriction(mdp, sol, o.friction);
     } catch (const Error& e) {
-      std::string at = "metric field at lambda = (";
-      for (int k = 0; k < L; ++k) at += (k ? ", " : "") + FormatNumber(lambda[k]);
-      throw Error(at + "): " + e.what());
+      throw Error("metric field at lambda = (" + FormatVector(lambda) + "): " + e.what());
     }
     const auto t2 = Clock::now();
     solve_s += std::chrono::duration<double>(t1 - t0).count();
@@ -576,10 +574,8 @@ MetricField LoadMetricField(const std::string& path) {
     const Eigen::VectorXd eig = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(f.Metric(i), Eigen::EigenvaluesOnly).eigenvalues();
     const double scale = eig.cwiseAbs().maxCoeff(), allowed = (1e-10 + 8 * f.accuracy[i]) * scale;
     if (eig.minCoeff() < -allowed) {
-      std::string at;
-      const Eigen::VectorXd p = f.grid.Point(i);
-      for (int k = 0; k < L; ++k) at += (k ? ", " : "") + FormatNumber(p[k]);
-      throw Error(path + ": the metric is not positive semi-definite at lambda = (" + at + "): eigenvalue " +
+      throw Error(path + ": the metric is not positive semi-definite at lambda = (" + FormatVector(f.grid.Point(i)) +
+                  "): eigenvalue " +
                   FormatNumber(eig.minCoeff()) + " against " + FormatNumber(scale));
     }
   }
