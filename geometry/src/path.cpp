@@ -5,7 +5,9 @@
 #include <sstream>
 #include <vector>
 
+#include "taskgeo/core/bisection.h"
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/parse.h"
 #include "taskgeo/core/roots.h"
 
 namespace taskgeo::geometry {
@@ -108,46 +110,34 @@ struct Piece {
 
 // "segment k from (..) to (..)", for the errors of AdaptivePieces.
 std::string DescribeSegment(const Path& path, int k) {
-  std::ostringstream s;
-  s.precision(6);
-  s << "segment " << k << " from (";
-  for (int i = 0; i < path.dimension(); ++i) s << (i ? ", " : "") << path.points(k, i);
-  s << ") to (";
-  for (int i = 0; i < path.dimension(); ++i) s << (i ? ", " : "") << path.points(k + 1, i);
-  s << ")";
-  return s.str();
+  return "segment " + std::to_string(k) + " from (" + FormatVector(path.points.row(k).transpose(), 6) + ") to (" +
+         FormatVector(path.points.row(k + 1).transpose(), 6) + ")";
 }
-
 
 // [lo, hi] cut into pieces, left to right, each bisected until its halves'
 // 4-point Gauss-Legendre sums agree with its own to kRelativeTolerance (of
-// the running total); a piece's integral is its halves' sum.
+// the running total); a piece's integral is its halves' sum (a pending
+// piece's, its own estimate).
 template <class F>
 std::vector<Piece> AdaptivePieces(const F& f, double lo, double hi, const Path& path, int segment) {
-  struct Pending {
-    double l, r, whole;
-    int depth;
-  };
-  std::vector<Pending> stack = {{lo, hi, GaussRule(f, lo, hi), 0}};
   std::vector<Piece> pieces;
   double total = 0;
-  while (!stack.empty()) {
-    const Pending p = stack.back();
-    stack.pop_back();
+  auto split = [&](const Piece& p) {
     const double m = 0.5 * (p.l + p.r), left = GaussRule(f, p.l, m), right = GaussRule(f, m, p.r);
-    const double scale = std::abs(total) + std::abs(left + right);
-    if (p.depth >= kMaxDepth || std::abs(left + right - p.whole) <= kRelativeTolerance * scale) {
-      pieces.push_back({p.l, p.r, left + right});
-      total += left + right;
-      if (pieces.size() > kMaxPieces)
-        throw Error("path integral: " + DescribeSegment(path, segment) + " needs more than " +
-                    std::to_string(kMaxPieces) + " Gauss pieces to reach relative 1e-10: the metric is not integrable to that accuracy along it (a wall of the field, or an "
-                    "endpoint on one)");
-    } else {
-      stack.push_back({m, p.r, right, p.depth + 1});
-      stack.push_back({p.l, m, left, p.depth + 1});
-    }
-  }
+    return std::make_pair(Piece{p.l, m, left}, Piece{m, p.r, right});
+  };
+  auto accept = [&](const Piece& p, const Piece& left, const Piece& right, int depth) {
+    const double sum = left.integral + right.integral, scale = std::abs(total) + std::abs(sum);
+    if (depth < kMaxDepth && !(std::abs(sum - p.integral) <= kRelativeTolerance * scale)) return false;
+    pieces.push_back({p.l, p.r, sum});
+    total += sum;
+    if (pieces.size() > kMaxPieces)
+      throw Error("path integral: " + DescribeSegment(path, segment) + " needs more than " +
+                  std::to_string(kMaxPieces) + " Gauss pieces to reach relative 1e-10: the metric is not integrable to that accuracy along it (a wall of the field, or an "
+                  "endpoint on one)");
+    return true;
+  };
+  Bisection<Piece>().Run(Piece{lo, hi, GaussRule(f, lo, hi)}, split, accept);
   return pieces;
 }
 

@@ -4,6 +4,7 @@
 #include <limits>
 #include <sstream>
 
+#include "taskgeo/core/bisection.h"
 #include "taskgeo/core/error.h"
 
 namespace taskgeo::solvers::internal {
@@ -93,29 +94,28 @@ SegmentRule DiscreteEnergy::AdaptiveRule(const Eigen::VectorXd& a, const Eigen::
   };
   struct Piece {
     double l, r, whole;
-    int depth;
   };
-  std::vector<Piece> stack = {{0.0, 1.0, gauss(0.0, 1.0), 0}};
-  const double scale = stack.front().whole + mean;
+  const Piece all{0.0, 1.0, gauss(0.0, 1.0)};
+  const double scale = all.whole + mean;
   SegmentRule rule;
   *integral = 0;
-  while (!stack.empty()) {
-    const Piece p = stack.back();
-    stack.pop_back();
+  auto split = [&](const Piece& p) {
     const double m = 0.5 * (p.l + p.r), left = gauss(p.l, m), right = gauss(m, p.r);
-    if (p.depth >= options_.max_depth ||
-        std::abs(left + right - p.whole) <= options_.quadrature_tolerance * (p.r - p.l) * scale) {
-      const double h = p.r - p.l;
-      for (double node : {0.5 - offset, 0.5 + offset}) {
-        rule.s.push_back(p.l + node * h);
-        rule.w.push_back(0.5 * h);
-      }
-      *integral += p.whole;
-    } else {
-      stack.push_back({p.l, m, left, p.depth + 1});
-      stack.push_back({m, p.r, right, p.depth + 1});
+    return std::make_pair(Piece{p.l, m, left}, Piece{m, p.r, right});
+  };
+  auto accept = [&](const Piece& p, const Piece& left, const Piece& right, int depth) {
+    if (depth < options_.max_depth &&
+        !(std::abs(left.whole + right.whole - p.whole) <= options_.quadrature_tolerance * (p.r - p.l) * scale))
+      return false;
+    const double h = p.r - p.l;
+    for (double node : {0.5 - offset, 0.5 + offset}) {
+      rule.s.push_back(p.l + node * h);
+      rule.w.push_back(0.5 * h);
     }
-  }
+    *integral += p.whole;
+    return true;
+  };
+  Bisection<Piece>().Run(all, split, accept, BisectionOrder::kRightFirst);
   return rule;
 }
 

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "common.h"
+#include "taskgeo/core/bisection.h"
 #include "taskgeo/core/error.h"
 
 namespace taskgeo::solvers {
@@ -300,11 +301,10 @@ GeodesicResult LatticeSolver::Solve(const geometry::Metric& metric, const Eigen:
   // S the largest estimate of the whole edge so far.
   struct Interval {
     double l, r, fl, fm, fr, whole;
-    int depth;
   };
   // Reused across edges: weighing an edge allocates nothing.
   Eigen::VectorXd point(2), direction(2);
-  std::vector<Interval> stack;
+  Bisection<Interval> bisection;
   auto edge_length = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Matrix2d* ga,
                          const Eigen::Matrix2d* gb) {
     const Eigen::Vector2d d = b - a;
@@ -316,23 +316,22 @@ GeodesicResult LatticeSolver::Solve(const geometry::Metric& metric, const Eigen:
       return std::sqrt(std::max(0.0, metric.SquaredSpeed(point, direction) + eps_d2));
     };
     const double f0 = ga ? speed_of(*ga) : speed(0.0), f1 = gb ? speed_of(*gb) : speed(1.0), fh = speed(0.5);
-    stack.assign(1, {0.0, 1.0, f0, fh, f1, (f0 + 4 * fh + f1) / 6, 0});
-    double total = 0, scale = stack.front().whole;
-    while (!stack.empty()) {
-      const Interval I = stack.back();
-      stack.pop_back();
+    const Interval all{0.0, 1.0, f0, fh, f1, (f0 + 4 * fh + f1) / 6};
+    double total = 0, scale = all.whole;
+    auto split = [&](const Interval& I) {
       const double m = 0.5 * (I.l + I.r), w = I.r - I.l;
       const double fa = speed(0.5 * (I.l + m)), fb = speed(0.5 * (m + I.r));
       const double left = w / 12 * (I.fl + 4 * fa + I.fm), right = w / 12 * (I.fm + 4 * fb + I.fr);
-      const double refined = left + right;
+      return std::make_pair(Interval{I.l, m, I.fl, fa, I.fm, left}, Interval{m, I.r, I.fm, fb, I.fr, right});
+    };
+    auto accept = [&](const Interval& I, const Interval& left, const Interval& right, int depth) {
+      const double refined = left.whole + right.whole, w = I.r - I.l;
       scale = std::max(scale, total + refined);
-      if (I.depth >= o.max_edge_depth || std::abs(refined - I.whole) <= 15 * o.edge_tolerance * w * scale) {
-        total += refined + (refined - I.whole) / 15;
-      } else {
-        stack.push_back({I.l, m, I.fl, fa, I.fm, left, I.depth + 1});
-        stack.push_back({m, I.r, I.fm, fb, I.fr, right, I.depth + 1});
-      }
-    }
+      if (depth < o.max_edge_depth && !(std::abs(refined - I.whole) <= 15 * o.edge_tolerance * w * scale)) return false;
+      total += refined + (refined - I.whole) / 15;
+      return true;
+    };
+    bisection.Run(all, split, accept, BisectionOrder::kRightFirst);
     return total;
   };
 
