@@ -57,6 +57,175 @@ geometry::FrictionOptions ParseMetric(const std::string& text) {
   return o;
 }
 
+// A named schedule (linear, geodesic, linear-metric-speed, optimal) or a CSV file.
+curricula::ScheduleKind KindOf(const CurriculumCli& c) {
+  const bool named = c.schedule == "linear" || c.schedule == "geodesic" || c.schedule == "linear-metric-speed" ||
+                     c.schedule == "optimal";
+  if (!named)
+    Require(FileExists(c.schedule), "--schedule '" + c.schedule +
+                                        "' is neither linear, geodesic, linear-metric-speed, optimal nor a "
+                                        "readable CSV file");
+  return named ? curricula::ScheduleKindFromString(c.schedule) : curricula::ScheduleKind::kFile;
+}
+
+void CheckSmoothing(const CurriculumCli& c, curricula::ScheduleKind kind) {
+  Require(std::isfinite(c.smooth) && c.smooth >= 0, "--smooth must be a finite sigma >= 0, got " + std::to_string(c.smooth));
+  Require(c.smooth == 0 || kind == curricula::ScheduleKind::kGeodesic ||
+              kind == curricula::ScheduleKind::kLinearMetricSpeed,
+          "--smooth applies to the geodesic and linear-metric-speed schedules only");
+  Require(c.smooth_of == "linear" || c.smooth_of == "log" || c.smooth_of == "log-trace",
+          "--smooth-of must be linear, log or log-trace, got '" + c.smooth_of + "'");
+}
+
+bool NeedsField(curricula::ScheduleKind kind) {
+  return kind == curricula::ScheduleKind::kGeodesic || kind == curricula::ScheduleKind::kLinearMetricSpeed ||
+         kind == curricula::ScheduleKind::kOptimal;
+}
+
+// The field the lattice, the sampled metric and the DP work on: --field
+// (checked against --alpha and --metric), or sampled here on --range.
+geometry::MetricField FieldFor(const CurriculumCli& c, const mdp::Mdp& m, const EnvOptions& env,
+                               const geometry::FrictionOptions& friction) {
+  if (!c.field.empty()) {
+    geometry::MetricField field = geometry::LoadMetricField(c.field);
+    Require(std::abs(field.alpha - env.alpha) <= 1e-12 * env.alpha,
+            "--field " + c.field + " was computed at alpha " + std::to_string(field.alpha) + ", not --alpha " +
+                std::to_string(env.alpha));
+    Require(field.method == friction.method, "--field " + c.field + " holds the " + geometry::ToString(field.method) +
+                                                 " friction, --metric asks for " + c.metric);
+    return field;
+  }
+  const auto [lo, hi] = ParseRange(c.range, "--range");
+  geometry::MetricFieldOptions fo;
+  fo.maxent = env.MaxEnt();
+  fo.friction = friction;
+  fo.threads = c.threads;
+  return geometry::SampleMetricField(m, geometry::GridAxes::Uniform(m.num_features(), lo, hi, c.resolution), fo);
+}
+
+// A schedule with what made it: the report line and the JSON schedule_info.
+struct MadeSchedule {
+  curricula::Schedule schedule;
+  nlohmann::json info;
+  std::string report;
+};
+
+MadeSchedule OptimalOne(const CurriculumCli& c, const mdp::Mdp& m, const EnvOptions& env,
+                        const geometry::MetricField& field, const Eigen::VectorXd& from, const Eigen::VectorXd& to) {
+  curricula::RegretOptimalScheduleOptions oo;
+  oo.stages = c.stages;
+  oo.radius = c.radius;
+  oo.refine = !c.no_refine;
+  oo.max_iterations = c.refine_iterations;
+  oo.maxent = env.MaxEnt();
+  curricula::RegretOptimalScheduleSummary s;
+  MadeSchedule made;
+  made.schedule = curricula::RegretOptimalSchedule(m, field, from, to, oo, &s);
+  made.report = s.BriefReport();
+  made.info = {{"lattice_cost", s.lattice_cost},      {"lattice_nodes", s.lattice_nodes},
+               {"steps_per_node", s.steps_per_node},  {"refined", s.refined},
+               {"initial_exact_cost", s.initial_exact_cost}, {"refined_cost", s.refined_cost},
+               {"refine_iterations", s.refine_iterations},   {"refine_message", s.refine_message},
+               {"refine_start", s.start},   {"other_start_cost", s.other_start_cost},
+               {"radius", c.radius}};
+  return made;
+}
+
+// The route's metric: the field's, or its Gaussian-smoothed log-metric (the
+// regret and W always use the unsmoothed friction).
+std::shared_ptr<geometry::SampledMetric> RouteMetric(const CurriculumCli& c, const geometry::MetricField& field) {
+  if (c.smooth == 0) return geometry::SampledMetric::FromField(field, {}, "field-" + c.metric);
+  std::vector<Eigen::MatrixXd> nodes(static_cast<size_t>(field.num_points()));
+  for (int64_t i = 0; i < field.num_points(); ++i) {
+    const Eigen::MatrixXd g = field.Metric(i);
+    nodes[static_cast<size_t>(i)] =
+        c.smooth_of == "log-trace" ? Eigen::MatrixXd(g.trace() * Eigen::MatrixXd::Identity(g.rows(), g.cols())) : g;
+  }
+  geometry::MetricSmoothingOptions so;
+  so.sigma = c.smooth;
+  so.space = c.smooth_of == "linear" ? geometry::SmoothingSpace::kLinear : geometry::SmoothingSpace::kLog;
+  return std::make_shared<geometry::SampledMetric>(field.grid, geometry::SmoothMetric(field.grid, nodes, so),
+                                                   geometry::SampledMetricOptions{},
+                                                   "field-" + c.metric + "-smoothed-" + c.smooth_of);
+}
+
+// geodesic or linear-metric-speed on the route's metric.
+MadeSchedule RouteOne(const CurriculumCli& c, curricula::ScheduleKind kind, const geometry::MetricField& field,
+                      const Eigen::VectorXd& from, const Eigen::VectorXd& to) {
+  const std::shared_ptr<geometry::SampledMetric> metric = RouteMetric(c, field);
+  solvers::GeodesicOptions go;
+  go.lattice.axes = field.grid.axes;
+  go.lattice.stencil = c.stencil;
+  RequireValid(go, "geodesic solver options");
+  MadeSchedule made;
+  if (kind == curricula::ScheduleKind::kGeodesic) {
+    const std::string& solver = c.geodesic_solver;
+    solvers::SolverSummary s;
+    made.schedule = curricula::GeodesicSchedule(*metric, from, to, c.stages, solver, go, &s);
+    made.report = s.BriefReport();
+    made.info = {{"solver", solver},       {"stencil", go.lattice.stencil}, {"length", s.length},
+                 {"energy", s.energy},     {"regularization", s.regularization},
+                 {"termination", solvers::ToString(s.termination)}};
+  } else {
+    made.schedule = curricula::LinearMetricSpeedSchedule(*metric, from, to, c.stages, go.lattice.regularization);
+  }
+  made.info["smooth"] = c.smooth;
+  if (c.smooth > 0) made.info["smooth_of"] = c.smooth_of;
+  made.info["length_on_field"] =
+      geometry::Length(*metric, geometry::Path{made.schedule.points,
+                                               Eigen::VectorXd::LinSpaced(made.schedule.points.rows(), 0, 1),
+                                               geometry::PathInterpolation::kLinear});
+  return made;
+}
+
+MadeSchedule MakeSchedule(const CurriculumCli& c, curricula::ScheduleKind kind, const mdp::Mdp& m,
+                          const EnvOptions& env, const geometry::MetricField& field, const Eigen::VectorXd& from,
+                          const Eigen::VectorXd& to) {
+  switch (kind) {
+    case curricula::ScheduleKind::kLinear: return {curricula::LinearSchedule(from, to, c.stages), {}, {}};
+    case curricula::ScheduleKind::kFile:
+      return {curricula::ScheduleFromCsv(ReadFile(c.schedule), m.num_features(), c.schedule), {}, {}};
+    case curricula::ScheduleKind::kOptimal: return OptimalOne(c, m, env, field, from, to);
+    case curricula::ScheduleKind::kGeodesic:
+    case curricula::ScheduleKind::kLinearMetricSpeed: return RouteOne(c, kind, field, from, to);
+  }
+  throw Error("curriculum: unhandled schedule kind " + curricula::ToString(kind));
+}
+
+void Print(const CurriculumCli& c, const EnvOptions& env, curricula::ScheduleKind kind, const Eigen::VectorXd& from,
+           const Eigen::VectorXd& to, const MadeSchedule& made, const curricula::CurriculumEvaluation& ev) {
+  if (!c.json) {
+    if (!made.report.empty()) std::printf("%s\n", made.report.c_str());
+    std::printf("%s\n", ev.BriefReport().c_str());
+    if (!c.out.empty()) std::printf("wrote %s\n", c.out.c_str());
+    return;
+  }
+  nlohmann::json regret = nlohmann::json::array(), predicted = nlohmann::json::array();
+  for (const curricula::CurriculumStage& st : ev.stages) {
+    regret.push_back(st.regret);
+    predicted.push_back(st.predicted);
+  }
+  nlohmann::json j = {{"schedule", curricula::ToString(kind)},
+                      {"agent", curricula::ToString(ev.model)},
+                      {"stages", made.schedule.stages()},
+                      {"alpha", env.alpha},
+                      {"metric", c.metric},
+                      {"from", ToJson(from)},
+                      {"to", ToJson(to)},
+                      {"cumulative_regret", ev.cumulative_regret},
+                      {"predicted_excess_work", ev.predicted_excess_work},
+                      {"ratio", ev.ratio},
+                      {"max_residual", ev.max_residual},
+                      {"wall_seconds", ev.wall_seconds},
+                      {"points", ToJson(made.schedule.points)},
+                      {"regret", regret},
+                      {"predicted", predicted}};
+  if (!made.info.is_null()) j["schedule_info"] = made.info;
+  if (kind == curricula::ScheduleKind::kFile) j["schedule_file"] = c.schedule;
+  if (!c.out.empty()) j["out"] = c.out;
+  std::cout << j.dump(2) << "\n";
+}
+
 Registration curriculum_command(
     {"curriculum", "Exact regret of a curriculum (linear, geodesic, metric-speed, optimal or CSV) under an agent model",
      [](CLI::App& app) -> std::function<void()> {
@@ -103,146 +272,13 @@ Registration curriculum_command(
          co.agent.model = curricula::AgentModelFromString(c->agent);
          co.agent.solver = env->MaxEnt();
          co.friction = ParseMetric(c->metric);
-
-         const bool named = c->schedule == "linear" || c->schedule == "geodesic" ||
-                            c->schedule == "linear-metric-speed" || c->schedule == "optimal";
-         if (!named)
-           Require(FileExists(c->schedule), "--schedule '" + c->schedule +
-                                                "' is neither linear, geodesic, linear-metric-speed, optimal nor a "
-                                                "readable CSV file");
-         const curricula::ScheduleKind kind =
-             named ? curricula::ScheduleKindFromString(c->schedule) : curricula::ScheduleKind::kFile;
-
-         // The field: what the lattice, the sampled metric and the DP work on.
-         geometry::MetricField field;
-         Require(std::isfinite(c->smooth) && c->smooth >= 0,
-                 "--smooth must be a finite sigma >= 0, got " + std::to_string(c->smooth));
-         Require(c->smooth == 0 || kind == curricula::ScheduleKind::kGeodesic ||
-                     kind == curricula::ScheduleKind::kLinearMetricSpeed,
-                 "--smooth applies to the geodesic and linear-metric-speed schedules only");
-         Require(c->smooth_of == "linear" || c->smooth_of == "log" || c->smooth_of == "log-trace",
-                 "--smooth-of must be linear, log or log-trace, got '" + c->smooth_of + "'");
-         const bool needs_field = kind == curricula::ScheduleKind::kGeodesic ||
-                                  kind == curricula::ScheduleKind::kLinearMetricSpeed ||
-                                  kind == curricula::ScheduleKind::kOptimal;
-         if (needs_field) {
-           if (!c->field.empty()) {
-             field = geometry::LoadMetricField(c->field);
-             Require(std::abs(field.alpha - env->alpha) <= 1e-12 * env->alpha,
-                     "--field " + c->field + " was computed at alpha " + std::to_string(field.alpha) +
-                         ", not --alpha " + std::to_string(env->alpha));
-             Require(field.method == co.friction.method, "--field " + c->field + " holds the " +
-                                                             geometry::ToString(field.method) +
-                                                             " friction, --metric asks for " + c->metric);
-           } else {
-             const auto [lo, hi] = ParseRange(c->range, "--range");
-             geometry::MetricFieldOptions fo;
-             fo.maxent = env->MaxEnt();
-             fo.friction = co.friction;
-             fo.threads = c->threads;
-             field = geometry::SampleMetricField(m, geometry::GridAxes::Uniform(m.num_features(), lo, hi, c->resolution),
-                                                 fo);
-           }
-         }
-
-         curricula::Schedule schedule;
-         nlohmann::json info;
-         std::string report;
-         if (kind == curricula::ScheduleKind::kLinear) {
-           schedule = curricula::LinearSchedule(from, to, c->stages);
-         } else if (kind == curricula::ScheduleKind::kFile) {
-           schedule = curricula::ScheduleFromCsv(ReadFile(c->schedule), m.num_features(), c->schedule);
-         } else if (kind == curricula::ScheduleKind::kOptimal) {
-           curricula::RegretOptimalScheduleOptions oo;
-           oo.stages = c->stages;
-           oo.radius = c->radius;
-           oo.refine = !c->no_refine;
-           oo.max_iterations = c->refine_iterations;
-           oo.maxent = env->MaxEnt();
-           curricula::RegretOptimalScheduleSummary s;
-           schedule = curricula::RegretOptimalSchedule(m, field, from, to, oo, &s);
-           report = s.BriefReport();
-           info = {{"lattice_cost", s.lattice_cost},      {"lattice_nodes", s.lattice_nodes},
-                   {"steps_per_node", s.steps_per_node},  {"refined", s.refined},
-                   {"initial_exact_cost", s.initial_exact_cost}, {"refined_cost", s.refined_cost},
-                   {"refine_iterations", s.refine_iterations},   {"refine_message", s.refine_message},
-                   {"refine_start", s.start},   {"other_start_cost", s.other_start_cost},
-                   {"radius", c->radius}};
-         } else {
-           // The route's metric: the field's, or its Gaussian-smoothed log-metric
-           // (the regret and W below always use the unsmoothed friction).
-           std::shared_ptr<geometry::SampledMetric> metric;
-           if (c->smooth > 0) {
-             std::vector<Eigen::MatrixXd> nodes(static_cast<size_t>(field.num_points()));
-             for (int64_t i = 0; i < field.num_points(); ++i) {
-               const Eigen::MatrixXd g = field.Metric(i);
-               nodes[static_cast<size_t>(i)] =
-                   c->smooth_of == "log-trace" ? Eigen::MatrixXd(g.trace() * Eigen::MatrixXd::Identity(g.rows(), g.cols())) : g;
-             }
-             geometry::MetricSmoothingOptions so;
-             so.sigma = c->smooth;
-             so.space = c->smooth_of == "linear" ? geometry::SmoothingSpace::kLinear : geometry::SmoothingSpace::kLog;
-             metric = std::make_shared<geometry::SampledMetric>(field.grid, geometry::SmoothMetric(field.grid, nodes, so),
-                                                                geometry::SampledMetricOptions{},
-                                                                "field-" + c->metric + "-smoothed-" + c->smooth_of);
-           } else {
-             metric = geometry::SampledMetric::FromField(field, {}, "field-" + c->metric);
-           }
-           solvers::GeodesicOptions go;
-           go.lattice.axes = field.grid.axes;
-           go.lattice.stencil = c->stencil;
-           RequireValid(go, "geodesic solver options");
-           if (kind == curricula::ScheduleKind::kGeodesic) {
-             const std::string& solver = c->geodesic_solver;
-             solvers::SolverSummary s;
-             schedule = curricula::GeodesicSchedule(*metric, from, to, c->stages, solver, go, &s);
-             report = s.BriefReport();
-             info = {{"solver", solver},       {"stencil", go.lattice.stencil}, {"length", s.length},
-                     {"energy", s.energy},     {"regularization", s.regularization},
-                     {"termination", solvers::ToString(s.termination)}};
-           } else {
-             schedule = curricula::LinearMetricSpeedSchedule(*metric, from, to, c->stages, go.lattice.regularization);
-           }
-           info["smooth"] = c->smooth;
-           if (c->smooth > 0) info["smooth_of"] = c->smooth_of;
-           info["length_on_field"] = geometry::Length(*metric, geometry::Path{schedule.points,
-                                                                               Eigen::VectorXd::LinSpaced(
-                                                                                   schedule.points.rows(), 0, 1),
-                                                                               geometry::PathInterpolation::kLinear});
-         }
-
-         const curricula::CurriculumEvaluation ev = curricula::EvaluateCurriculum(m, schedule, co);
+         const curricula::ScheduleKind kind = KindOf(*c);
+         CheckSmoothing(*c, kind);
+         const geometry::MetricField field = NeedsField(kind) ? FieldFor(*c, m, *env, co.friction) : geometry::MetricField{};
+         const MadeSchedule made = MakeSchedule(*c, kind, m, *env, field, from, to);
+         const curricula::CurriculumEvaluation ev = curricula::EvaluateCurriculum(m, made.schedule, co);
          if (!c->out.empty()) WriteFileAtomically(c->out, ev.ToCsv());
-         if (c->json) {
-           nlohmann::json regret = nlohmann::json::array(), predicted = nlohmann::json::array();
-           for (const curricula::CurriculumStage& st : ev.stages) {
-             regret.push_back(st.regret);
-             predicted.push_back(st.predicted);
-           }
-           nlohmann::json j = {{"schedule", curricula::ToString(kind)},
-                               {"agent", curricula::ToString(ev.model)},
-                               {"stages", schedule.stages()},
-                               {"alpha", env->alpha},
-                               {"metric", c->metric},
-                               {"from", ToJson(from)},
-                               {"to", ToJson(to)},
-                               {"cumulative_regret", ev.cumulative_regret},
-                               {"predicted_excess_work", ev.predicted_excess_work},
-                               {"ratio", ev.ratio},
-                               {"max_residual", ev.max_residual},
-                               {"wall_seconds", ev.wall_seconds},
-                               {"points", ToJson(schedule.points)},
-                               {"regret", regret},
-                               {"predicted", predicted}};
-           if (!info.is_null()) j["schedule_info"] = info;
-           if (kind == curricula::ScheduleKind::kFile) j["schedule_file"] = c->schedule;
-           if (!c->out.empty()) j["out"] = c->out;
-           std::cout << j.dump(2) << "\n";
-         } else {
-           if (!report.empty()) std::printf("%s\n", report.c_str());
-           std::printf("%s\n", ev.BriefReport().c_str());
-           if (!c->out.empty()) std::printf("wrote %s\n", c->out.c_str());
-         }
+         Print(*c, *env, kind, from, to, made, ev);
        };
      }});
 
