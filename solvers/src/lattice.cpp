@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "common.h"
+#include "taskgeo/core/bisection.h"
 #include "taskgeo/core/error.h"
 
 namespace taskgeo::solvers {
@@ -507,29 +508,27 @@ class Lattice {
       return std::sqrt(std::max(0.0, metric_.SquaredSpeed(point_, direction_) + eps_d2));
     };
     const double f0 = ga ? speed_of(*ga) : speed(0.0), f1 = gb ? speed_of(*gb) : speed(1.0), fh = speed(0.5);
-    stack_.assign(1, {0.0, 1.0, f0, fh, f1, (f0 + 4 * fh + f1) / 6, 0});
-    double total = 0, scale = stack_.front().whole;
-    while (!stack_.empty()) {
-      const Interval I = stack_.back();
-      stack_.pop_back();
+    const Interval all{0.0, 1.0, f0, fh, f1, (f0 + 4 * fh + f1) / 6};
+    double total = 0, scale = all.whole;
+    auto split = [&](const Interval& I) {
       const double m = 0.5 * (I.l + I.r), w = I.r - I.l;
       const double fa = speed(0.5 * (I.l + m)), fb = speed(0.5 * (m + I.r));
       const double left = w / 12 * (I.fl + 4 * fa + I.fm), right = w / 12 * (I.fm + 4 * fb + I.fr);
-      const double refined = left + right;
+      return std::make_pair(Interval{I.l, m, I.fl, fa, I.fm, left}, Interval{m, I.r, I.fm, fb, I.fr, right});
+    };
+    auto accept = [&](const Interval& I, const Interval& left, const Interval& right, int depth) {
+      const double refined = left.whole + right.whole, w = I.r - I.l;
       scale = std::max(scale, total + refined);
-      if (I.depth >= o_.max_edge_depth || std::abs(refined - I.whole) <= 15 * o_.edge_tolerance * w * scale) {
-        total += refined + (refined - I.whole) / 15;
-      } else {
-        stack_.push_back({I.l, m, I.fl, fa, I.fm, left, I.depth + 1});
-        stack_.push_back({m, I.r, I.fm, fb, I.fr, right, I.depth + 1});
-      }
-    }
+      if (depth < o_.max_edge_depth && !(std::abs(refined - I.whole) <= 15 * o_.edge_tolerance * w * scale)) return false;
+      total += refined + (refined - I.whole) / 15;
+      return true;
+    };
+    bisection_.Run(all, split, accept, BisectionOrder::kRightFirst);
     return total;
   }
 
   struct Interval {
     double l, r, fl, fm, fr, whole;
-    int depth;
   };
   const geometry::Metric& metric_;
   const LatticeOptions& o_;
@@ -543,7 +542,7 @@ class Lattice {
   int64_t weighed_ = 0;
   // Reused across edges: weighing an edge allocates nothing.
   Eigen::VectorXd point_ = Eigen::VectorXd(D), direction_ = Eigen::VectorXd(D);
-  std::vector<Interval> stack_;
+  Bisection<Interval> bisection_;
 };
 
 template <int D>
