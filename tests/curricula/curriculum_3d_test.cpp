@@ -94,12 +94,12 @@ TEST(OptimalSchedule3d, NeverCostsMoreThanTheStraightLine) {
   const geometry::MetricField field = geometry::SampleMetricField(m, geometry::GridAxes::Uniform(3, -1.0, 1.0, 5), fo);
   const Eigen::Vector3d from(-1.0, 0.5, 0.0), to(0.5, -1.0, 0.5);  // nodes of the 5^3 grid
   const int K = 8;
-  OptimalScheduleOptions oo;
+  RegretOptimalScheduleOptions oo;
   oo.stages = K;
   oo.radius = 1.8;
   oo.max_iterations = 10;
-  OptimalScheduleSummary summary;
-  const Schedule best = OptimalSchedule(m, field, from, to, oo, &summary);
+  RegretOptimalScheduleSummary summary;
+  const Schedule best = RegretOptimalSchedule(m, field, from, to, oo, &summary);
   ASSERT_EQ(best.dimension(), 3);
   const double cost = EvaluateCurriculum(m, best, Lag(0.3)).cumulative_regret;
   const double line = EvaluateCurriculum(m, LinearSchedule(from, to, K), Lag(0.3)).cumulative_regret;
