@@ -32,6 +32,23 @@ option(TASKGEO_BUILD_PYTHON "Build the Python module (pybind11); on when pybind1
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
+# MPI (Debian's OpenMPI): `mpirun -np K taskgeo metric-field` splits the
+# field's chunks across the ranks (docs/cluster.md). Only the taskgeo
+# executable links it; without it, --shard I/N does the same through files.
+if(NOT DEFINED TASKGEO_WITH_MPI OR TASKGEO_WITH_MPI)
+  set(MPI_CXX_SKIP_MPICXX ON CACHE BOOL "The C API only (no deprecated MPI C++ bindings)")
+  find_package(MPI QUIET COMPONENTS CXX)
+endif()
+if(MPI_CXX_FOUND)
+  set(TASKGEO_MPI_DEFAULT ON)
+else()
+  set(TASKGEO_MPI_DEFAULT OFF)
+endif()
+option(TASKGEO_WITH_MPI "Distribute metric fields over MPI ranks; on when MPI is found" ${TASKGEO_MPI_DEFAULT})
+if(TASKGEO_WITH_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "TASKGEO_WITH_MPI needs an MPI implementation (libopenmpi-dev), or -DTASKGEO_WITH_MPI=OFF")
+endif()
+message(STATUS "taskgeo: MPI ${TASKGEO_WITH_MPI}")
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)

@@ -27,10 +27,18 @@ if(TARGET taskgeo_asac)
 endif()
 # The command line, end to end (exit codes and one-line errors).
 file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
-# train.sh exercises `taskgeo train`, which exists only with the deep-RL module.
+# train.sh exercises `taskgeo train`, which exists only with the deep-RL
+# module; mpi.sh runs mpirun, with MPI only.
 foreach(script ${cli_tests})
   get_filename_component(name ${script} NAME_WE)
-  if(name STREQUAL "train" AND NOT TARGET taskgeo_asac)
+  if((name STREQUAL "train" OR name STREQUAL "sweep") AND NOT TARGET taskgeo_asac)
+    continue()
+  endif()
+  if(name STREQUAL "mpi")
+    if(TASKGEO_WITH_MPI)
+      add_test(NAME cli.mpi COMMAND bash ${script} $<TARGET_FILE:taskgeo> ${MPIEXEC_EXECUTABLE})
+      set_tests_properties(cli.mpi PROPERTIES TIMEOUT 300)
+    endif()
     continue()
   endif()
   add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:taskgeo>)
@@ -52,6 +60,9 @@ if(TARGET taskgeo_python)
       "PYTHONPATH=$<TARGET_FILE_DIR:taskgeo_python>;TASKGEO_CLI=$<TARGET_FILE:taskgeo>;PYTHONDONTWRITEBYTECODE=1")
   endif()
 endif()
+# The build without MPI (TASKGEO_WITH_MPI=OFF, or no MPI found): configured only.
+add_test(NAME package.without_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/without_mpi.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(package.without_mpi PROPERTIES TIMEOUT 300)
 # The installed CMake package, used by a project outside this tree.
 add_test(NAME package.consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/install_consumer.sh
   ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})

@@ -6,7 +6,7 @@
 
 namespace taskgeo {
 
-uint32_t Crc32(const std::string& bytes, uint32_t crc) {
+uint32_t Crc32(std::string_view bytes, uint32_t crc) {
   // zlib takes lengths as uInt: feed very long strings in pieces.
   const auto* data = reinterpret_cast<const Bytef*>(bytes.data());
   uLong c = crc;

@@ -19,26 +19,37 @@ namespace {
 
 std::string TemporaryName(const std::string& path) { return path + ".tmp." + std::to_string(::getpid()); }
 
-// Writes and flushes bytes to tmp; on failure removes it and throws.
-void WriteFlushed(const std::string& tmp, const std::string& path, const std::string& bytes) {
+// Writes and flushes the pieces `produce` hands over to tmp; on failure
+// removes it and throws.
+void WriteFlushed(const std::string& tmp, const std::string& path, const FileProducer& produce) {
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw Error("cannot write '" + path + "': " + std::strerror(errno));
-  size_t written = 0;
-  while (written < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const std::string why = std::strerror(errno);
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      throw Error("cannot write '" + path + "': " + why);
+  auto write = [&](std::string_view bytes) {
+    size_t written = 0;
+    while (written < bytes.size()) {
+      const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        throw Error("cannot write '" + path + "': " + std::strerror(errno));
+      }
+      written += static_cast<size_t>(n);
     }
-    written += static_cast<size_t>(n);
+  };
+  try {
+    produce(write);
+  } catch (...) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw;
   }
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
     ::unlink(tmp.c_str());
     throw Error("cannot flush '" + path + "': " + std::strerror(errno));
   }
+}
+
+FileProducer Whole(const std::string& bytes) {
+  return [&bytes](const std::function<void(std::string_view)>& write) { write(bytes); };
 }
 
 void RenameInto(const std::string& tmp, const std::string& path) {
@@ -53,7 +64,7 @@ void RenameInto(const std::string& tmp, const std::string& path) {
 
 void WriteFileAtomically(const std::string& path, const std::string& bytes) {
   const std::string tmp = TemporaryName(path);
-  WriteFlushed(tmp, path, bytes);
+  WriteFlushed(tmp, path, Whole(bytes));
   RenameInto(tmp, path);
 }
 
@@ -79,19 +90,25 @@ void RemoveStaleTemporaries(const std::string& path) {
 }  // namespace
 
 void WriteFileSetAtomically(const std::vector<std::pair<std::string, std::string>>& files) {
+  std::vector<StreamedFile> streamed;
+  for (const auto& [path, bytes] : files) streamed.push_back({path, Whole(bytes)});
+  WriteFileSetAtomically(streamed);
+}
+
+void WriteFileSetAtomically(const std::vector<StreamedFile>& files) {
   if (files.empty()) return;
-  for (const auto& file : files) RemoveStaleTemporaries(file.first);
+  for (const auto& file : files) RemoveStaleTemporaries(file.path);
   std::vector<std::string> written;
   try {
-    for (const auto& [path, bytes] : files) {
-      WriteFlushed(TemporaryName(path), path, bytes);
+    for (const auto& [path, produce] : files) {
+      WriteFlushed(TemporaryName(path), path, produce);
       written.push_back(TemporaryName(path));
     }
-    const std::string& last = files.back().first;
+    const std::string& last = files.back().path;
     if (::unlink(last.c_str()) != 0 && errno != ENOENT)
       throw Error("cannot replace '" + last + "': " + std::strerror(errno));
     for (size_t i = 0; i < files.size(); ++i) {
-      RenameInto(written[i], files[i].first);
+      RenameInto(written[i], files[i].path);
       written[i].clear();
     }
   } catch (...) {

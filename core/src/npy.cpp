@@ -15,14 +15,12 @@ int64_t Product(const std::vector<int64_t>& shape) {
 
 }  // namespace
 
-std::string EncodeNpy(const NpyArray& array) {
-  Require(Product(array.shape) == static_cast<int64_t>(array.data.size()),
-          "npy: data size does not match shape");
+std::string NpyHeader(const std::vector<int64_t>& dims) {
   std::string shape = "(";
-  for (size_t i = 0; i < array.shape.size(); ++i) {
-    shape += std::to_string(array.shape[i]);
-    if (array.shape.size() == 1 || i + 1 < array.shape.size()) shape += ",";
-    if (i + 1 < array.shape.size()) shape += " ";
+  for (size_t i = 0; i < dims.size(); ++i) {
+    shape += std::to_string(dims[i]);
+    if (dims.size() == 1 || i + 1 < dims.size()) shape += ",";
+    if (i + 1 < dims.size()) shape += " ";
   }
   shape += ")";
   std::string header = "{'descr': '<f8', 'fortran_order': False, 'shape': " + shape + ", }";
@@ -38,6 +36,13 @@ std::string EncodeNpy(const NpyArray& array) {
   out += static_cast<char>(len & 0xff);
   out += static_cast<char>(len >> 8);
   out += header;
+  return out;
+}
+
+std::string EncodeNpy(const NpyArray& array) {
+  Require(Product(array.shape) == static_cast<int64_t>(array.data.size()),
+          "npy: data size does not match shape");
+  std::string out = NpyHeader(array.shape);
   const size_t offset = out.size();
   out.resize(offset + array.data.size() * sizeof(double));
   std::memcpy(&out[offset], array.data.data(), array.data.size() * sizeof(double));

@@ -63,6 +63,10 @@ bool MetricFieldOptions::IsValid(std::string* why) const {
     if (why) *why = "chunk_size must be >= 0, got " + std::to_string(chunk_size);
     return false;
   }
+  if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count) {
+    if (why) *why = "shard must satisfy 0 <= index < count, got " + shard.ToString();
+    return false;
+  }
   return true;
 }
 
@@ -82,11 +86,15 @@ Eigen::MatrixXd MetricField::Metric(int64_t i) const {
 std::string MetricFieldSummary::BriefReport() const {
   std::ostringstream s;
   s.precision(4);
-  s << points << " points in " << wall_seconds << " s on " << threads << " threads ("
+  s << points << " points in " << wall_seconds << " s on ";
+  if (ranks > 1) s << ranks << " ranks, ";
+  s << threads << " threads ("
     << (wall_seconds > 0 ? points / wall_seconds : 0) << " points/s); per point: solve "
     << 1e6 * solve_seconds / std::max<int64_t>(1, points) << " us, friction "
     << 1e6 * friction_seconds / std::max<int64_t>(1, points) << " us; " << chunks << " chunks (" << chunks_resumed
-    << " resumed); max residual " << max_residual << ", max accuracy " << max_accuracy << ", mean iterations "
+    << " resumed";
+  if (chunks_missing > 0) s << ", " << chunks_computed << " computed, " << chunks_missing << " other shards'";
+  s << "); max residual " << max_residual << ", max accuracy " << max_accuracy << ", mean iterations "
     << mean_iterations;
   return s.str();
 }
@@ -98,6 +106,9 @@ int64_t ChunkSize(const GridAxes& grid, const MetricFieldOptions& o) {
 }
 
 int RecordLength(int L) { return 1 + L + L * L + 3; }
+
+// Doubles per piece of a streamed file (1 MiB).
+constexpr size_t kPieceDoubles = 1 << 17;
 
 MetricField EmptyField(const GridAxes& grid, const MetricFieldOptions& o) {
   const int L = grid.dimension();
@@ -225,10 +236,11 @@ std::string Differences(const nlohmann::json& recorded, const nlohmann::json& no
   return text;
 }
 
-// Reads the chunks present in dir, verifying each one's checksum; returns
-// the indices restored. Throws naming the file on any damage.
+// Reads the chunks of `shard` present in dir, verifying each one's
+// checksum; returns the indices restored. Throws naming the file on any
+// damage.
 std::vector<char> ResumeChunks(const std::string& dir, const std::string& job, const GridAxes& grid, int64_t size,
-                               int64_t chunks, MetricField& field) {
+                               int64_t chunks, const Shard& shard, MetricField& field) {
   std::vector<char> done(static_cast<size_t>(chunks), 0);
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     const std::string name = entry.path().filename().string();
@@ -242,6 +254,7 @@ std::vector<char> ResumeChunks(const std::string& dir, const std::string& job, c
     const int64_t c = std::stoll(name.substr(6, 8));
     Require(c < chunks, "checkpoint chunk '" + path + "' names chunk " + std::to_string(c) + ", but this job has " +
                             std::to_string(chunks) + " chunks");
+    if (!shard.Owns(c)) continue;  // another shard's: it reads that file itself
     Require(!done[static_cast<size_t>(c)], "checkpoint directory '" + dir + "' holds two files for chunk " +
                                                std::to_string(c) + "; delete them and rerun to recompute it");
     const std::string bytes = ReadFile(path);
@@ -259,6 +272,34 @@ std::vector<char> ResumeChunks(const std::string& dir, const std::string& job, c
 int64_t NumChunks(const GridAxes& grid, const MetricFieldOptions& options) {
   const int64_t c = ChunkSize(grid, options), n = grid.num_points();
   return c >= n ? 1 : (n + c - 1) / c;  // (n + c - 1) would overflow for a huge c
+}
+
+double MetricFieldBytes(const mdp::Mdp& mdp, const GridAxes& grid, const MetricFieldOptions& options, int threads) {
+  double points = 1;
+  for (const auto& axis : grid.axes) points *= double(axis.size());
+  const double record = RecordLength(grid.dimension()) * 8.0;
+  // A chunk's records are held twice while written: as numbers and as .npy bytes.
+  const double chunk = std::min<double>(points, double(ChunkSize(grid, options))) * record * 2.0;
+  return points * record + threads * (2.0 * mdp::ChainFactorBytes(mdp, options.maxent.chain) + chunk) +
+         3.0 * 8.0 * kPieceDoubles;
+}
+
+std::pair<int64_t, int64_t> ChunkRange(const GridAxes& grid, const MetricFieldOptions& options, int64_t chunk) {
+  const int64_t size = ChunkSize(grid, options);
+  return {chunk * size, std::min(grid.num_points(), (chunk + 1) * size)};
+}
+
+std::vector<double> ChunkData(const MetricField& field, const MetricFieldOptions& options, int64_t chunk) {
+  const auto [begin, end] = ChunkRange(field.grid, options, chunk);
+  return ChunkRecords(field, begin, end).data;
+}
+
+void RestoreChunkData(std::vector<double> data, const MetricFieldOptions& options, int64_t chunk, MetricField& field,
+                      const std::string& what) {
+  const auto [begin, end] = ChunkRange(field.grid, options, chunk);
+  const int64_t R = RecordLength(field.grid.dimension());
+  Require(int64_t(data.size()) == (end - begin) * R, what + " does not match chunk " + std::to_string(chunk));
+  RestoreRecords(NpyArray{{end - begin, R}, std::move(data)}, field, begin, end, what);
 }
 
 void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& o, int64_t chunk, MetricField& f,
@@ -333,10 +374,12 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
   Require(points < 1e15, "metric field: a " + shape_text + " grid has " + FormatNumber(points) + " points, too many");
   const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int64_t chunks = NumChunks(grid, o), size = ChunkSize(grid, o);
-  const int threads = static_cast<int>(std::min<int64_t>(o.threads > 0 ? o.threads : hardware, chunks));
-  RequireMemory(points * RecordLength(grid.dimension()) * 8.0 * 6.0 + threads * 2.0 * mdp::ChainFactorBytes(mdp, o.maxent.chain),
-                "metric field on a " + shape_text + " grid (" + FormatNumber(points) + " points, " +
-                    std::to_string(threads) + " threads)");
+  const Shard& shard = o.shard;
+  const int64_t owned = chunks / shard.count + (shard.index < chunks % shard.count ? 1 : 0);
+  const int threads = static_cast<int>(std::min<int64_t>(o.threads > 0 ? o.threads : hardware, std::max<int64_t>(1, owned)));
+  RequireMemory(MetricFieldBytes(mdp, grid, o, threads), "metric field on a " + shape_text + " grid (" +
+                                                             FormatNumber(points) + " points, " +
+                                                             std::to_string(threads) + " threads)");
   const auto start = std::chrono::steady_clock::now();
   MetricField field = EmptyField(grid, o);
   std::vector<char> done(static_cast<size_t>(chunks), 0);
@@ -346,6 +389,12 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
   if (!o.checkpoint_dir.empty()) {
     MakeDirectories(o.checkpoint_dir);
     const std::string manifest_path = o.checkpoint_dir + "/manifest.json";
+    // Shards starting together: one writes the manifest before its first
+    // chunk, so a chunk seen with no manifest before the scan has one after it.
+    bool chunk_files = false;
+    if (!FileExists(manifest_path))
+      for (const auto& entry : std::filesystem::directory_iterator(o.checkpoint_dir))
+        chunk_files = chunk_files || entry.path().filename().string().rfind("chunk-", 0) == 0;
     if (FileExists(manifest_path)) {
       nlohmann::json recorded;
       try {
@@ -355,28 +404,26 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
       }
       Require(recorded == manifest, "checkpoint directory '" + o.checkpoint_dir + "' holds chunks of a different job (" +
                                         Differences(recorded, manifest) + "); use another directory");
-      done = ResumeChunks(o.checkpoint_dir, job, grid, size, chunks, field);
+      done = ResumeChunks(o.checkpoint_dir, job, grid, size, chunks, shard, field);
       total.chunks_resumed = std::count(done.begin(), done.end(), 1);
     } else {
       // Chunks without a manifest cannot be told from another job's.
-      for (const auto& entry : std::filesystem::directory_iterator(o.checkpoint_dir))
-        Require(entry.path().filename().string().rfind("chunk-", 0) != 0,
-                "checkpoint directory '" + o.checkpoint_dir + "' holds chunk files but no manifest.json; use another "
-                "directory");
+      Require(!chunk_files, "checkpoint directory '" + o.checkpoint_dir +
+                                "' holds chunk files but no manifest.json; use another directory");
       WriteFileAtomically(manifest_path, manifest.dump(1) + "\n");
     }
   }
   std::atomic<int64_t> next{0};
   std::mutex mutex;
   std::exception_ptr failure;
-  ProgressBar progress("metric field", chunks, o.progress);
+  ProgressBar progress("metric field", owned, o.progress);
   progress.Advance(total.chunks_resumed);
   auto worker = [&]() {
     MetricFieldSummary local;
     while (true) {
       const int64_t c = next++;
       if (c >= chunks) break;
-      if (done[static_cast<size_t>(c)]) continue;
+      if (done[static_cast<size_t>(c)] || !shard.Owns(c)) continue;
       {
         std::lock_guard<std::mutex> lock(mutex);
         if (failure) break;
@@ -413,9 +460,14 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
   for (auto& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
   progress.Finish();
-  const int64_t computed = grid.num_points() - std::min(grid.num_points(), total.chunks_resumed * size);
+  int64_t computed = 0;
+  for (int64_t c = 0; c < chunks; ++c)
+    if (shard.Owns(c) && !done[static_cast<size_t>(c)]) computed += ChunkRange(grid, o, c).second - c * size;
   total.points = grid.num_points();
   total.chunks = chunks;
+  total.chunks_computed = owned - total.chunks_resumed;
+  total.chunks_missing = chunks - owned;
+  total.points_computed = computed;
   total.threads = threads;
   total.mean_iterations = computed > 0 ? total.mean_iterations / double(computed) : 0;
   total.max_residual = field.residual.maxCoeff();
@@ -456,6 +508,69 @@ uint32_t MetaCrc(nlohmann::json meta) {
 
 }  // namespace
 
+namespace {
+
+// An .npy file of m's rows in order (C order for a point-major matrix),
+// written a piece at a time instead of copied whole.
+template <typename Matrix>
+FileProducer MatrixNpy(std::vector<int64_t> shape, const Matrix& m) {
+  return [shape, &m](const std::function<void(std::string_view)>& write) {
+    write(NpyHeader(shape));
+    std::vector<double> piece;
+    piece.reserve(kPieceDoubles + static_cast<size_t>(m.cols()));
+    auto flush = [&]() {
+      write(std::string_view(reinterpret_cast<const char*>(piece.data()), piece.size() * sizeof(double)));
+      piece.clear();
+    };
+    for (int64_t i = 0; i < m.rows(); ++i) {
+      for (int64_t j = 0; j < m.cols(); ++j) piece.push_back(m(i, j));
+      if (piece.size() >= kPieceDoubles) flush();
+    }
+    flush();
+  };
+}
+
+// The CSV, one line per point, a block of points at a time.
+FileProducer FieldCsv(const MetricField& f) {
+  return [&f](const std::function<void(std::string_view)>& write) {
+    const int L = f.grid.dimension();
+    std::ostringstream csv;
+    csv.precision(17);
+    for (int k = 0; k < L; ++k) csv << "lambda_" << k + 1 << ",";
+    csv << "gain";
+    for (int k = 0; k < L; ++k) csv << ",grad_" << k + 1;
+    for (int a = 0; a < L; ++a)
+      for (int b = 0; b < L; ++b) csv << ",zeta_" << a + 1 << b + 1;
+    csv << ",accuracy,condition,residual\n";
+    for (int64_t i = 0; i < f.num_points(); ++i) {
+      const Eigen::VectorXd p = f.grid.Point(i);
+      for (int k = 0; k < L; ++k) csv << p[k] << ",";
+      csv << f.gain[i];
+      for (int k = 0; k < L; ++k) csv << "," << f.feature_mean(i, k);
+      for (int k = 0; k < L * L; ++k) csv << "," << f.zeta(i, k);
+      csv << "," << f.accuracy[i] << "," << f.condition[i] << "," << f.residual[i] << "\n";
+      if (csv.tellp() >= std::streamoff(8 * kPieceDoubles)) {
+        write(csv.str());
+        csv.str("");
+      }
+    }
+    write(csv.str());
+  };
+}
+
+// The producer, also accumulating the CRC-32 of what it writes into *crc.
+FileProducer Checksummed(FileProducer produce, uint32_t* crc) {
+  return [produce, crc](const std::function<void(std::string_view)>& write) {
+    *crc = 0;
+    produce([&](std::string_view piece) {
+      *crc = Crc32(piece, *crc);
+      write(piece);
+    });
+  };
+}
+
+}  // namespace
+
 void SaveMetricField(const std::string& path, const MetricField& f) {
   const int L = f.grid.dimension();
   const std::vector<std::string> names = MetricFieldFiles(path, L);
@@ -465,52 +580,40 @@ void SaveMetricField(const std::string& path, const MetricField& f) {
     s.insert(s.end(), tail.begin(), tail.end());
     return s;
   };
-  auto rows = [](const Eigen::MatrixXd& m) {
-    std::vector<double> d;
-    d.reserve(static_cast<size_t>(m.size()));
-    for (int64_t i = 0; i < m.rows(); ++i)
-      for (int64_t j = 0; j < m.cols(); ++j) d.push_back(m(i, j));
-    return d;
-  };
+  // Streamed from the field, never copied whole: the largest, F.npy and
+  // F.csv, would otherwise double the memory a 4-D grid needs.
   // In the order of MetricFieldFiles: axes, gain, grad, accuracy, csv, json, F.npy.
-  std::vector<std::pair<std::string, std::string>> files;
-  for (int k = 0; k < L; ++k)
-    files.emplace_back(names[static_cast<size_t>(k)],
-                       EncodeNpy({{static_cast<int64_t>(f.grid.axes[static_cast<size_t>(k)].size())},
-                                  f.grid.axes[static_cast<size_t>(k)]}));
-  files.emplace_back(names[static_cast<size_t>(L)], EncodeNpy({shape, rows(f.gain)}));
-  files.emplace_back(names[static_cast<size_t>(L) + 1], EncodeNpy({with({L}), rows(f.feature_mean)}));
-  files.emplace_back(names[static_cast<size_t>(L) + 2], EncodeNpy({shape, rows(f.accuracy)}));
-  std::ostringstream csv;
-  csv.precision(17);
-  for (int k = 0; k < L; ++k) csv << "lambda_" << k + 1 << ",";
-  csv << "gain";
-  for (int k = 0; k < L; ++k) csv << ",grad_" << k + 1;
-  for (int a = 0; a < L; ++a)
-    for (int b = 0; b < L; ++b) csv << ",zeta_" << a + 1 << b + 1;
-  csv << ",accuracy,condition,residual\n";
-  for (int64_t i = 0; i < f.num_points(); ++i) {
-    const Eigen::VectorXd p = f.grid.Point(i);
-    for (int k = 0; k < L; ++k) csv << p[k] << ",";
-    csv << f.gain[i];
-    for (int k = 0; k < L; ++k) csv << "," << f.feature_mean(i, k);
-    for (int k = 0; k < L * L; ++k) csv << "," << f.zeta(i, k);
-    csv << "," << f.accuracy[i] << "," << f.condition[i] << "," << f.residual[i] << "\n";
+  std::vector<FileProducer> members;
+  for (int k = 0; k < L; ++k) {
+    const std::vector<double>& axis = f.grid.axes[static_cast<size_t>(k)];
+    members.push_back([bytes = EncodeNpy({{static_cast<int64_t>(axis.size())}, axis})](
+                          const std::function<void(std::string_view)>& write) { write(bytes); });
   }
-  files.emplace_back(names[static_cast<size_t>(L) + 3], csv.str());
-  const std::string zeta = EncodeNpy({with({L, L}), rows(f.zeta)});
+  members.push_back(MatrixNpy(shape, f.gain));
+  members.push_back(MatrixNpy(with({L}), f.feature_mean));
+  members.push_back(MatrixNpy(shape, f.accuracy));
+  members.push_back(FieldCsv(f));
+  const FileProducer zeta = MatrixNpy(with({L, L}), f.zeta);
+  std::vector<uint32_t> crcs(members.size() + 1, 0);
+  std::vector<StreamedFile> files;
+  for (size_t i = 0; i < members.size(); ++i) files.push_back({names[i], Checksummed(members[i], &crcs[i])});
   // F.json names every file's CRC-32 (and its own), so a reader can tell a
-  // set written together from a mix of two runs or a damaged file.
-  nlohmann::json crcs = nlohmann::json::object();
+  // set written together from a mix of two runs or a damaged file. F.npy's
+  // comes from a pass over the field before it is written.
   const std::string stem = Stem(path);
-  for (const auto& [name, bytes] : files) crcs[MemberKey(stem, name)] = Crc32Hex(Crc32(bytes));
-  crcs[MemberKey(stem, path)] = Crc32Hex(Crc32(zeta));
-  nlohmann::json meta = {{"format", "taskgeo.metric-field/2"}, {"alpha", f.alpha}, {"method", ToString(f.method)},
-                         {"shape", shape},  {"dimension", L},     {"files", crcs}};
-  meta["checksum"] = Crc32Hex(MetaCrc(meta));
-  files.emplace_back(names[static_cast<size_t>(L) + 4], meta.dump(1) + "\n");
+  files.push_back({names[static_cast<size_t>(L) + 4], [&](const std::function<void(std::string_view)>& write) {
+                     Checksummed(zeta, &crcs.back())([](std::string_view) {});
+                     nlohmann::json files_crc = nlohmann::json::object();
+                     for (size_t i = 0; i < members.size(); ++i) files_crc[MemberKey(stem, names[i])] = Crc32Hex(crcs[i]);
+                     files_crc[MemberKey(stem, path)] = Crc32Hex(crcs.back());
+                     nlohmann::json meta = {{"format", "taskgeo.metric-field/2"}, {"alpha", f.alpha},
+                                            {"method", ToString(f.method)},       {"shape", shape},
+                                            {"dimension", L},                     {"files", files_crc}};
+                     meta["checksum"] = Crc32Hex(MetaCrc(meta));
+                     write(meta.dump(1) + "\n");
+                   }});
   // The main array last: its presence means the whole set is complete.
-  files.emplace_back(path, zeta);
+  files.push_back({path, zeta});
   WriteFileSetAtomically(files);
 }
 

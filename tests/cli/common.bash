@@ -18,3 +18,15 @@ expect_error_naming() {
   expect_error "$word" "$@"
   printf '%s' "$last_error" | grep -q -- "$word" || fail "error does not name '$word': $last_error"
 }
+
+# same_fields A B: the 2-D field sets A.* and B.* hold identical bytes (cmp
+# names the first difference).
+same_fields() {
+  local a="$1" b="$2" ext
+  for ext in npy axis0.npy axis1.npy gain.npy grad.npy accuracy.npy csv json; do
+    cmp "$a.$ext" "$b.$ext" || return 1
+  done
+}
+
+# json_field KEY: the value of KEY in the JSON object on stdin.
+json_field() { /usr/bin/python3 -c 'import json, sys; print(json.load(sys.stdin)[sys.argv[1]])' "$1"; }

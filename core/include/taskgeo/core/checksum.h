@@ -5,12 +5,13 @@
 // refused instead of read.
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 namespace taskgeo {
 
 // The CRC-32 of bytes, continuing from crc (0 starts a new one), so that
 // Crc32(b, Crc32(a)) == Crc32(a + b).
-uint32_t Crc32(const std::string& bytes, uint32_t crc = 0);
+uint32_t Crc32(std::string_view bytes, uint32_t crc = 0);
 // Eight lower-case hex digits.
 std::string Crc32Hex(uint32_t crc);
 

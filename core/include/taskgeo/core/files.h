@@ -2,7 +2,9 @@
 // Atomic file output: every file taskgeo writes goes to "<path>.tmp.<pid>"
 // first and is renamed over <path> only once complete and flushed, so an
 // interrupted run never leaves a half-written output behind.
+#include <functional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -19,6 +21,17 @@ void WriteFileAtomically(const std::string& path, const std::string& bytes);
 // removed and Error names the file; temporary files of these names that a
 // killed writer left are removed first.
 void WriteFileSetAtomically(const std::vector<std::pair<std::string, std::string>>& files);
+
+// A file's bytes in consecutive pieces: the producer calls `write` once per
+// piece, so that a file larger than memory allows need not be held whole.
+using FileProducer = std::function<void(const std::function<void(std::string_view)>& write)>;
+struct StreamedFile {
+  std::string path;
+  FileProducer produce;
+};
+// As above, the files' producers called in order (a later one may use what
+// an earlier one computed, such as its checksum).
+void WriteFileSetAtomically(const std::vector<StreamedFile>& files);
 
 // Throws Error naming `what` and the path unless path can be written: its
 // directory exists and is writable, and path is absent or a regular file.

@@ -12,6 +12,9 @@ struct NpyArray {
   std::vector<double> data;  // C order; size = product of shape
 };
 
+// The header of a .npy file of this shape: followed by the product of shape
+// doubles (little-endian, C order), it is the file EncodeNpy writes.
+std::string NpyHeader(const std::vector<int64_t>& shape);
 // Serialises to the bytes of a .npy file.
 std::string EncodeNpy(const NpyArray& array);
 // Parses .npy bytes; accepts '<f8' arrays in C order only.

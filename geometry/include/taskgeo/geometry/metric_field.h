@@ -8,12 +8,17 @@
 // own file (with a CRC-32 of its job, index and bytes in its name) when a
 // checkpoint directory is given, and skipped when that file exists already
 // and passes its checksum, so an interrupted run resumes where it stopped. The same
-// chunks are what a distributed run hands out.
+// chunks are what a distributed run hands out: with options.shard = I/N a
+// process reads back and computes only the chunks c with c mod N = I, and
+// the processes' chunk files (or, under MPI, their chunk data: ChunkData)
+// together make the field a single process would compute, bit for bit.
 #include <Eigen/Dense>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "taskgeo/core/shard.h"
 #include "taskgeo/geometry/friction.h"
 #include "taskgeo/mdp/maxent.h"
 #include "taskgeo/mdp/mdp.h"
@@ -38,6 +43,8 @@ struct MetricFieldOptions {
                               // and never more than there are chunks
   int64_t chunk_size = 0;     // points per chunk; 0: the length of the last axis
   std::string checkpoint_dir; // empty: no chunk files, nothing to resume
+  Shard shard;                // 0/1: every chunk; I/N: chunks c with c mod N = I
+                              // (the others stay zero and count as missing)
   bool progress = true;       // a progress bar when stderr is a terminal
 
   bool IsValid(std::string* why) const;
@@ -65,7 +72,11 @@ struct MetricFieldSummary {
   int64_t points = 0;
   int64_t chunks = 0;
   int64_t chunks_resumed = 0;  // read back from the checkpoint directory
-  int threads = 0;
+  int64_t chunks_computed = 0; // computed by this call
+  int64_t chunks_missing = 0;  // other shards' (neither resumed nor computed)
+  int64_t points_computed = 0;
+  int threads = 0;             // summed over the ranks
+  int ranks = 1;               // MPI ranks that shared the job
   double wall_seconds = 0;
   double solve_seconds = 0;     // summed over threads
   double friction_seconds = 0;  // summed over threads
@@ -76,6 +87,23 @@ struct MetricFieldSummary {
 };
 
 int64_t NumChunks(const GridAxes& grid, const MetricFieldOptions& options);
+// The flat indices [first, second) of a chunk's points.
+std::pair<int64_t, int64_t> ChunkRange(const GridAxes& grid, const MetricFieldOptions& options, int64_t chunk);
+
+// A chunk's numbers as its checkpoint file holds them, one record of
+// 1 + L + L^2 + 3 doubles per point (gain, E[phi], zeta, accuracy,
+// condition, residual): what a distributed run sends its root.
+std::vector<double> ChunkData(const MetricField& field, const MetricFieldOptions& options, int64_t chunk);
+// Puts ChunkData's numbers back; throws Error naming `what` unless their
+// size fits the chunk and all are finite.
+void RestoreChunkData(std::vector<double> data, const MetricFieldOptions& options, int64_t chunk, MetricField& field,
+                      const std::string& what);
+
+// The peak memory of SampleMetricField followed by SaveMetricField, in
+// bytes: the field once (8 (1 + L + L^2 + 3) bytes per point), plus per
+// thread twice the MaxEnt chain's factorisation and a chunk's records, plus
+// the 1 MiB pieces the files are streamed in.
+double MetricFieldBytes(const mdp::Mdp& mdp, const GridAxes& grid, const MetricFieldOptions& options, int threads);
 
 // Computes one chunk's points into `field` (which must be sized for the
 // grid); the building block of SampleMetricField and of distributed runs.
@@ -102,7 +130,8 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
 //   F.json           alpha, method, shape, and the CRC-32 of every other file
 // All are written under temporary names first and renamed with F.npy last
 // (an old F.npy is removed before the others are renamed), so an F.npy
-// always sits beside the files of its own run.
+// always sits beside the files of its own run. Each file is streamed from
+// the field in 1 MiB pieces: saving needs no second copy of the grid.
 void SaveMetricField(const std::string& npy_path, const MetricField& field);
 // Verifies every file against F.json's checksums and the metric's positive
 // semi-definiteness (within the stored accuracy); throws Error naming the
