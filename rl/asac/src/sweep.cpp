@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -106,9 +107,19 @@ std::vector<SweepRun> SweepConfig::Expand() const {
   return runs;
 }
 
+std::vector<SweepRun> ShardRuns(const SweepConfig& config, const Shard& shard) {
+  std::vector<SweepRun> runs;
+  const std::vector<SweepRun> all = config.Expand();
+  for (size_t i = 0; i < all.size(); ++i)
+    if (shard.Owns(static_cast<int64_t>(i))) runs.push_back(all[i]);
+  return runs;
+}
+
 std::string SweepSummary::Brief() const {
   std::ostringstream o;
-  o << "sweep of " << runs << " runs: " << skipped << " already finished, " << resumed << " resumed, " << started
+  o << "sweep of " << runs << " runs";
+  if (!shard.IsWhole()) o << ", shard " << shard.ToString() << " takes " << shard_runs;
+  o << ": " << skipped << " already finished, " << resumed << " resumed, " << started
     << " started, " << failed << " failed";
   for (const std::string& f : failures) o << "; " << f;
   return o.str();
@@ -137,14 +148,23 @@ pid_t Spawn(const std::string& executable, std::vector<std::string> argv, const 
 
 }  // namespace
 
-SweepSummary RunSweep(const SweepConfig& config, const std::string& executable) {
+SweepSummary RunSweep(const SweepConfig& config, const std::string& executable, const Shard& shard) {
   std::string why;
   if (!config.IsValid(&why)) throw Error(why);
+  Require(shard.count >= 1 && shard.index >= 0 && shard.index < shard.count,
+          "sweep: shard " + shard.ToString() + " is not I/N with 0 <= I < N");
   SweepSummary summary;
-  const std::vector<SweepRun> runs = config.Expand();
-  summary.runs = static_cast<int64_t>(runs.size());
+  const std::vector<SweepRun> runs = ShardRuns(config, shard);
+  summary.runs = static_cast<int64_t>(config.Expand().size());
+  summary.shard = shard;
+  summary.shard_runs = static_cast<int64_t>(runs.size());
   MakeDirectories(config.out);
-  const DirectoryLock lock(config.out, ".sweep.lock", "sweep output directory");
+  const DirectoryLock lock(config.out, ".sweep.lock", "sweep output directory", !shard.IsWhole());
+  std::unique_ptr<DirectoryLock> shard_lock;
+  if (!shard.IsWhole())
+    shard_lock = std::make_unique<DirectoryLock>(
+        config.out, ".sweep.shard-" + std::to_string(shard.index) + "-of-" + std::to_string(shard.count) + ".lock",
+        "sweep shard " + shard.ToString() + " of output directory");
   std::map<pid_t, std::string> running;
   auto wait_one = [&]() {
     int status = 0;

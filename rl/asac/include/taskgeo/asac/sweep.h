@@ -3,7 +3,9 @@
 // combination one `taskgeo train` process in its own run directory, run
 // sequentially or several at a time. A sweep started again skips finished
 // runs and resumes interrupted ones, so a killed sweep loses at most the
-// steps since each run's last checkpoint.
+// steps since each run's last checkpoint. A sweep can be split into shards
+// (processes of an mpirun or srun launch, or tasks of a Slurm job array):
+// shard I/N takes the runs whose index in Expand's order is I mod N.
 //
 // Config (JSON):
 //   {"out": "runs/humanoid",              run directories go below it
@@ -15,6 +17,8 @@
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "taskgeo/core/shard.h"
 
 namespace taskgeo::asac {
 
@@ -39,17 +43,26 @@ struct SweepConfig {
 };
 
 struct SweepSummary {
-  int64_t runs = 0, skipped = 0, resumed = 0, started = 0, failed = 0;
+  int64_t runs = 0;          // in the whole sweep
+  Shard shard;
+  int64_t shard_runs = 0;    // this shard's; the counts below are of these
+  int64_t skipped = 0, resumed = 0, started = 0, failed = 0;
   std::vector<std::string> failures;  // "name: exit status"
   std::string Brief() const;
 };
 
-// Runs `executable train ...` per run; each child's output goes to
-// <dir>/train.out; a child gets SIGTERM if the sweep dies. One sweep at a
-// time per `out` (a lock file there). Throws Error if a run cannot be
-// started. A config is refused when it lists a run twice, a method that
+// The runs of `shard` among Expand()'s, in its order.
+std::vector<SweepRun> ShardRuns(const SweepConfig& config, const Shard& shard);
+
+// Runs `executable train ...` per run of `shard`; each child's output goes
+// to <dir>/train.out; a child gets SIGTERM if the sweep dies. One sweep at a
+// time per `out`: a whole sweep locks out/.sweep.lock exclusively; a shard
+// holds it shared, so shards run together but not beside a whole sweep,
+// and locks out/.sweep.shard-I-of-N.lock exclusively, so no shard runs
+// twice at once (every run directory has its own lock as well, held by its
+// train process). Throws Error if a run cannot be started. A config is refused when it lists a run twice, a method that
 // would leave `out` ('/' or a leading '.'), or a seed that is not a
 // non-negative integer.
-SweepSummary RunSweep(const SweepConfig& config, const std::string& executable);
+SweepSummary RunSweep(const SweepConfig& config, const std::string& executable, const Shard& shard = {});
 
 }  // namespace taskgeo::asac
