@@ -197,6 +197,46 @@ TEST(MetricField, ThreadsChunksAndResumeGiveTheSameField) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(MetricField, ShardsAssembleTheFieldOfOneProcessExactly) {
+  const mdp::Mdp m = mdp::GridWorld({5, 0.0});
+  const geometry::GridAxes grid = geometry::GridAxes::Uniform(2, -1.0, 1.0, 9);
+  geometry::MetricFieldOptions o;
+  o.threads = 2;
+  o.chunk_size = 4;  // 21 chunks, the last of 1 point
+  o.progress = false;
+  const geometry::MetricField one = geometry::SampleMetricField(m, grid, o);
+  // Three shards without a checkpoint; the root takes the others' chunks
+  // as an MPI run's rank 0 receives them.
+  geometry::MetricField root;
+  for (int i = 0; i < 3; ++i) {
+    o.shard = Shard{i, 3};
+    geometry::MetricFieldSummary s;
+    geometry::MetricField part = geometry::SampleMetricField(m, grid, o, &s);
+    EXPECT_EQ(s.chunks_computed, 7);
+    EXPECT_EQ(s.chunks_missing, 14);
+    EXPECT_EQ(s.points_computed, i == 2 ? 6 * 4 + 1 : 28);  // shard 2 owns chunk 20, the 1-point one
+    if (i == 0) {
+      root = std::move(part);
+      continue;
+    }
+    for (int64_t c = i; c < geometry::NumChunks(grid, o); c += 3)
+      geometry::RestoreChunkData(geometry::ChunkData(part, o, c), o, c, root, "chunk " + std::to_string(c));
+  }
+  EXPECT_EQ((root.zeta - one.zeta).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((root.gain - one.gain).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((root.feature_mean - one.feature_mean).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((root.residual - one.residual).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_THROW(geometry::RestoreChunkData(std::vector<double>(5, 0.0), o, 0, root, "short"), Error);
+  o.shard = Shard{3, 3};
+  EXPECT_THROW(geometry::SampleMetricField(m, grid, o), Error);
+  // The memory estimate: the field's records once (9 doubles per point at
+  // L = 2), per thread a chunk's records twice and the chain, the pieces.
+  o.shard = Shard{};
+  EXPECT_EQ(geometry::MetricFieldBytes(m, grid, o, 0), 81 * 9 * 8.0 + 3 * 8.0 * (1 << 17));
+  EXPECT_GT(geometry::MetricFieldBytes(m, grid, o, 2),
+            geometry::MetricFieldBytes(m, grid, o, 0) + 2 * (2 * 4 * 9 * 8.0));
+}
+
 TEST(MetricField, SaveLoadRoundTrip) {
   const mdp::Mdp m = mdp::GridWorld({4, 0.0});
   geometry::MetricFieldOptions o;
