@@ -145,7 +145,6 @@ Registration metric_field_command({"metric-field", "Sample the friction tensor o
                  "I/N or 'array' (a Slurm job array's task): compute only chunks c with c mod N = I into "
                  "--checkpoint, write no field; a run without --shard then assembles it (docs/cluster.md)");
   app.add_flag("--json", *json, "print the summary as JSON");
-  RejectEmptyValues(app);
   return [=]() {
     const Ranks ranks;
     try {

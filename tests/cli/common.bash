@@ -19,12 +19,11 @@ expect_error_naming() {
   printf '%s' "$last_error" | grep -q -- "$word" || fail "error does not name '$word': $last_error"
 }
 
-# same_fields A B: the 2-D field sets A.* and B.* hold identical bytes (cmp
-# names the first difference).
-same_fields() {
+# same_set A B: the 2-D field sets A.* and B.* hold identical bytes.
+same_set() {
   local a="$1" b="$2" ext
   for ext in npy axis0.npy axis1.npy gain.npy grad.npy accuracy.npy csv json; do
-    cmp "$a.$ext" "$b.$ext" || return 1
+    cmp -s "$a.$ext" "$b.$ext" || return 1
   done
 }
 

@@ -23,14 +23,14 @@ field=(metric-field --size 5 --resolution 21 --chunk 7 --threads 1)
 "$taskgeo" "${field[@]}" --out "$tmp/ref.npy" > /dev/null || fail "serial reference"
 mpi 2 "${field[@]}" --out "$tmp/m2.npy" > "$tmp/m2.out" || fail "mpirun -np 2"
 grep -q "on 2 ranks" "$tmp/m2.out" || fail "mpirun -np 2 did not run 2 ranks: $(cat "$tmp/m2.out")"
-same_fields "$tmp/ref" "$tmp/m2" || fail "mpirun -np 2 differs from one process"
+same_set "$tmp/ref" "$tmp/m2" || fail "mpirun -np 2 differs from one process"
 echo "ok: mpirun -np 2 (no checkpoint) equals one process, every file"
 mpi 3 "${field[@]}" --checkpoint "$tmp/ck3" --out "$tmp/m3.npy" > /dev/null || fail "mpirun -np 3 --checkpoint"
-same_fields "$tmp/ref" "$tmp/m3" || fail "mpirun -np 3 with a checkpoint differs from one process"
+same_set "$tmp/ref" "$tmp/m3" || fail "mpirun -np 3 with a checkpoint differs from one process"
 echo "ok: mpirun -np 3 (63 chunks, checkpointed) equals one process"
 resumed=$("$taskgeo" "${field[@]}" --checkpoint "$tmp/ck3" --out "$tmp/s3.npy" --json | json_field chunks_resumed)
 [ "$resumed" = 63 ] || fail "a serial run on the ranks' checkpoint resumed $resumed of 63 chunks"
-same_fields "$tmp/ref" "$tmp/s3" || fail "serial assembly of the ranks' chunks differs"
+same_set "$tmp/ref" "$tmp/s3" || fail "serial assembly of the ranks' chunks differs"
 echo "ok: one process resumes all 63 chunks the 3 ranks wrote"
 
 # --- kill -9 of one rank mid-run, then rerun --------------------------------
@@ -65,12 +65,12 @@ kill_rank() {
 kill_rank "$tmp/kill-mpi"
 resumed=$(mpi 2 "${long[@]}" --checkpoint "$tmp/kill-mpi" --out "$tmp/kill-mpi.npy" --json | json_field chunks_resumed)
 [ "$resumed" -ge 4 ] || fail "mpirun rerun resumed $resumed chunks, expected the >= 4 written"
-same_fields "$tmp/long" "$tmp/kill-mpi" || fail "mpirun rerun after kill -9 differs from the uninterrupted run"
+same_set "$tmp/long" "$tmp/kill-mpi" || fail "mpirun rerun after kill -9 differs from the uninterrupted run"
 echo "ok: mpirun -np 2 rerun resumed $resumed chunks and equals the uninterrupted run"
 kill_rank "$tmp/kill-serial"
 "$taskgeo" "${long[@]}" --checkpoint "$tmp/kill-serial" --out "$tmp/kill-serial.npy" > /dev/null \
   || fail "serial rerun after kill -9"
-same_fields "$tmp/long" "$tmp/kill-serial" || fail "serial rerun after kill -9 differs from the uninterrupted run"
+same_set "$tmp/long" "$tmp/kill-serial" || fail "serial rerun after kill -9 differs from the uninterrupted run"
 echo "ok: a serial rerun of the killed 2-rank job equals the uninterrupted run"
 
 # --- Refusals ----------------------------------------------------------------

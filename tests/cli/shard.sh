@@ -29,14 +29,14 @@ echo "ok: 3 shards wrote the 45 chunks once each (a rerun shard resumed its own)
 merge=$("$taskgeo" "${field[@]}" --checkpoint "$tmp/ck" --out "$tmp/merged.npy" --json) || fail "merge run"
 [ "$(printf '%s' "$merge" | json_field chunks_resumed)" = 45 ] || fail "merge did not resume all 45 chunks: $merge"
 [ "$(printf '%s' "$merge" | json_field chunks_computed)" = 0 ] || fail "merge computed chunks: $merge"
-same_fields "$tmp/ref" "$tmp/merged" || fail "merged shards differ from one process"
+same_set "$tmp/ref" "$tmp/merged" || fail "merged shards differ from one process"
 echo "ok: the merge run computed nothing and equals one process, every file"
 
 # A merge before every shard has run computes the missing chunks itself.
 "$taskgeo" "${field[@]}" --checkpoint "$tmp/part" --shard 2/3 --out "$tmp/none.npy" > /dev/null || fail "shard 2/3"
 part=$("$taskgeo" "${field[@]}" --checkpoint "$tmp/part" --out "$tmp/part.npy" --json) || fail "early merge"
 [ "$(printf '%s' "$part" | json_field chunks_computed)" = 30 ] || fail "early merge: $part"
-same_fields "$tmp/ref" "$tmp/part" || fail "early merge differs from one process"
+same_set "$tmp/ref" "$tmp/part" || fail "early merge differs from one process"
 echo "ok: a merge with one shard done computes the other 30 chunks and equals one process"
 
 # --shard array: a Slurm job array numbered from 5 with 3 tasks.
@@ -47,7 +47,7 @@ for id in 5 6 7; do
 done
 grep -q "^shard 1/3:" "$tmp/a6.out" || fail "array task 6 of 5-7 is not shard 1/3: $(cat "$tmp/a6.out")"
 "$taskgeo" "${field[@]}" --checkpoint "$tmp/arr" --out "$tmp/arr.npy" > /dev/null || fail "array merge"
-same_fields "$tmp/ref" "$tmp/arr" || fail "array shards merged differ from one process"
+same_set "$tmp/ref" "$tmp/arr" || fail "array shards merged differ from one process"
 echo "ok: --shard array (tasks 5-7) merged equals one process"
 
 expect_error_naming "--shard needs --checkpoint" "${field[@]}" --shard 0/2 --out "$tmp/x.npy"
