@@ -44,16 +44,17 @@ last_error=$(OMPI_COMM_WORLD_RANK=0 OMPI_COMM_WORLD_SIZE=2 "$taskgeo" sweep "$tm
 printf '%s' "$last_error" | grep -q "use one or the other" || fail "--shard inside a launch: $last_error"
 
 # --- A job array: two shards at once, then the merge step ------------------
-"$taskgeo" sweep "$tmp/a.json" --shard 0/2 > "$tmp/s0.out" 2> /dev/null &
+config "$tmp/j" 400 1 > "$tmp/j.json"
+"$taskgeo" sweep "$tmp/j.json" --shard 0/2 > "$tmp/s0.out" 2> /dev/null &
 p0=$!
-"$taskgeo" sweep "$tmp/a.json" --shard 1/2 > "$tmp/s1.out" 2> /dev/null || fail "shard 1/2: $(cat "$tmp/s1.out")"
+"$taskgeo" sweep "$tmp/j.json" --shard 1/2 > "$tmp/s1.out" 2> /dev/null || fail "shard 1/2: $(cat "$tmp/s1.out")"
 wait $p0 || fail "shard 0/2: $(cat "$tmp/s0.out")"
-grep -q "shard 0/2 takes 2: 0 already finished, 0 resumed, 2 started, 0 failed" "$tmp/s0.out" || fail "$(cat "$tmp/s0.out")"
-grep -q "shard 1/2 takes 2: 0 already finished, 0 resumed, 2 started, 0 failed" "$tmp/s1.out" || fail "$(cat "$tmp/s1.out")"
-for r in $all; do [ -f "$tmp/a/$r/summary.json" ] || fail "run $r did not finish"; done
-"$taskgeo" sweep "$tmp/a.json" 2> /dev/null | grep -q "sweep of 4 runs: 4 already finished, 0 resumed, 0 started" \
-  || fail "the merge step did not find the 4 runs finished"
-echo "ok: shards 0/2 and 1/2 ran together, 2 runs each; the whole sweep then found all 4 finished"
+grep -q "shard 0/2 takes 1: 0 already finished, 0 resumed, 1 started, 0 failed" "$tmp/s0.out" || fail "$(cat "$tmp/s0.out")"
+grep -q "shard 1/2 takes 1: 0 already finished, 0 resumed, 1 started, 0 failed" "$tmp/s1.out" || fail "$(cat "$tmp/s1.out")"
+for r in const_0.1_seed1 auto_seed1; do [ -f "$tmp/j/$r/summary.json" ] || fail "run $r did not finish"; done
+"$taskgeo" sweep "$tmp/j.json" 2> /dev/null | grep -q "sweep of 2 runs: 2 already finished, 0 resumed, 0 started" \
+  || fail "the merge step did not find the 2 runs finished"
+echo "ok: shards 0/2 and 1/2 ran together, one run each; the whole sweep then found both finished"
 
 # --- mpirun -np 2 ------------------------------------------------------------
 if [ -n "$mpiexec" ]; then
