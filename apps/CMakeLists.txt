@@ -17,6 +17,10 @@ endforeach()
 
 add_executable(taskgeo main.cpp env_options.cpp rl_handover.cpp ${TASKGEO_COMMANDS})
 target_link_libraries(taskgeo PRIVATE taskgeo::rl CLI11::CLI11 nlohmann_json::nlohmann_json taskgeo_warnings)
+if(TASKGEO_WITH_MPI)
+  target_link_libraries(taskgeo PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(taskgeo PRIVATE TASKGEO_HAVE_MPI)
+endif()
 install(TARGETS taskgeo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(TARGET taskgeo_asac)

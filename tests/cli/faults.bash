@@ -17,13 +17,7 @@ refused() {
   echo "refused: $what -> $err"
 }
 
-# same_set A B: the field sets A.* and B.* hold identical bytes.
-same_set() {
-  local a="$1" b="$2" ext
-  for ext in npy axis0.npy axis1.npy gain.npy grad.npy accuracy.npy csv json; do
-    cmp -s "$a.$ext" "$b.$ext" || return 1
-  done
-}
+# same_set: common.bash.
 
 # flip FILE OFFSET / truncate FILE LENGTH, in place.
 flip() { /usr/bin/python3 -c 'import sys; p,o=sys.argv[1],int(sys.argv[2]); b=bytearray(open(p,"rb").read()); o%=len(b); b[o]^=0x5a; open(p,"wb").write(b)' "$1" "$2"; }
