@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/parse.h"
 
 namespace taskgeo::geometry {
 
@@ -163,15 +164,26 @@ size_t Cell(const std::vector<double>& a, bool uniform, double x) {
 
 namespace {
 
+// A node metric is positive semi-definite up to rounding,
+//   lambda_min(g) >= -kNegativeTolerance max |lambda(g)|,
+// loosely enough for any computed friction tensor (fields read from disk pass
+// LoadMetricField's tighter, accuracy-based check first); a negated or
+// corrupted metric built in memory is refused instead of floored.
+constexpr double kNegativeTolerance = 1e-6;
+
 // The log of one node's metric (eigenvalues floored), its upper triangle
 // row by row into S; true when an eigenvalue was raised. Fixed-size in 2-D,
-// the eigen solver the 2-D interpolant has always used.
+// the eigen solver the 2-D interpolant has always used. Throws Error (the
+// eigenvalues) on a metric that is not positive semi-definite.
 template <int D>
 bool NodeLog(const Eigen::MatrixXd& m, const SampledMetricOptions& options, int n, double* S) {
   using Mat = Eigen::Matrix<double, D, D>;
   const Mat g = 0.5 * (m + m.transpose());
   const Eigen::SelfAdjointEigenSolver<Mat> eig(g);
   auto values = eig.eigenvalues().eval();
+  const double scale = values.cwiseAbs().maxCoeff();
+  Require(values.minCoeff() >= -kNegativeTolerance * scale,
+          "eigenvalue " + FormatNumber(values.minCoeff()) + " against " + FormatNumber(scale));
   const double floor = std::max(options.relative_floor * std::max(0.0, values.maxCoeff()), options.absolute_floor);
   const bool floored = values.minCoeff() < floor;
   values = values.cwiseMax(floor);
@@ -202,7 +214,14 @@ SampledMetric::SampledMetric(GridAxes grid, const std::vector<Eigen::MatrixXd>& 
     Require(m.rows() == D && m.cols() == D && m.allFinite(),
             "sampled metric: the metric at node " + std::to_string(i) + " is not a finite " + std::to_string(D) + " x " +
                 std::to_string(D) + " matrix");
-    const bool floored = D == 2 ? NodeLog<2>(m, options, D, at(i, 0)) : NodeLog<Eigen::Dynamic>(m, options, D, at(i, 0));
+    bool floored = false;
+    try {
+      floored = D == 2 ? NodeLog<2>(m, options, D, at(i, 0)) : NodeLog<Eigen::Dynamic>(m, options, D, at(i, 0));
+    } catch (const Error& e) {
+      throw Error("sampled metric '" + name_ + "': the metric at lambda = (" +
+                  FormatVector(grid_.Point(static_cast<int64_t>(i))) + ") is not positive semi-definite (" + e.what() +
+                  ")");
+    }
     if (floored) ++floored_nodes_;
   }
   // The nodal derivative along the axes of a subset (bit k: axis k) is the

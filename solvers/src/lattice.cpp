@@ -93,8 +93,8 @@ namespace {
 // The lattice as an implicit Boost.Graph (IncidenceGraph, VertexListGraph):
 // vertices are the grid nodes (C order), then the off-grid endpoints, and a
 // vertex's out-edges are generated from the stencil, so no edge list is
-// built (on 101 x 101 nodes with 16 neighbours, building the list and its
-// compressed-sparse-row copy took longer than the search itself).
+// built: on a fine lattice with a wide stencil, building the list and its
+// compressed-sparse-row copy would cost more than the search itself.
 class StencilGraph {
  public:
   static constexpr int kMaxDimension = 3;

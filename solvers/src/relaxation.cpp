@@ -190,8 +190,7 @@ CeresStage RunCeres(const geometry::Metric& metric, const RelaxationOptions& o, 
   {
     // The normal equations are banded and tiny (2N unknowns): OpenBLAS's
     // thread pool, which SuiteSparse reaches through libblas, only spins
-    // against the solve (grid world, 41 x 41, the other core busy: 66 ms
-    // on its default 2 threads, 45 ms on 1).
+    // against the solve, so it runs on one thread.
     const ScopedBlasThreads single(1);
     ceres::Solve(so, &problem, &cs);
   }
@@ -320,9 +319,9 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   // d_k = |L_k - L_(k-1)| / L_k: if they fall geometrically with ratio q,
   // what is left is d_k q / (1 - q). q is taken as observed but at least
   // 1/4 (second order, where this is Richardson's d_k / 3); an observed
-  // q >= 1 leaves the estimate infinite. Richardson alone assumed second
-  // order, which the grid world's levels do not follow (their changes fell
-  // ~1.2x per level, not 4x, so d_k / 3 understated what was left ~15x).
+  // q >= 1 leaves the estimate infinite. Richardson's d_k / 3 alone would
+  // assume second order, which a path against a sampled wall need not
+  // follow (docs/solvers.md).
   double estimate = std::numeric_limits<double>::infinity(), last_change = estimate;
   auto lengths = [&] {
     std::ostringstream m;

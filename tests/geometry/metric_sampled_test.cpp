@@ -105,6 +105,24 @@ TEST(SampledMetric, StaysPositiveDefiniteAcrossTwentyOrdersOfMagnitude) {
   }
 }
 
+TEST(SampledMetric, RefusesANodeMetricThatIsNotPositiveSemiDefinite) {
+  const geometry::GridAxes grid{{{-1.0, 0.0, 1.0}, {0.5, 1.0, 1.5}}};
+  std::vector<Eigen::MatrixXd> nodes = geometry::SampleNodes(*geometry::PoincareHalfPlane(), grid);
+  // Rounding-level negative eigenvalues (a computed friction tensor's) are floored, not refused.
+  nodes[4](1, 1) = -1e-9 * nodes[4](0, 0);
+  EXPECT_NO_THROW(geometry::SampledMetric(grid, nodes));
+  // A negated metric (or one eigenvalue far below zero) is refused, naming the point.
+  nodes[4] = -nodes[4];
+  try {
+    geometry::SampledMetric(grid, nodes, {}, "negated");
+    FAIL() << "a negated node metric was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'negated': the metric at lambda = (0, 1) is not positive semi-definite"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(SampledMetric, SquaredSpeedIsTheQuadraticFormOfG) {
   // The fast path (from S alone) against v^T g v through Evaluate, on a
   // field whose eigenvalues span 1e-40 to 1e9, and on a closed form (the

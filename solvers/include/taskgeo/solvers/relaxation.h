@@ -17,14 +17,12 @@
 //      stationarity tolerance, Newton's method on the same E_N with
 //      its full Hessian, Levenberg-damped. Near the solution Newton
 //      converges quadratically while Levenberg-Marquardt's Gauss-Newton
-//      model may only crawl (measured on the grid world: a converged
-//      129-point path resampled to 257 points took Ceres its 500 iterations,
-//      2.8 s; Newton from it converges in 15 steps, ~60 ms). Gauss-Newton
-//      drops the residuals' own curvature, which is what holds a path at
-//      a mountain pass of a ridge (the grid world's sampled wall, definitions §2); there it
-//      crawls at trust-region ratios ~1e-6, while Newton converges in ~10
-//      steps. d^2 g come from Metric::EvaluateSecond (forward differences
-//      of dg, L more evaluations, unless a metric overrides it).
+//      model may only crawl: Gauss-Newton drops the residuals' own
+//      curvature, which is what holds a path at a mountain pass of a ridge
+//      (the grid world's sampled wall, definitions §2), where its
+//      trust-region ratios fall to ~1e-6 (docs/solvers.md has the
+//      iteration counts). d^2 g come from Metric::EvaluateSecond (forward
+//      differences of dg, L more evaluations, unless a metric overrides it).
 // The returned path is the cubic form through the points (path.h), whose
 // length is O(h^4) accurate on a smooth metric, or the polyline where that
 // is shorter (a cubic can overshoot into a sampled wall).
