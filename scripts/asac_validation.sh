@@ -9,6 +9,9 @@
 #                                       run (or resume) the named sweeps, or
 #                                       every sweep in priority order, from the
 #                                       frozen copy; logs in $ASAC_RUNS
+#   scripts/asac_validation.sh restore  copy the finished runs of
+#                                       docs/results/asac/ into $ASAC_RUNS, so
+#                                       that a fresh machine skips them
 #   scripts/asac_validation.sh collect  copy log.csv, run.json, summary.json
 #                                       of every run into docs/results/asac/
 #
@@ -65,6 +68,20 @@ case "${1:-}" in
     done
     echo "$(date -u +%FT%TZ) all sweeps done"
     ;;
+  restore)
+    for src in "$repo"/docs/results/asac/*/*/; do
+      [ -f "$src/summary.json" ] || continue
+      task=$(basename "$(dirname "$src")")
+      name=$(basename "$src")
+      dir="$runs/$task/$name"
+      [ -e "$dir" ] && continue
+      mkdir -p "$dir"
+      for f in log.csv run.json summary.json COMMIT; do
+        [ -f "$src/$f" ] && cp "$src/$f" "$dir/"
+      done
+      echo "restored $task/$name"
+    done
+    ;;
   collect)
     for dir in "$runs"/*/*/; do
       [ -f "$dir/run.json" ] || continue
@@ -75,12 +92,15 @@ case "${1:-}" in
       for f in log.csv run.json summary.json; do
         [ -f "$dir/$f" ] && cp "$dir/$f" "$dest/"
       done
-      [ -f "$runs/$task/COMMIT" ] && cp "$runs/$task/COMMIT" "$dest/COMMIT"
+      # A run's own COMMIT (a finished run restored from the committed logs
+      # keeps the binary that made it) wins over its task directory's.
+      if [ -f "$dir/COMMIT" ]; then cp "$dir/COMMIT" "$dest/COMMIT"
+      elif [ -f "$runs/$task/COMMIT" ]; then cp "$runs/$task/COMMIT" "$dest/COMMIT"; fi
     done
     echo "collected into $repo/docs/results/asac/"
     ;;
   *)
-    echo "usage: $0 freeze | run | collect" >&2
+    echo "usage: $0 freeze | run [SWEEP...] | restore | collect" >&2
     exit 2
     ;;
 esac
