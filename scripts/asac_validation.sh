@@ -3,12 +3,17 @@
 # another, one training process per driver. Restart it to resume: finished
 # runs are skipped and interrupted ones continue from their checkpoints.
 #
-#   scripts/asac_validation.sh freeze   copy build/apps/taskgeo and the sweep
+#   scripts/asac_validation.sh freeze   copy build/apps/taskgeo{,-rl} and the sweep
 #                                       configs to $ASAC_BIN (with the commit)
 #   scripts/asac_validation.sh run [SWEEP...]
 #                                       run (or resume) the named sweeps, or
 #                                       every sweep in priority order, from the
 #                                       frozen copy; logs in $ASAC_RUNS
+#   scripts/asac_validation.sh run --shard I/N [SWEEP...]
+#                                       the same for shard I of N of each sweep
+#                                       (lane driver-shard-I-of-N): two shard
+#                                       lanes share a task directory, which two
+#                                       whole sweeps cannot
 #   scripts/asac_validation.sh restore  copy the finished runs of
 #                                       docs/results/asac/ into $ASAC_RUNS, so
 #                                       that a fresh machine skips them
@@ -38,7 +43,10 @@ case "${1:-}" in
   freeze)
     mkdir -p "$bin/sweeps"
     [ -z "$(git -C "$repo" status --porcelain)" ] || { echo "asac_validation: commit first (the worktree is not clean)" >&2; exit 1; }
-    cp "$repo/build/apps/taskgeo" "$bin/taskgeo.new" && mv "$bin/taskgeo.new" "$bin/taskgeo"
+    # taskgeo hands train and sweep to taskgeo-rl beside it: both are frozen.
+    for exe in taskgeo-rl taskgeo; do
+      cp "$repo/build/apps/$exe" "$bin/$exe.new" && mv "$bin/$exe.new" "$bin/$exe"
+    done
     for s in "${sweeps[@]}"; do cp "$repo/rl/asac/sweeps/$s.json" "$bin/sweeps/"; done
     git -C "$repo" rev-parse HEAD > "$bin/COMMIT"
     echo "frozen $(cat "$bin/COMMIT") into $bin"
@@ -46,12 +54,18 @@ case "${1:-}" in
   run)
     shift
     lane=driver
+    shard=()
+    if [ "${1:-}" = --shard ]; then
+      shard=(--shard "$2")
+      lane="driver-shard-${2/\//-of-}"
+      shift 2
+    fi
     if [ "$#" -gt 0 ]; then
       for s in "$@"; do
         [ -f "$bin/sweeps/$s.json" ] || { echo "asac_validation: no frozen sweep named '$s' in $bin/sweeps" >&2; exit 2; }
       done
       sweeps=("$@")
-      lane="driver-$1"
+      [ "${#shard[@]}" -gt 0 ] || lane="driver-$1"
     fi
     mkdir -p "$runs"
     exec 9> "$runs/$lane.lock"
@@ -63,7 +77,7 @@ case "${1:-}" in
       mkdir -p "$out"
       cp "$bin/COMMIT" "$out/COMMIT"
       echo "$(date -u +%FT%TZ) sweep $s (binary of commit $(cat "$bin/COMMIT"))"
-      nice -n 5 "$bin/taskgeo" sweep "$bin/sweeps/$s.json" ||
+      nice -n 5 "$bin/taskgeo" sweep "${shard[@]}" "$bin/sweeps/$s.json" ||
         echo "$(date -u +%FT%TZ) sweep $s stopped with exit $? (held by the other lane, or a run failed: see above)"
     done
     echo "$(date -u +%FT%TZ) all sweeps done"
@@ -100,7 +114,7 @@ case "${1:-}" in
     echo "collected into $repo/docs/results/asac/"
     ;;
   *)
-    echo "usage: $0 freeze | run [SWEEP...] | restore | collect" >&2
+    echo "usage: $0 freeze | run [--shard I/N] [SWEEP...] | restore | collect" >&2
     exit 2
     ;;
 esac
