@@ -50,14 +50,14 @@ Registration anneal_command({"anneal", "Temperature annealing on an exact tabula
   app.add_option("--lambda", o->lambda, "reward parameters r = r0 + Phi lambda (default 1.0,0.5 for two features)");
   app.add_option("--alpha0", o->alpha0, "initial temperature")->capture_default_str();
   app.add_option("--alpha-final", o->alpha_final, "final temperature (every schedule ends there)")->capture_default_str();
-  app.add_option("--schedule", o->schedule, "mew, linear-beta, exp, entropy-target or optimal")->capture_default_str();
+  app.add_option("--schedule", o->schedule, rl::Names<rl::TemperatureSchedule>(rl::AnnealRuns))->capture_default_str();
   app.add_option("--steps", o->steps, "S stages after stage 0")->capture_default_str();
   app.add_option("--agent", o->agent, "agent relaxation model: lag, vi:M or q:ETA")->capture_default_str();
-  app.add_option("--convention", o->convention, "mew: text, algorithm1, reference-code or bregman")->capture_default_str();
-  app.add_option("--friction", o->friction, "mew: exact, or sampled (FFT estimate from --samples rewards per stage)")
+  app.add_option("--convention", o->convention, "mew: " + rl::Names<rl::MewConvention>())->capture_default_str();
+  app.add_option("--friction", o->friction, "mew: " + rl::Names<rl::FrictionSource>() + " (sampled: an FFT estimate from --samples rewards per stage)")
       ->capture_default_str();
   app.add_option("--samples", o->samples, "mew, sampled: rewards per stage (recency N)")->capture_default_str();
-  app.add_option("--window", o->window, "mew, sampled: friction estimator, sokal | geyer | geyer-ips | batch-means | reference-code")->capture_default_str();
+  app.add_option("--window", o->window, "mew, sampled: friction estimator, " + rl::Names<rl::FrictionWindow>())->capture_default_str();
   app.add_option("--sokal-c", o->sokal_c, "mew, sampled, sokal: window constant c (M >= c tau_int)")
       ->capture_default_str();
   app.add_option("--seed", o->seed, "mew, sampled: random seed")->capture_default_str();

@@ -34,14 +34,14 @@ struct TrainCli {
         ->capture_default_str();
     app.add_option("--reset-noise", o.env.reset_noise, "reset noise half-width (negative: the task's default)")
         ->capture_default_str();
-    app.add_option("--temperature", temperature, "mew | auto | const:ALPHA | linear-beta | exp")->capture_default_str();
+    app.add_option("--temperature", temperature, rl::Names<rl::TemperatureSchedule>(rl::OnlineRuns) + " (const:ALPHA: constant ALPHA)")->capture_default_str();
     app.add_option("--alpha0", o.temperature.alpha0, "initial temperature (const:ALPHA overrides)")->capture_default_str();
     app.add_option("--eta", o.temperature.eta, "MEW thermodynamic speed")->capture_default_str();
     app.add_option("--recency", o.temperature.recency, "MEW: rewards in the friction window")->capture_default_str();
-    app.add_option("--convention", convention, "MEW: text | algorithm1 | reference-code | bregman")
+    app.add_option("--convention", convention, "MEW: " + rl::Names<rl::MewConvention>())
         ->capture_default_str();
     app.add_option("--window", window,
-                   "MEW friction estimator: sokal | geyer | geyer-ips | batch-means | reference-code (degenerate)")
+                   "MEW friction estimator: " + rl::Names<rl::FrictionWindow>() + " (reference-code is degenerate)")
         ->capture_default_str();
     app.add_option("--sokal-c", o.temperature.sokal_c, "MEW, sokal: window constant c (M >= c tau_int(M))")
         ->capture_default_str();
@@ -53,7 +53,7 @@ struct TrainCli {
         ->capture_default_str();
     app.add_flag("!--no-hold", o.temperature.hold_unresolved,
                  "MEW: step even on a non-positive or unresolved friction estimate");
-    app.add_option("--estimator", estimator, "MEW friction estimator: fft | rolling")
+    app.add_option("--estimator", estimator, "MEW autocovariance: " + rl::Names<rl::FrictionEstimatorKind>())
         ->capture_default_str();
     app.add_option("--variant", variant, "average (ASAC, gamma = 1) | discounted (SAC)")->capture_default_str();
     app.add_option("--gamma", o.agent.gamma, "discount of the discounted variant")->capture_default_str();

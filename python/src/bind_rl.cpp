@@ -50,6 +50,11 @@ void BindRl(py::module_& m) {
       .def_readonly("wall_seconds", &rl::AnnealResult::wall_seconds)
       .def("__str__", &rl::AnnealResult::BriefReport);
 
+  // pybind11 keeps the docstring's pointer: the text lives as long as the module.
+  static const std::string anneal_doc =
+      "Temperature annealing of the reward r0 + phi . lam from alpha0 to alpha_final in `steps` stages: "
+      "schedule " + rl::Names<rl::TemperatureSchedule>(rl::AnnealRuns) +
+      "; the agent's exact regret (rl/anneal.h). Keywords: MaxEntOptions fields (tolerance, maxent_method).";
   m.def("anneal",
         [](const mdp::Mdp& x, const py::object& lam, double alpha0, double alpha_final, int steps,
            const std::string& schedule, const std::string& agent, const std::string& convention,
@@ -80,9 +85,7 @@ void BindRl(py::module_& m) {
         py::arg("steps") = 100, py::arg("schedule") = "mew", py::arg("agent") = "lag", py::arg("convention") = "text",
         py::arg("friction") = "exact", py::arg("window") = "sokal", py::arg("samples") = 5000, py::arg("seed") = 1,
         py::arg("eps") = 1e-8, py::arg("sokal_c") = 5.0, py::arg("grid_points") = 800,
-        "Temperature annealing of the reward r0 + phi . lam from alpha0 to alpha_final in `steps` stages: "
-        "schedule mew, linear-beta, exp, entropy-target or optimal; the agent's exact regret (rl/anneal.h). "
-        "Keywords: MaxEntOptions fields (tolerance, maxent_method).");
+        anneal_doc.c_str());
 
   py::class_<rl::TemperatureOptions> to(m, "TemperatureOptions", "rl/temperature.h");
   DefKeywordInit(to);

@@ -345,7 +345,7 @@ bool AnnealOptions::IsValid(std::string* why) const {
   if (!(std::isfinite(alpha_final) && alpha_final > 0 && alpha_final < alpha0))
     return fail("alpha_final must lie in (0, alpha0 = " + std::to_string(alpha0) + "), got " + std::to_string(alpha_final));
   if (steps < 1) return fail("steps S must be >= 1, got " + std::to_string(steps));
-  if (schedule == TemperatureSchedule::kConstant) return fail("schedule const never reaches alpha_final");
+  if (!AnnealRuns(schedule)) return fail("schedule const never reaches alpha_final");
   if (!(std::isfinite(eps) && eps >= 0)) return fail("eps must be >= 0, got " + std::to_string(eps));
   if (friction == FrictionSource::kSampled && samples < 16)
     return fail("samples N must be >= 16, got " + std::to_string(samples));

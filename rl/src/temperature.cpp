@@ -33,7 +33,7 @@ bool TemperatureOptions::IsValid(std::string* why) const {
     if (why) *why = m;
     return false;
   };
-  if (mode == TemperatureSchedule::kOptimal)
+  if (!OnlineRuns(mode))
     return fail("the optimal schedule needs the exact MDP (rl/anneal.h), not a reward stream");
   if (!(std::isfinite(alpha0) && alpha0 > 0)) return fail("alpha0 must be positive, got " + std::to_string(alpha0));
   if (!(std::isfinite(alpha_min) && alpha_min >= 0))

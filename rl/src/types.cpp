@@ -1,5 +1,7 @@
 #include "taskgeo/rl/types.h"
 
+#include <vector>
+
 #include "taskgeo/core/error.h"
 
 namespace taskgeo::rl {
@@ -51,13 +53,23 @@ std::string NameOf(const Spelling<E> (&table)[N], E value) {
   return "unknown";
 }
 
-// "a, b or c" of the canonical names.
+// "a, b or c" of the canonical names (of the rows `keep` accepts, if given).
 template <class E, size_t N>
-std::string Expected(const Spelling<E> (&table)[N]) {
+std::string Expected(const Spelling<E> (&table)[N], bool (*keep)(E) = nullptr) {
+  std::vector<const char*> names;
+  for (const Spelling<E>& s : table)
+    if (!keep || keep(s.value)) names.push_back(s.name);
   std::string out;
-  for (size_t i = 0; i < N; ++i) out += (i == 0 ? "" : i + 1 == N ? " or " : ", ") + std::string(table[i].name);
+  for (size_t i = 0; i < names.size(); ++i)
+    out += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + std::string(names[i]);
   return out;
 }
+
+const auto& TableOf(TemperatureSchedule) { return kSchedules; }
+const auto& TableOf(MewConvention) { return kConventions; }
+const auto& TableOf(FrictionWindow) { return kWindows; }
+const auto& TableOf(FrictionEstimatorKind) { return kEstimators; }
+const auto& TableOf(FrictionSource) { return kSources; }
 
 template <class E, size_t N>
 E ValueOf(const Spelling<E> (&table)[N], const std::string& name, const char* what) {
@@ -67,6 +79,19 @@ E ValueOf(const Spelling<E> (&table)[N], const std::string& name, const char* wh
 }
 
 }  // namespace
+
+bool AnnealRuns(TemperatureSchedule schedule) { return schedule != TemperatureSchedule::kConstant; }
+bool OnlineRuns(TemperatureSchedule schedule) { return schedule != TemperatureSchedule::kOptimal; }
+
+template <class E>
+std::string Names(bool (*keep)(E)) {
+  return Expected(TableOf(E{}), keep);
+}
+template std::string Names<TemperatureSchedule>(bool (*)(TemperatureSchedule));
+template std::string Names<MewConvention>(bool (*)(MewConvention));
+template std::string Names<FrictionWindow>(bool (*)(FrictionWindow));
+template std::string Names<FrictionEstimatorKind>(bool (*)(FrictionEstimatorKind));
+template std::string Names<FrictionSource>(bool (*)(FrictionSource));
 
 std::string ToString(TemperatureSchedule schedule) { return NameOf(kSchedules, schedule); }
 std::string ToString(MewConvention convention) { return NameOf(kConventions, convention); }

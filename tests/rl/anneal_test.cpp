@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 
 #include "taskgeo/core/error.h"
 #include "taskgeo/mdp/builders.h"
@@ -211,6 +212,22 @@ TEST(Annealing, RejectsBadOptionsByName) {
   }
   EXPECT_THROW(TemperatureScheduleFromString("cosine"), Error);
   EXPECT_EQ(TemperatureScheduleFromString(ToString(TemperatureSchedule::kEntropyTarget)), TemperatureSchedule::kEntropyTarget);
+}
+
+// The help texts' lists come from the spelling table: every listed name parses
+// back, and each runner's list leaves out exactly the schedule it refuses.
+TEST(ScheduleNames, ListTheTableAndEachRunnersSchedules) {
+  EXPECT_EQ(Names<TemperatureSchedule>(), "mew, const, auto, linear-beta, exp or optimal");
+  EXPECT_EQ(Names<TemperatureSchedule>(AnnealRuns), "mew, auto, linear-beta, exp or optimal");
+  EXPECT_EQ(Names<TemperatureSchedule>(OnlineRuns), "mew, const, auto, linear-beta or exp");
+  EXPECT_EQ(Names<FrictionEstimatorKind>(), "fft or rolling");
+  std::string all = Names<FrictionWindow>();
+  for (const std::string sep : {", ", " or "})
+    for (size_t at; (at = all.find(sep)) != std::string::npos;) all.replace(at, sep.size(), " ");
+  std::istringstream names(all);
+  int count = 0;
+  for (std::string name; names >> name; ++count) EXPECT_EQ(ToString(FrictionWindowFromString(name)), name);
+  EXPECT_EQ(count, 5);
 }
 
 }  // namespace

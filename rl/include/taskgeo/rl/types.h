@@ -7,9 +7,8 @@
 
 namespace taskgeo::rl {
 
-// A temperature schedule: how alpha = 1 / beta moves from alpha0. The
-// tabular anneal (rl/anneal.h) runs every schedule but const; the online
-// schedulers (rl/temperature.h, ASAC) every one but optimal.
+// A temperature schedule: how alpha = 1 / beta moves from alpha0 (which
+// runner takes which: AnnealRuns, OnlineRuns below).
 enum class TemperatureSchedule {
   kMew,            // "mew": constant thermodynamic speed from the reward friction (a MewConvention)
   kConstant,       // "const" (alias "constant"): alpha = alpha0
@@ -65,6 +64,12 @@ enum class FrictionSource {
   kSampled,  // "sampled": the FFT estimator on N rewards of pi*(beta), fresh each stage
 };
 
+// Which schedules each runner takes: the tabular anneal (rl/anneal.h) every
+// one but const, which never reaches alpha_final; the online schedulers
+// (rl/temperature.h, ASAC) every one but optimal, which needs the exact MDP.
+bool AnnealRuns(TemperatureSchedule schedule);
+bool OnlineRuns(TemperatureSchedule schedule);
+
 std::string ToString(TemperatureSchedule schedule);
 std::string ToString(MewConvention convention);
 std::string ToString(FrictionWindow window);
@@ -75,5 +80,16 @@ MewConvention MewConventionFromString(const std::string& name);
 FrictionWindow FrictionWindowFromString(const std::string& name);
 FrictionEstimatorKind FrictionEstimatorKindFromString(const std::string& name);
 FrictionSource FrictionSourceFromString(const std::string& name);
+
+// "a, b or c": the canonical spellings of E's values in their table's order,
+// for help texts and errors; only the values `keep` accepts when it is given
+// (Names<TemperatureSchedule>(AnnealRuns)). Defined for the five enums above.
+template <class E>
+std::string Names(bool (*keep)(E) = nullptr);
+extern template std::string Names<TemperatureSchedule>(bool (*)(TemperatureSchedule));
+extern template std::string Names<MewConvention>(bool (*)(MewConvention));
+extern template std::string Names<FrictionWindow>(bool (*)(FrictionWindow));
+extern template std::string Names<FrictionEstimatorKind>(bool (*)(FrictionEstimatorKind));
+extern template std::string Names<FrictionSource>(bool (*)(FrictionSource));
 
 }  // namespace taskgeo::rl
