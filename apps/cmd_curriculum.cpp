@@ -85,9 +85,9 @@ geometry::MetricField FieldFor(const CurriculumCli& c, const mdp::Mdp& m, const 
                                const geometry::FrictionOptions& friction) {
   if (!c.field.empty()) {
     geometry::MetricField field = geometry::LoadMetricField(c.field);
-    Require(std::abs(field.alpha - env.alpha) <= 1e-12 * env.alpha,
-            "--field " + c.field + " was computed at alpha " + std::to_string(field.alpha) + ", not --alpha " +
-                std::to_string(env.alpha));
+    Require(std::abs(field.alpha - env.alpha) <= 1e-12 * env.alpha, "--field " + c.field + " was computed at alpha " +
+                                                                        std::to_string(field.alpha) + ", not --alpha " +
+                                                                        std::to_string(env.alpha));
     Require(field.method == friction.method, "--field " + c.field + " holds the " + geometry::ToString(field.method) +
                                                  " friction, --metric asks for " + c.metric);
     return field;
@@ -119,11 +119,16 @@ MadeSchedule OptimalOne(const CurriculumCli& c, const mdp::Mdp& m, const EnvOpti
   MadeSchedule made;
   made.schedule = curricula::RegretOptimalSchedule(m, field, from, to, oo, &s);
   made.report = s.BriefReport();
-  made.info = {{"lattice_cost", s.lattice_cost},      {"lattice_nodes", s.lattice_nodes},
-               {"steps_per_node", s.steps_per_node},  {"refined", s.refined},
-               {"initial_exact_cost", s.initial_exact_cost}, {"refined_cost", s.refined_cost},
-               {"refine_iterations", s.refine_iterations},   {"refine_message", s.refine_message},
-               {"refine_start", s.start},   {"other_start_cost", s.other_start_cost},
+  made.info = {{"lattice_cost", s.lattice_cost},
+               {"lattice_nodes", s.lattice_nodes},
+               {"steps_per_node", s.steps_per_node},
+               {"refined", s.refined},
+               {"initial_exact_cost", s.initial_exact_cost},
+               {"refined_cost", s.refined_cost},
+               {"refine_iterations", s.refine_iterations},
+               {"refine_message", s.refine_message},
+               {"refine_start", s.start},
+               {"other_start_cost", s.other_start_cost},
                {"radius", c.radius}};
   return made;
 }
@@ -148,18 +153,17 @@ MadeSchedule RouteOne(const CurriculumCli& c, curricula::ScheduleKind kind, cons
     solvers::SolverSummary s;
     made.schedule = curricula::GeodesicSchedule(*metric, from, to, c.stages, solver, go, &s);
     made.report = s.BriefReport();
-    made.info = {{"solver", solver},       {"stencil", go.lattice.stencil}, {"length", s.length},
-                 {"energy", s.energy},     {"regularization", s.regularization},
-                 {"termination", solvers::ToString(s.termination)}};
+    made.info = {
+        {"solver", solver},   {"stencil", go.lattice.stencil},      {"length", s.length},
+        {"energy", s.energy}, {"regularization", s.regularization}, {"termination", solvers::ToString(s.termination)}};
   } else {
     made.schedule = curricula::LinearMetricSpeedSchedule(*metric, from, to, c.stages, go.lattice.regularization);
   }
   made.info["smooth"] = c.smooth.sigma;
   if (c.smooth.sigma > 0) made.info["smooth_of"] = c.smooth.of;
-  made.info["length_on_field"] =
-      geometry::Length(*metric, geometry::Path{made.schedule.points,
-                                               Eigen::VectorXd::LinSpaced(made.schedule.points.rows(), 0, 1),
-                                               geometry::PathInterpolation::kLinear});
+  made.info["length_on_field"] = geometry::Length(
+      *metric, geometry::Path{made.schedule.points, Eigen::VectorXd::LinSpaced(made.schedule.points.rows(), 0, 1),
+                              geometry::PathInterpolation::kLinear});
   return made;
 }
 
@@ -167,12 +171,15 @@ MadeSchedule MakeSchedule(const CurriculumCli& c, curricula::ScheduleKind kind, 
                           const EnvOptions& env, const geometry::MetricField& field, const Eigen::VectorXd& from,
                           const Eigen::VectorXd& to) {
   switch (kind) {
-    case curricula::ScheduleKind::kLinear: return {curricula::LinearSchedule(from, to, c.stages), {}, {}};
+    case curricula::ScheduleKind::kLinear:
+      return {curricula::LinearSchedule(from, to, c.stages), {}, {}};
     case curricula::ScheduleKind::kFile:
       return {curricula::ScheduleFromCsv(ReadFile(c.schedule), m.num_features(), c.schedule), {}, {}};
-    case curricula::ScheduleKind::kOptimal: return OptimalOne(c, m, env, field, from, to);
+    case curricula::ScheduleKind::kOptimal:
+      return OptimalOne(c, m, env, field, from, to);
     case curricula::ScheduleKind::kGeodesic:
-    case curricula::ScheduleKind::kLinearMetricSpeed: return RouteOne(c, kind, field, from, to);
+    case curricula::ScheduleKind::kLinearMetricSpeed:
+      return RouteOne(c, kind, field, from, to);
   }
   throw Error("curriculum: unhandled schedule kind " + curricula::ToString(kind));
 }
@@ -241,23 +248,24 @@ Registration curriculum_command(
            ->capture_default_str();
        app.add_option("--out", c->out, "per-stage CSV (written atomically)");
        app.add_flag("--json", c->json, "machine-readable output");
-       return [=]() {
-         const mdp::Mdp m = env->Build();
-         const Eigen::VectorXd from = ParseLambda(c->from, m, "--from"), to = ParseLambda(c->to, m, "--to");
-         Require(c->stages >= 1, "--stages must be >= 1, got " + std::to_string(c->stages));
-         curricula::CurriculumOptions co;
-         co.alpha = env->alpha;
-         co.agent.model = curricula::AgentModelFromString(c->agent);
-         co.agent.solver = env->MaxEnt();
-         co.friction = ParseMetric(c->metric);
-         const curricula::ScheduleKind kind = KindOf(*c);
-         CheckSmoothing(*c, kind);
-         const geometry::MetricField field = NeedsField(kind) ? FieldFor(*c, m, *env, co.friction) : geometry::MetricField{};
-         const MadeSchedule made = MakeSchedule(*c, kind, m, *env, field, from, to);
-         const curricula::CurriculumEvaluation ev = curricula::EvaluateCurriculum(m, made.schedule, co);
-         if (!c->out.empty()) WriteFileAtomically(c->out, ev.ToCsv());
-         Print(*c, *env, kind, from, to, made, ev);
-       };
+       return
+           [=]() {
+    const mdp::Mdp m = env->Build();
+    const Eigen::VectorXd from = ParseLambda(c->from, m, "--from"), to = ParseLambda(c->to, m, "--to");
+    Require(c->stages >= 1, "--stages must be >= 1, got " + std::to_string(c->stages));
+    curricula::CurriculumOptions co;
+    co.alpha = env->alpha;
+    co.agent.model = curricula::AgentModelFromString(c->agent);
+    co.agent.solver = env->MaxEnt();
+    co.friction = ParseMetric(c->metric);
+    const curricula::ScheduleKind kind = KindOf(*c);
+    CheckSmoothing(*c, kind);
+    const geometry::MetricField field = NeedsField(kind) ? FieldFor(*c, m, *env, co.friction) : geometry::MetricField{};
+    const MadeSchedule made = MakeSchedule(*c, kind, m, *env, field, from, to);
+    const curricula::CurriculumEvaluation ev = curricula::EvaluateCurriculum(m, made.schedule, co);
+    if (!c->out.empty()) WriteFileAtomically(c->out, ev.ToCsv());
+    Print(*c, *env, kind, from, to, made, ev);
+           };
      }});
 
 }  // namespace

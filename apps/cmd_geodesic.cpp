@@ -41,63 +41,69 @@ nlohmann::json SummaryJson(const solvers::SolverSummary& s) {
   return j;
 }
 
-Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shooting, relax, lattice, spectral or auto",
-                               [](CLI::App& app) -> std::function<void()> {
-  auto env = std::make_shared<EnvOptions>();
-  auto metric_name = std::make_shared<std::string>();
-  auto range = std::make_shared<std::string>("-1:1");
-  auto from = std::make_shared<std::string>();
-  auto to = std::make_shared<std::string>();
-  auto solver = std::make_shared<std::string>("auto");
-  auto interpolation = std::make_shared<std::string>("auto");
-  auto stencil = std::make_shared<int>(0);
-  auto points = std::make_shared<int>(129);
-  auto resolution = std::make_shared<int>(0);
-  auto segments = std::make_shared<int>(1);
-  auto terms = std::make_shared<int>(24);
-  auto spectral_algorithm = std::make_shared<std::string>("LD_LBFGS");
-  auto eps = std::make_shared<double>(1e-14);
-  auto length_tolerance = std::make_shared<double>(0.0);
-  auto max_evaluations = std::make_shared<int64_t>(0);
-  auto out = std::make_shared<std::string>();
-  auto json = std::make_shared<bool>(false);
-  auto smooth = std::make_shared<SmoothCliOptions>();
-  env->Add(app);
-  app.add_option("--metric", *metric_name,
-                 "FIELD.npy (a saved metric field), poincare, sphere, warped-flat, or exact (the exact friction "
-                 "metric of the --env MDP on the fly, lambda in --range on every axis; gridworld-exact: the same "
-                 "with --env gridworld)")
-      ->required();
-  app.add_option("--range", *range, "exact: lo:hi, the box lambda may visit on every axis")->capture_default_str();
-  app.add_option("--from", *from, "start lambda, comma separated")->required();
-  app.add_option("--to", *to, "end lambda, comma separated")->required();
-  app.add_option("--solver", *solver, "shooting, relax, lattice, spectral or auto")->capture_default_str();
-  app.add_option("--interpolation", *interpolation,
-                 "FIELD.npy: monotone (C1, no overshoot at walls), spline (C2 cubic spline of log g), or auto "
-                 "(spline for shooting and spectral, monotone otherwise)")
-      ->capture_default_str();
-  smooth->Add(app, "FIELD.npy");
-  app.add_option("--stencil", *stencil, "lattice neighbours: 4, 8, 16 or 32 (2-D), 6, 18 or 26 (3-D); 0: 16 in 2-D, 26 in 3-D")->capture_default_str();
-  app.add_option("--points", *points, "relax: path points; shooting, spectral: output samples")->capture_default_str();
-  app.add_option("--length-tolerance", *length_tolerance,
-                 "relax (and auto's relax stage; a shooting polish replaces its estimate): refine by doubling the "
-                 "points until the estimated relative length error is below this (0: off)")
-      ->capture_default_str();
-  app.add_option("--resolution", *resolution, "lattice nodes per axis, >= 2 (0: a field's own grid, else 101 in 2-D, 21 in 3-D)")
-      ->capture_default_str();
-  app.add_option("--segments", *segments, "shooting: multiple-shooting segments")->capture_default_str();
-  app.add_option("--terms", *terms, "spectral: Chebyshev terms per coordinate")->capture_default_str();
-  app.add_option("--spectral-algorithm", *spectral_algorithm,
-                 "spectral: the NLopt gradient algorithm (LD_LBFGS; LD_SLSQP, a dense quasi-Newton, where L-BFGS "
-                 "stalls on an ill-conditioned energy)")
-      ->capture_default_str();
-  app.add_option("--regularization", *eps, "eps of g + eps I, for every solver")->capture_default_str();
-  app.add_option("--max-evaluations", *max_evaluations,
-                 "metric evaluations the whole solve may use before it stops with an error (0: 20 million)")
-      ->capture_default_str();
-  app.add_option("--out", *out, "path CSV (t, lambda_1..L, s); optional with --json");
-  app.add_flag("--json", *json, "print the summary as JSON");
-  return [=]() {
+Registration geodesic_command(
+    {"geodesic", "A geodesic between two lambdas: shooting, relax, lattice, spectral or auto",
+     [](CLI::App& app) -> std::function<void()> {
+       auto env = std::make_shared<EnvOptions>();
+       auto metric_name = std::make_shared<std::string>();
+       auto range = std::make_shared<std::string>("-1:1");
+       auto from = std::make_shared<std::string>();
+       auto to = std::make_shared<std::string>();
+       auto solver = std::make_shared<std::string>("auto");
+       auto interpolation = std::make_shared<std::string>("auto");
+       auto stencil = std::make_shared<int>(0);
+       auto points = std::make_shared<int>(129);
+       auto resolution = std::make_shared<int>(0);
+       auto segments = std::make_shared<int>(1);
+       auto terms = std::make_shared<int>(24);
+       auto spectral_algorithm = std::make_shared<std::string>("LD_LBFGS");
+       auto eps = std::make_shared<double>(1e-14);
+       auto length_tolerance = std::make_shared<double>(0.0);
+       auto max_evaluations = std::make_shared<int64_t>(0);
+       auto out = std::make_shared<std::string>();
+       auto json = std::make_shared<bool>(false);
+       auto smooth = std::make_shared<SmoothCliOptions>();
+       env->Add(app);
+       app.add_option("--metric", *metric_name,
+                      "FIELD.npy (a saved metric field), poincare, sphere, warped-flat, or exact (the exact friction "
+                      "metric of the --env MDP on the fly, lambda in --range on every axis; gridworld-exact: the same "
+                      "with --env gridworld)")
+           ->required();
+       app.add_option("--range", *range, "exact: lo:hi, the box lambda may visit on every axis")->capture_default_str();
+       app.add_option("--from", *from, "start lambda, comma separated")->required();
+       app.add_option("--to", *to, "end lambda, comma separated")->required();
+       app.add_option("--solver", *solver, "shooting, relax, lattice, spectral or auto")->capture_default_str();
+       app.add_option("--interpolation", *interpolation,
+                      "FIELD.npy: monotone (C1, no overshoot at walls), spline (C2 cubic spline of log g), or auto "
+                      "(spline for shooting and spectral, monotone otherwise)")
+           ->capture_default_str();
+       smooth->Add(app, "FIELD.npy");
+       app.add_option("--stencil", *stencil,
+                      "lattice neighbours: 4, 8, 16 or 32 (2-D), 6, 18 or 26 (3-D); 0: 16 in 2-D, 26 in 3-D")
+           ->capture_default_str();
+       app.add_option("--points", *points, "relax: path points; shooting, spectral: output samples")
+           ->capture_default_str();
+       app.add_option("--length-tolerance", *length_tolerance,
+                      "relax (and auto's relax stage; a shooting polish replaces its estimate): refine by doubling the "
+                      "points until the estimated relative length error is below this (0: off)")
+           ->capture_default_str();
+       app.add_option("--resolution", *resolution,
+                      "lattice nodes per axis, >= 2 (0: a field's own grid, else 101 in 2-D, 21 in 3-D)")
+           ->capture_default_str();
+       app.add_option("--segments", *segments, "shooting: multiple-shooting segments")->capture_default_str();
+       app.add_option("--terms", *terms, "spectral: Chebyshev terms per coordinate")->capture_default_str();
+       app.add_option("--spectral-algorithm", *spectral_algorithm,
+                      "spectral: the NLopt gradient algorithm (LD_LBFGS; LD_SLSQP, a dense quasi-Newton, where L-BFGS "
+                      "stalls on an ill-conditioned energy)")
+           ->capture_default_str();
+       app.add_option("--regularization", *eps, "eps of g + eps I, for every solver")->capture_default_str();
+       app.add_option("--max-evaluations", *max_evaluations,
+                      "metric evaluations the whole solve may use before it stops with an error (0: 20 million)")
+           ->capture_default_str();
+       app.add_option("--out", *out, "path CSV (t, lambda_1..L, s); optional with --json");
+       app.add_flag("--json", *json, "print the summary as JSON");
+       return
+           [=]() {
     Require(!out->empty() || *json, "--out is required (or --json, whose summary is then the answer)");
     Require(*resolution == 0 || *resolution >= 2,
             "--resolution: got " + std::to_string(*resolution) + ", expected 0 (the field's grid, else 101) or >= 2");
@@ -110,8 +116,8 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
     std::vector<std::vector<double>> field_axes;
     const bool field_file = *metric_name != "poincare" && *metric_name != "sphere" && *metric_name != "warped-flat" &&
                             *metric_name != "exact" && *metric_name != "gridworld-exact";
-    Require(smooth->sigma == 0 || field_file, "--smooth applies to a sampled field (--metric FIELD.npy), not to --metric " +
-                                                  *metric_name);
+    Require(smooth->sigma == 0 || field_file,
+            "--smooth applies to a sampled field (--metric FIELD.npy), not to --metric " + *metric_name);
     if (*metric_name == "poincare") {
       metric = geometry::PoincareHalfPlane();
     } else if (*metric_name == "sphere") {
@@ -127,8 +133,8 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
       const auto [lo, hi] = ParseRange(*range, "--range");
       const int L = m.num_features();
       o.domain = geometry::Domain{Eigen::VectorXd::Constant(L, lo), Eigen::VectorXd::Constant(L, hi), false};
-      metric = std::make_shared<geometry::MdpMetric>(std::move(m), o, *metric_name == "exact" ? "exact-" + env->env
-                                                                                             : *metric_name);
+      metric = std::make_shared<geometry::MdpMetric>(std::move(m), o,
+                                                     *metric_name == "exact" ? "exact-" + env->env : *metric_name);
     } else {
       Require(FileExists(*metric_name), "--metric: '" + *metric_name +
                                             "' is neither a metric field file nor one of poincare, sphere, "
@@ -191,8 +197,8 @@ Registration geodesic_command({"geodesic", "A geodesic between two lambdas: shoo
       std::printf("%s\n", r.summary.BriefReport().c_str());
       if (!out->empty()) std::printf("wrote %s\n", out->c_str());
     }
-  };
-}});
+           };
+     }});
 
 }  // namespace
 }  // namespace taskgeo::apps

@@ -56,8 +56,8 @@ class Ranks {
 
   // Ends every rank after an error on this one (the others may wait for it).
   [[noreturn]] void Abort(const std::string& message) const {
-    std::fprintf(stderr, "taskgeo: %s%s\n", shard_.IsWhole() ? "" : ("rank " + std::to_string(shard_.index) + ": ").c_str(),
-                 message.c_str());
+    std::fprintf(stderr, "taskgeo: %s%s\n",
+                 shard_.IsWhole() ? "" : ("rank " + std::to_string(shard_.index) + ": ").c_str(), message.c_str());
 #ifdef TASKGEO_HAVE_MPI
     if (mpi_) MPI_Abort(MPI_COMM_WORLD, 1);
 #endif
@@ -85,9 +85,9 @@ class Ranks {
         MPI_Send(data.data(), static_cast<int>(data.size()), MPI_DOUBLE, 0, 0, MPI_COMM_WORLD);
       }
     }
-    double local[6] = {double(summary.chunks_resumed), double(summary.chunks_computed), double(summary.threads),
-                       summary.solve_seconds, summary.friction_seconds,
-                       summary.mean_iterations * double(summary.points_computed)},
+    double local[6] = {double(summary.chunks_resumed), double(summary.chunks_computed),
+                       double(summary.threads),        summary.solve_seconds,
+                       summary.friction_seconds,       summary.mean_iterations * double(summary.points_computed)},
            total[6];
     const double points = double(summary.points_computed);
     double all_points = 0;
@@ -116,105 +116,106 @@ class Ranks {
   int local_size_ = 1;
 };
 
-Registration metric_field_command({"metric-field", "Sample the friction tensor over a lambda grid",
-                                   [](CLI::App& app) -> std::function<void()> {
-  auto env = std::make_shared<EnvOptions>();
-  auto fr = std::make_shared<FrictionCliOptions>();
-  auto range = std::make_shared<std::string>("-1:1");
-  auto resolution = std::make_shared<int>(101);
-  auto out = std::make_shared<std::string>("field.npy");
-  auto threads = std::make_shared<int>(0);
-  auto chunk = std::make_shared<int64_t>(0);
-  auto resume_dir = std::make_shared<std::string>();
-  auto shard_text = std::make_shared<std::string>();
-  auto json = std::make_shared<bool>(false);
-  env->Add(app);
-  fr->Add(app);
-  app.add_option("--range", *range, "lo:hi on every axis")->capture_default_str();
-  app.add_option("--resolution", *resolution, "points per axis")->capture_default_str();
-  app.add_option("--out", *out, "output .npy (companions F.axis<k>.npy, F.gain.npy, F.grad.npy, F.csv, F.json)")
-      ->capture_default_str();
-  app.add_option("--threads", *threads, "worker threads (0: all cores, shared among the MPI ranks on a machine)")
-      ->capture_default_str()
-      ->check(CLI::Range(0, kMaxThreads));
-  app.add_option("--chunk", *chunk, "points per chunk (0: one row of the last axis)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--checkpoint", *resume_dir, "directory for chunk files; rerun with the same to resume");
-  app.add_option("--shard", *shard_text,
-                 "I/N or 'array' (a Slurm job array's task): compute only chunks c with c mod N = I into "
-                 "--checkpoint, write no field; a run without --shard then assembles it (docs/cluster.md)");
-  app.add_flag("--json", *json, "print the summary as JSON");
-  return [=]() {
-    const Ranks ranks;
-    try {
-      const Shard launcher = Shard::FromLauncher();
-      Require(launcher.count == ranks.shard().count,
-              "launched as task " + launcher.ToString() + " of an MPI or Slurm job, but " +
+Registration metric_field_command(
+    {"metric-field", "Sample the friction tensor over a lambda grid", [](CLI::App& app) -> std::function<void()> {
+       auto env = std::make_shared<EnvOptions>();
+       auto fr = std::make_shared<FrictionCliOptions>();
+       auto range = std::make_shared<std::string>("-1:1");
+       auto resolution = std::make_shared<int>(101);
+       auto out = std::make_shared<std::string>("field.npy");
+       auto threads = std::make_shared<int>(0);
+       auto chunk = std::make_shared<int64_t>(0);
+       auto resume_dir = std::make_shared<std::string>();
+       auto shard_text = std::make_shared<std::string>();
+       auto json = std::make_shared<bool>(false);
+       env->Add(app);
+       fr->Add(app);
+       app.add_option("--range", *range, "lo:hi on every axis")->capture_default_str();
+       app.add_option("--resolution", *resolution, "points per axis")->capture_default_str();
+       app.add_option("--out", *out, "output .npy (companions F.axis<k>.npy, F.gain.npy, F.grad.npy, F.csv, F.json)")
+           ->capture_default_str();
+       app.add_option("--threads", *threads, "worker threads (0: all cores, shared among the MPI ranks on a machine)")
+           ->capture_default_str()
+           ->check(CLI::Range(0, kMaxThreads));
+       app.add_option("--chunk", *chunk, "points per chunk (0: one row of the last axis)")
+           ->capture_default_str()
+           ->check(CLI::NonNegativeNumber);
+       app.add_option("--checkpoint", *resume_dir, "directory for chunk files; rerun with the same to resume");
+       app.add_option("--shard", *shard_text,
+                      "I/N or 'array' (a Slurm job array's task): compute only chunks c with c mod N = I into "
+                      "--checkpoint, write no field; a run without --shard then assembles it (docs/cluster.md)");
+       app.add_flag("--json", *json, "print the summary as JSON");
+       return [=]() {
+         const Ranks ranks;
+         try {
+           const Shard launcher = Shard::FromLauncher();
+           Require(launcher.count == ranks.shard().count,
+                   "launched as task " + launcher.ToString() + " of an MPI or Slurm job, but " +
 #ifdef TASKGEO_HAVE_MPI
-                  std::string("not through MPI (srun needs --mpi=pmix or --mpi=pmi2)") +
+                       std::string("not through MPI (srun needs --mpi=pmix or --mpi=pmi2)") +
 #else
                   std::string("this taskgeo is built without MPI (TASKGEO_WITH_MPI=OFF)") +
 #endif
-                  ": every task would compute the whole field; use --shard I/N with --checkpoint and a merge run");
-      Shard shard = ranks.shard();
-      if (!shard_text->empty()) {
-        Require(shard.IsWhole(), "--shard: the " + std::to_string(shard.count) +
-                                     " MPI ranks split the chunks already; use one or the other");
-        shard = Shard::Parse(*shard_text, "--shard");
-        Require(!resume_dir->empty(), "--shard needs --checkpoint: the shards' chunks meet in that directory");
-      }
-      const bool writes = shard_text->empty() && ranks.root();
-      const mdp::Mdp m = env->Build();
-      // The output is checked before the computation, not after it.
-      if (writes)
-        for (const std::string& file : geometry::MetricFieldFiles(*out, m.num_features())) RequireWritable(file, "--out");
-      const auto [lo, hi] = ParseRange(*range, "--range");
-      const geometry::GridAxes grid = geometry::GridAxes::Uniform(m.num_features(), lo, hi, *resolution);
-      geometry::MetricFieldOptions o;
-      o.maxent = env->MaxEnt();
-      o.friction = fr->Build();
-      o.threads = *threads;
-      if (o.threads == 0 && ranks.local_size() > 1)
-        o.threads = std::max(1, int(std::thread::hardware_concurrency()) / ranks.local_size());
-      o.chunk_size = *chunk;
-      o.checkpoint_dir = *resume_dir;
-      o.shard = shard;
-      o.progress = ranks.root();
-      const auto start = std::chrono::steady_clock::now();
-      geometry::MetricFieldSummary summary;
-      geometry::MetricField field = geometry::SampleMetricField(m, grid, o, &summary);
-      ranks.Gather(o, summary.chunks, field, summary);
-      summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      if (!ranks.root()) return;
-      if (writes) geometry::SaveMetricField(*out, field);
-      if (*json) {
-        nlohmann::json j{{"points", summary.points},
-                         {"wall_seconds", summary.wall_seconds},
-                         {"points_per_second", summary.points / summary.wall_seconds},
-                         {"max_residual", summary.max_residual},
-                         {"max_accuracy", summary.max_accuracy},
-                         {"chunks", summary.chunks},
-                         {"chunks_resumed", summary.chunks_resumed},
-                         {"chunks_computed", summary.chunks_computed},
-                         {"chunks_missing", summary.chunks_missing},
-                         {"ranks", summary.ranks},
-                         {"shard", shard.ToString()},
-                         {"method", geometry::ToString(o.friction.method)}};
-        if (writes) j["out"] = *out;
-        std::cout << j.dump(2) << "\n";
-      } else if (writes) {
-        std::printf("%s\nwrote %s\n", summary.BriefReport().c_str(), out->c_str());
-      } else {
-        std::printf("shard %s: %s\nthe same options with --checkpoint %s and no --shard assemble the field\n",
-                    shard.ToString().c_str(), summary.BriefReport().c_str(), resume_dir->c_str());
-      }
-    } catch (const std::exception& e) {
-      if (ranks.shard().IsWhole()) throw;
-      ranks.Abort(e.what());
-    }
-  };
-}});
+                       ": every task would compute the whole field; use --shard I/N with --checkpoint and a merge run");
+           Shard shard = ranks.shard();
+           if (!shard_text->empty()) {
+             Require(shard.IsWhole(), "--shard: the " + std::to_string(shard.count) +
+                                          " MPI ranks split the chunks already; use one or the other");
+             shard = Shard::Parse(*shard_text, "--shard");
+             Require(!resume_dir->empty(), "--shard needs --checkpoint: the shards' chunks meet in that directory");
+           }
+           const bool writes = shard_text->empty() && ranks.root();
+           const mdp::Mdp m = env->Build();
+           // The output is checked before the computation, not after it.
+           if (writes)
+             for (const std::string& file : geometry::MetricFieldFiles(*out, m.num_features()))
+               RequireWritable(file, "--out");
+           const auto [lo, hi] = ParseRange(*range, "--range");
+           const geometry::GridAxes grid = geometry::GridAxes::Uniform(m.num_features(), lo, hi, *resolution);
+           geometry::MetricFieldOptions o;
+           o.maxent = env->MaxEnt();
+           o.friction = fr->Build();
+           o.threads = *threads;
+           if (o.threads == 0 && ranks.local_size() > 1)
+             o.threads = std::max(1, int(std::thread::hardware_concurrency()) / ranks.local_size());
+           o.chunk_size = *chunk;
+           o.checkpoint_dir = *resume_dir;
+           o.shard = shard;
+           o.progress = ranks.root();
+           const auto start = std::chrono::steady_clock::now();
+           geometry::MetricFieldSummary summary;
+           geometry::MetricField field = geometry::SampleMetricField(m, grid, o, &summary);
+           ranks.Gather(o, summary.chunks, field, summary);
+           summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+           if (!ranks.root()) return;
+           if (writes) geometry::SaveMetricField(*out, field);
+           if (*json) {
+             nlohmann::json j{{"points", summary.points},
+                              {"wall_seconds", summary.wall_seconds},
+                              {"points_per_second", summary.points / summary.wall_seconds},
+                              {"max_residual", summary.max_residual},
+                              {"max_accuracy", summary.max_accuracy},
+                              {"chunks", summary.chunks},
+                              {"chunks_resumed", summary.chunks_resumed},
+                              {"chunks_computed", summary.chunks_computed},
+                              {"chunks_missing", summary.chunks_missing},
+                              {"ranks", summary.ranks},
+                              {"shard", shard.ToString()},
+                              {"method", geometry::ToString(o.friction.method)}};
+             if (writes) j["out"] = *out;
+             std::cout << j.dump(2) << "\n";
+           } else if (writes) {
+             std::printf("%s\nwrote %s\n", summary.BriefReport().c_str(), out->c_str());
+           } else {
+             std::printf("shard %s: %s\nthe same options with --checkpoint %s and no --shard assemble the field\n",
+                         shard.ToString().c_str(), summary.BriefReport().c_str(), resume_dir->c_str());
+           }
+         } catch (const std::exception& e) {
+           if (ranks.shard().IsWhole()) throw;
+           ranks.Abort(e.what());
+         }
+       };
+     }});
 
 }  // namespace
 }  // namespace taskgeo::apps

@@ -23,19 +23,21 @@ std::string SelfExecutable() {
   return std::string(path, static_cast<size_t>(n));
 }
 
-Registration sweep_command({"sweep", "Run a sweep of `taskgeo train` runs from a JSON config (resumable)",
-                            [](CLI::App& app) -> std::function<void()> {
-  auto config = std::make_shared<std::string>();
-  auto processes = std::make_shared<int>(0);
-  auto list = std::make_shared<bool>(false);
-  auto shard_text = std::make_shared<std::string>();
-  app.add_option("config", *config, "sweep config (JSON; see docs/asac.md)")->required();
-  app.add_option("--processes", *processes, "concurrent runs, overriding the config's (0: the config's)");
-  app.add_option("--shard", *shard_text,
-                 "I/N or 'array' (a Slurm job array's task): run only the runs whose index is I mod N "
-                 "(default: the rank of an mpirun or srun launch; docs/cluster.md)");
-  app.add_flag("--list", *list, "print the runs (of the shard) and their train arguments, run nothing");
-  return [=]() {
+Registration sweep_command(
+    {"sweep", "Run a sweep of `taskgeo train` runs from a JSON config (resumable)",
+     [](CLI::App& app) -> std::function<void()> {
+       auto config = std::make_shared<std::string>();
+       auto processes = std::make_shared<int>(0);
+       auto list = std::make_shared<bool>(false);
+       auto shard_text = std::make_shared<std::string>();
+       app.add_option("config", *config, "sweep config (JSON; see docs/asac.md)")->required();
+       app.add_option("--processes", *processes, "concurrent runs, overriding the config's (0: the config's)");
+       app.add_option("--shard", *shard_text,
+                      "I/N or 'array' (a Slurm job array's task): run only the runs whose index is I mod N "
+                      "(default: the rank of an mpirun or srun launch; docs/cluster.md)");
+       app.add_flag("--list", *list, "print the runs (of the shard) and their train arguments, run nothing");
+       return
+           [=]() {
     asac::SweepConfig c = asac::SweepConfig::FromJson(ReadFile(*config));
     if (*processes > 0) c.processes = *processes;
     Shard shard = Shard::FromLauncher();
@@ -55,8 +57,8 @@ Registration sweep_command({"sweep", "Run a sweep of `taskgeo train` runs from a
     const asac::SweepSummary s = asac::RunSweep(c, SelfExecutable(), shard);
     std::printf("%s\n", s.Brief().c_str());
     Require(s.failed == 0, "sweep: " + std::to_string(s.failed) + " run(s) failed (see their train.out)");
-  };
-}});
+           };
+     }});
 
 }  // namespace
 }  // namespace taskgeo::apps

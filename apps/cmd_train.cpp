@@ -25,7 +25,8 @@ struct TrainCli {
   bool no_progress = false;
 
   void Add(CLI::App& app) {
-    app.add_option("--env", env, "humanoid | hopper | half-cheetah | pendulum | cartpole | FILE.xml (a generic locomotion task)")
+    app.add_option("--env", env,
+                   "humanoid | hopper | half-cheetah | pendulum | cartpole | FILE.xml (a generic locomotion task)")
         ->capture_default_str();
     app.add_option("--model", o.env.model_path, "humanoid MJCF to use instead of MuJoCo's humanoid.xml");
     app.add_option("--frame-skip", o.env.frame_skip, "physics steps per action (0: the task's default)")
@@ -34,12 +35,14 @@ struct TrainCli {
         ->capture_default_str();
     app.add_option("--reset-noise", o.env.reset_noise, "reset noise half-width (negative: the task's default)")
         ->capture_default_str();
-    app.add_option("--temperature", temperature, rl::Names<rl::TemperatureSchedule>(rl::OnlineRuns) + " (const:ALPHA: constant ALPHA)")->capture_default_str();
-    app.add_option("--alpha0", o.temperature.alpha0, "initial temperature (const:ALPHA overrides)")->capture_default_str();
+    app.add_option("--temperature", temperature,
+                   rl::Names<rl::TemperatureSchedule>(rl::OnlineRuns) + " (const:ALPHA: constant ALPHA)")
+        ->capture_default_str();
+    app.add_option("--alpha0", o.temperature.alpha0, "initial temperature (const:ALPHA overrides)")
+        ->capture_default_str();
     app.add_option("--eta", o.temperature.eta, "MEW thermodynamic speed")->capture_default_str();
     app.add_option("--recency", o.temperature.recency, "MEW: rewards in the friction window")->capture_default_str();
-    app.add_option("--convention", convention, "MEW: " + rl::Names<rl::MewConvention>())
-        ->capture_default_str();
+    app.add_option("--convention", convention, "MEW: " + rl::Names<rl::MewConvention>())->capture_default_str();
     app.add_option("--window", window,
                    "MEW friction estimator: " + rl::Names<rl::FrictionWindow>() + " (reference-code is degenerate)")
         ->capture_default_str();
@@ -61,7 +64,9 @@ struct TrainCli {
     app.add_option("--lr", o.agent.learning_rate, "Adam step of actor and critics")->capture_default_str();
     app.add_option("--tau", o.agent.tau, "Polyak factor")->capture_default_str();
     app.add_option("--rho-step", o.agent.rho_step, "ASAC: SGD step of the reward rate")->capture_default_str();
-    app.add_option("--threads", o.agent.threads, "OpenBLAS threads for the matrix products; libtorch's own ops stay on 1 (1: reproducible)")->capture_default_str();
+    app.add_option("--threads", o.agent.threads,
+                   "OpenBLAS threads for the matrix products; libtorch's own ops stay on 1 (1: reproducible)")
+        ->capture_default_str();
     app.add_option("--steps", o.steps, "environment steps")->capture_default_str();
     app.add_option("--seed", o.seed, "seed of everything random")->capture_default_str();
     app.add_option("--warmup", o.warmup, "random-action steps before learning")->capture_default_str();
@@ -75,7 +80,8 @@ struct TrainCli {
     app.add_option("--checkpoint-every", o.checkpoint_every, "C: steps between atomic checkpoints")
         ->capture_default_str();
     app.add_option("--run-dir", o.run_dir, "run directory (log.csv, checkpoint.bin, run.json)");
-    app.add_option("--resume", resume, "continue the run in DIR (its run.json gives the options; --steps may extend it)");
+    app.add_option("--resume", resume,
+                   "continue the run in DIR (its run.json gives the options; --steps may extend it)");
     app.add_flag("--no-progress", no_progress, "no progress line even on a terminal");
   }
 
@@ -108,17 +114,19 @@ struct TrainCli {
 
 Registration train_command({"train", "Train ASAC (or SAC) with a temperature schedule on a MuJoCo task",
                             [](CLI::App& app) -> std::function<void()> {
-  auto cli = std::make_shared<TrainCli>();
-  cli->Add(app);
-  CLI::App* self = &app;
-  return [=]() {
+                              auto cli = std::make_shared<TrainCli>();
+                              cli->Add(app);
+                              CLI::App* self = &app;
+                              return
+                                  [=]() {
     if (!cli->resume.empty()) {
       for (const CLI::Option* opt : self->get_options())
         if (opt->count() > 0 && opt->get_name() != "--resume" && opt->get_name() != "--steps" &&
             opt->get_name() != "--no-progress")
           throw Error("--resume takes its options from " + cli->resume + "/run.json; " + opt->get_name() +
                       " cannot be given with it (only --steps, to extend the run)");
-      const asac::TrainSummary s = asac::Resume(cli->resume, self->count("--steps") ? cli->o.steps : 0, !cli->no_progress);
+      const asac::TrainSummary s =
+          asac::Resume(cli->resume, self->count("--steps") ? cli->o.steps : 0, !cli->no_progress);
       std::printf("%s\n", s.Brief().c_str());
       return;
     }
@@ -127,11 +135,12 @@ Registration train_command({"train", "Train ASAC (or SAC) with a temperature sch
     const asac::TrainSummary s = asac::Train(options);
     std::printf("%s\n", s.Brief().c_str());
     if (options.warmup >= options.steps)
-      std::fprintf(stderr, "taskgeo train: note: --warmup %lld >= --steps %lld: the run took random actions only, "
+      std::fprintf(stderr,
+                   "taskgeo train: note: --warmup %lld >= --steps %lld: the run took random actions only, "
                    "no gradient update\n",
                    static_cast<long long>(options.warmup), static_cast<long long>(options.steps));
-  };
-}});
+                                  };
+                            }});
 
 }  // namespace
 }  // namespace taskgeo::apps

@@ -10,9 +10,11 @@
 namespace taskgeo::apps {
 
 struct Command {
-  Command(std::string name_, std::string description_,
-          std::function<std::function<void()>(CLI::App& app)> setup_, std::string executable_ = "")
-      : name(std::move(name_)), description(std::move(description_)), setup(std::move(setup_)),
+  Command(std::string name_, std::string description_, std::function<std::function<void()>(CLI::App& app)> setup_,
+          std::string executable_ = "")
+      : name(std::move(name_)),
+        description(std::move(description_)),
+        setup(std::move(setup_)),
         executable(std::move(executable_)) {}
   std::string name;
   std::string description;

@@ -14,12 +14,15 @@ void EnvOptions::Add(CLI::App& app) {
   app.add_option("--mdp", mdp_file, "MDP file (schema taskgeo.mdp/1) for --env json");
   app.add_option("--states", random.num_states, "random MDP: states")->capture_default_str();
   app.add_option("--actions", random.num_actions, "random MDP: actions")->capture_default_str();
-  app.add_option("--features", random.num_features, "features L (random MDP: any >= 1; grid world: 2, the paper's, 3 or 4, docs/model.md)")->capture_default_str();
+  app.add_option("--features", random.num_features,
+                 "features L (random MDP: any >= 1; grid world: 2, the paper's, 3 or 4, docs/model.md)")
+      ->capture_default_str();
   app.add_option("--branching", random.branching, "random MDP: successors per pair")->capture_default_str();
   app.add_option("--deterministic", random.deterministic, "random MDP: one successor per pair")->capture_default_str();
   app.add_option("--mdp-seed", random.seed, "random MDP: seed")->capture_default_str();
   app.add_option("--alpha", alpha, "temperature alpha > 0")->capture_default_str();
-  app.add_option("--maxent-method", maxent_method, "MaxEnt method: policy-iteration, rvi or perron")->capture_default_str();
+  app.add_option("--maxent-method", maxent_method, "MaxEnt method: policy-iteration, rvi or perron")
+      ->capture_default_str();
   app.add_option("--tolerance", tolerance, "Bellman residual tolerance")->capture_default_str();
   app.add_option("--chain", chain_solver,
                  "chain factorisation: auto (state reduction up to 400 states, sparse LU above), state-reduction "
@@ -38,7 +41,9 @@ mdp::Mdp EnvOptions::Build() const {
   if (env == "gridworld")
     return led("--size " + std::to_string(size) + " --slip " + FormatNumber(slip) + " --features " +
                    std::to_string(random.num_features),
-               [&] { return mdp::GridWorld({size, slip, random.num_features}); });
+               [&] {
+      return mdp::GridWorld({size, slip, random.num_features});
+    });
   if (env == "two-state") return mdp::TwoStateChain(1.0);
   if (env == "random")
     return led("--env random --states " + std::to_string(random.num_states) + " --actions " +

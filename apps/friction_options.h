@@ -31,7 +31,8 @@ struct FrictionCliOptions {
     geometry::FrictionOptions o;
     o.method = geometry::FrictionMethodFromString(method);
     o.horizon = horizon;
-    Require(stationary == "power" || stationary == "exact", "--stationary must be power or exact, got '" + stationary + "'");
+    Require(stationary == "power" || stationary == "exact",
+            "--stationary must be power or exact, got '" + stationary + "'");
     o.power_iteration_stationary = stationary == "power";
     o.trajectory_length = samples;
     o.replicas = replicas;

@@ -15,8 +15,6 @@ inline nlohmann::json ToJson(const Eigen::MatrixXd& m) {
   return rows;
 }
 
-inline nlohmann::json ToJson(const Eigen::VectorXd& v) {
-  return std::vector<double>(v.data(), v.data() + v.size());
-}
+inline nlohmann::json ToJson(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
 }  // namespace taskgeo::apps

@@ -8,10 +8,10 @@
 namespace taskgeo::apps {
 namespace {
 
-Registration train_handover({"train", "Train ASAC (or SAC) with a temperature schedule on a MuJoCo task (taskgeo-rl)",
-                             {}, "taskgeo-rl"});
-Registration sweep_handover({"sweep", "Run a sweep of `taskgeo train` runs from a JSON config (taskgeo-rl)", {},
-                             "taskgeo-rl"});
+Registration train_handover(
+    {"train", "Train ASAC (or SAC) with a temperature schedule on a MuJoCo task (taskgeo-rl)", {}, "taskgeo-rl"});
+Registration sweep_handover(
+    {"sweep", "Run a sweep of `taskgeo train` runs from a JSON config (taskgeo-rl)", {}, "taskgeo-rl"});
 
 }  // namespace
 }  // namespace taskgeo::apps

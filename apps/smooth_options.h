@@ -21,8 +21,9 @@ struct SmoothCliOptions {
 
   void Add(CLI::App& app, const std::string& which) {
     app.add_option("--smooth", sigma,
-                   which + ": Gaussian sigma (lambda units) on the field's metric (see --smooth-of) before the "
-                           "route is found (the paper's smoothed figure: 0.1; 0: none)")
+                   which +
+                       ": Gaussian sigma (lambda units) on the field's metric (see --smooth-of) before the "
+                       "route is found (the paper's smoothed figure: 0.1; 0: none)")
         ->capture_default_str();
     app.add_option("--smooth-of", of,
                    "with --smooth: 'linear' (g itself), 'log' (the matrix log g) or 'log-trace' (log Tr g: the "

@@ -13,13 +13,13 @@
 #include <time.h>
 
 #include <algorithm>
-#include <fstream>
-#include <thread>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "taskgeo/asac/agent.h"
@@ -78,11 +78,16 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "bench_asac_throughput: option '%s' needs a value\n%s", key.c_str(), usage);
       return 2;
     }
-    if (key == "--blocks") blocks = static_cast<int>(ParseFinite(argv[i + 1], "--blocks"));
-    else if (key == "--steps") steps = static_cast<int>(ParseFinite(argv[i + 1], "--steps"));
-    else if (key == "--threads") threads_text = argv[i + 1];
-    else if (key == "--mode") mode = argv[i + 1];
-    else if (key == "--tasks") tasks_text = argv[i + 1];
+    if (key == "--blocks")
+      blocks = static_cast<int>(ParseFinite(argv[i + 1], "--blocks"));
+    else if (key == "--steps")
+      steps = static_cast<int>(ParseFinite(argv[i + 1], "--steps"));
+    else if (key == "--threads")
+      threads_text = argv[i + 1];
+    else if (key == "--mode")
+      mode = argv[i + 1];
+    else if (key == "--tasks")
+      tasks_text = argv[i + 1];
     else {
       std::fprintf(stderr, "bench_asac_throughput: unknown option '%s'\n%s", key.c_str(), usage);
       return 2;
@@ -182,11 +187,12 @@ int main(int argc, char** argv) {
       const double per_step = 1e3 / Median(rate);
       const double outside = Median(sim) + Median(act) + Median(rep) + Median(sch);
       std::printf(
-          "%s, threads %d: %.1f env steps/s (median of %d blocks of %d); per step %.2f ms = simulation %.3f + acting %.3f "
+          "%s, threads %d: %.1f env steps/s (median of %d blocks of %d); per step %.2f ms = simulation %.3f + acting "
+          "%.3f "
           "+ replay %.3f + update %.2f + scheduler %.3f ms; outside the update %.1f%%; steps per CPU second %.1f "
           "(the rate with the cores to itself, for 1 thread)\n",
-          task.c_str(), t, Median(rate), blocks, steps, per_step, Median(sim), Median(act), Median(rep),
-          Median(upd), Median(sch), 100.0 * outside / per_step, Median(cpu_rate));
+          task.c_str(), t, Median(rate), blocks, steps, per_step, Median(sim), Median(act), Median(rep), Median(upd),
+          Median(sch), 100.0 * outside / per_step, Median(cpu_rate));
       std::printf("  update %.2f ms = critic target %.2f + critic step %.2f + actor step %.2f + Polyak %.3f ms\n",
                   Median(upd), Median(target), Median(critic), Median(actor), Median(polyak));
     }

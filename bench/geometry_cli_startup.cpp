@@ -68,7 +68,8 @@ RunTimes MedianRun(std::vector<std::string> argv, int repeats) {
       ::wait4(pid, &status, 0, &usage);
       Require(WIFEXITED(status) && WEXITSTATUS(status) == 0, argv[0] + " " + argv[1] + " failed");
     }));
-    cpus.push_back(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec + 1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec));
+    cpus.push_back(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec +
+                   1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec));
   }
   posix_spawn_file_actions_destroy(&files);
   return {Median(walls), Median(cpus)};
@@ -96,18 +97,21 @@ int main(int argc, char** argv) {
   const RunTimes spawn = MedianRun({"/bin/true", "-"}, repeats);
   const RunTimes help = MedianRun({taskgeo, "--help"}, repeats);
   const RunTimes friction_cli = MedianRun({taskgeo, "friction", "--lambda", "0.2,0.6", "--alpha", "0.2"}, repeats);
-  const double friction_in = MedianOf([&] {
+  const double friction_in = MedianOf(
+      [&] {
     const mdp::MaxEntSolution s = mdp::SolveMaxEnt(grid_world, Eigen::Vector2d(0.2, 0.6), maxent);
     geometry::ComputeFriction(grid_world, s);
-  }, repeats);
+      },
+      repeats);
   std::printf("medians of %d runs (wall, child cpu): /bin/true %.1f ms, %.1f ms\n", repeats, 1e3 * spawn.wall,
               1e3 * spawn.cpu);
-  std::printf("  taskgeo --help                 %7.1f ms, cpu %6.1f ms   start-up overhead %6.1f ms\n",
-              1e3 * help.wall, 1e3 * help.cpu, 1e3 * (help.wall - spawn.wall));
-  std::printf("  taskgeo friction (one point)   %7.1f ms, cpu %6.1f ms   start-up overhead %6.1f ms "
-              "(in-process %.2f ms)\n",
-              1e3 * friction_cli.wall, 1e3 * friction_cli.cpu, 1e3 * (friction_cli.wall - spawn.wall - friction_in),
-              1e3 * friction_in);
+  std::printf("  taskgeo --help                 %7.1f ms, cpu %6.1f ms   start-up overhead %6.1f ms\n", 1e3 * help.wall,
+              1e3 * help.cpu, 1e3 * (help.wall - spawn.wall));
+  std::printf(
+      "  taskgeo friction (one point)   %7.1f ms, cpu %6.1f ms   start-up overhead %6.1f ms "
+      "(in-process %.2f ms)\n",
+      1e3 * friction_cli.wall, 1e3 * friction_cli.cpu, 1e3 * (friction_cli.wall - spawn.wall - friction_in),
+      1e3 * friction_in);
   std::fflush(stdout);
 
   const int field_repeats = std::max(1, std::min(repeats, 3));
@@ -120,15 +124,16 @@ int main(int argc, char** argv) {
   const geometry::GridAxes grid = geometry::GridAxes::Uniform(2, -1.0, 1.0, 101);
   geometry::MetricField field;
   const double field_in = MedianOf([&] { field = geometry::SampleMetricField(grid_world, grid, o); }, field_repeats);
-  const double save = MedianOf([&] { geometry::SaveMetricField(std::string(dir_template) + "/in.npy", field); },
-                               field_repeats);
+  const double save =
+      MedianOf([&] { geometry::SaveMetricField(std::string(dir_template) + "/in.npy", field); }, field_repeats);
   try {
-    const RunTimes field_cli = MedianRun({taskgeo, "metric-field", "--alpha", "0.2", "--range", "-1:1",
-                                          "--resolution", "101", "--out", out},
-                                         field_repeats);
-    std::printf("exact 101 x 101 field, medians of %d: taskgeo metric-field %.3f s (cpu %.3f s), in-process %.3f s "
-                "+ writing its files %.3f s, ratio %.2f\n",
-                field_repeats, field_cli.wall, field_cli.cpu, field_in, save, field_cli.wall / (field_in + save));
+    const RunTimes field_cli =
+        MedianRun({taskgeo, "metric-field", "--alpha", "0.2", "--range", "-1:1", "--resolution", "101", "--out", out},
+                  field_repeats);
+    std::printf(
+        "exact 101 x 101 field, medians of %d: taskgeo metric-field %.3f s (cpu %.3f s), in-process %.3f s "
+        "+ writing its files %.3f s, ratio %.2f\n",
+        field_repeats, field_cli.wall, field_cli.cpu, field_in, save, field_cli.wall / (field_in + save));
   } catch (const Error& e) {
     std::printf("exact 101 x 101 field: in-process %.3f s; through the CLI: %s\n", field_in, e.what());
   }

@@ -40,9 +40,10 @@ int main(int argc, char** argv) {
   const geometry::GridAxes coarse = geometry::GridAxes::Uniform(2, -1.0, 1.0, 11);
   geometry::SampleMetricField(grid_world, coarse, paper, &s);
   const double paper_rate = s.points / s.wall_seconds;
-  std::printf("truncated T = 2000 (paper's sum, power-iteration mu), 11 x 11 grid: %.0f points/s "
-              "(solve %.1f us, friction %.1f us per point)\n",
-              paper_rate, 1e6 * s.solve_seconds / s.points, 1e6 * s.friction_seconds / s.points);
+  std::printf(
+      "truncated T = 2000 (paper's sum, power-iteration mu), 11 x 11 grid: %.0f points/s "
+      "(solve %.1f us, friction %.1f us per point)\n",
+      paper_rate, 1e6 * s.solve_seconds / s.points, 1e6 * s.friction_seconds / s.points);
   std::printf("exact / truncated throughput ratio: %.1fx\n", (grid.num_points() / median) / paper_rate);
   return 0;
 }

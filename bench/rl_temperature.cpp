@@ -144,14 +144,15 @@ int main() {
                                       ? std::string("full")
                                       : "sokal c=" + std::to_string(static_cast<int>(sokal_c));
         std::printf("  N = %6lld %-11s: mean %11.4e  spread %10.3e  error bar (median) %10.3e  z %7.2f\n",
-                    static_cast<long long>(N), label.c_str(), mean, spread,
-                    Median(se), spread > 0 ? (mean - p.friction) / (spread / 4) : 0.0);
+                    static_cast<long long>(N), label.c_str(), mean, spread, Median(se),
+                    spread > 0 ? (mean - p.friction) / (spread / 4) : 0.0);
       }
     }
   }
 
-  std::printf("\nAnnealing on random MDPs (10 states, 3 actions, seeds 3..5), alpha 0.5 -> 0.05, lag agent,\n"
-              "exact friction, eps = 0: cumulative regret / the lag-optimal schedule's\n");
+  std::printf(
+      "\nAnnealing on random MDPs (10 states, 3 actions, seeds 3..5), alpha 0.5 -> 0.05, lag agent,\n"
+      "exact friction, eps = 0: cumulative regret / the lag-optimal schedule's\n");
   struct Spec {
     const char* label;
     TemperatureSchedule schedule;
@@ -182,7 +183,8 @@ int main() {
         o.eps = 0;
         o.schedule = TemperatureSchedule::kOptimal;
         const double opt = RunAnnealing(m, r, o).cumulative_regret;
-        std::printf("%-28s %4d %11.4e", (m.name() + (deterministic ? " deterministic" : " stochastic")).c_str(), S, opt);
+        std::printf("%-28s %4d %11.4e", (m.name() + (deterministic ? " deterministic" : " stochastic")).c_str(), S,
+                    opt);
         for (const Spec& sp : specs) {
           o.schedule = sp.schedule;
           o.convention = sp.convention;

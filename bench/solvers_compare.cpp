@@ -17,9 +17,9 @@
 // seconds). A last table gives, per problem and solver, the cheapest
 // setting whose length is within 1e-8 of the reference ("time to 1e-8").
 #include <algorithm>
-#include <ctime>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -85,13 +85,20 @@ int main(int argc, char** argv) {
   int repeats = 3, halfplane_shooting = 0;
   bool quick = false, gridworld = true;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
-    else if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) repeats = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--field") && i + 1 < argc) field_path = argv[++i];
-    else if (!std::strcmp(argv[i], "--quick")) quick = true;
-    else if (!std::strcmp(argv[i], "--no-gridworld")) gridworld = false;
-    else if (!std::strcmp(argv[i], "--halfplane-shooting") && i + 1 < argc) halfplane_shooting = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--method") && i + 1 < argc) method = argv[++i];
+    if (!std::strcmp(argv[i], "--out") && i + 1 < argc)
+      out = argv[++i];
+    else if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc)
+      repeats = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--field") && i + 1 < argc)
+      field_path = argv[++i];
+    else if (!std::strcmp(argv[i], "--quick"))
+      quick = true;
+    else if (!std::strcmp(argv[i], "--no-gridworld"))
+      gridworld = false;
+    else if (!std::strcmp(argv[i], "--halfplane-shooting") && i + 1 < argc)
+      halfplane_shooting = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--method") && i + 1 < argc)
+      method = argv[++i];
     else {
       std::fprintf(stderr, "usage: %s [--out solvers.csv] [--repeats 3] [--field F.npy] [--quick] [--no-gridworld]\n",
                    argv[0]);
@@ -117,10 +124,11 @@ int main(int argc, char** argv) {
       length = result.summary.length;
       evaluations = static_cast<int>(result.summary.metric_evaluations);
     }
-    std::printf("{\"median_ms\": %.6f, \"median_cpu_ms\": %.6f, \"relative_error\": %.3e, \"metric_evaluations\": %d, "
-                "\"method\": \"%s\", \"repeats\": %d}\n",
-                Median(ms), Median(cpu), std::abs(length / geometry::PoincareDistance(p, q) - 1), evaluations,
-                method.c_str(), halfplane_shooting);
+    std::printf(
+        "{\"median_ms\": %.6f, \"median_cpu_ms\": %.6f, \"relative_error\": %.3e, \"metric_evaluations\": %d, "
+        "\"method\": \"%s\", \"repeats\": %d}\n",
+        Median(ms), Median(cpu), std::abs(length / geometry::PoincareDistance(p, q) - 1), evaluations, method.c_str(),
+        halfplane_shooting);
     return 0;
   }
   std::vector<Row> rows;
@@ -144,7 +152,8 @@ int main(int argc, char** argv) {
     for (int n : {33, 129}) {
       solvers::GeodesicOptions o;
       o.shooting.output_points = n;
-      rows.push_back(Run(c.name, *c.metric, c.a, c.b, c.distance, "shooting", "samples=" + std::to_string(n), o, repeats));
+      rows.push_back(
+          Run(c.name, *c.metric, c.a, c.b, c.distance, "shooting", "samples=" + std::to_string(n), o, repeats));
     }
     for (int m : {4, 8, 16, 24}) {
       solvers::GeodesicOptions o;
@@ -226,59 +235,60 @@ int main(int argc, char** argv) {
   // refined by doubling to an estimated 1e-4 (relaxation.h's
   // length_tolerance: tighter is refused there, the minimum keeps sliding).
   if (gridworld) {
-  std::shared_ptr<geometry::SampledMetric> field;
-  if (!field_path.empty()) {
-    field = geometry::SampledMetric::Load(field_path);
-  } else {
-    geometry::MetricFieldOptions fo;
-    fo.progress = false;
-    fo.threads = 2;
-    field = geometry::SampledMetric::FromField(geometry::SampleMetricField(
-        mdp::GridWorld(), geometry::GridAxes::Uniform(2, -1.0, 1.0, quick ? 41 : 101), fo));
-  }
-  const Eigen::Vector2d g0(0.0, 0.8), g1(0.8, 0.0);
-  const int field_nodes = static_cast<int>(field->grid().axes[0].size());
-  const std::string fname = "gridworld-" + std::to_string(field_nodes);
-  solvers::GeodesicOptions on_grid;
-  on_grid.lattice.axes = field->grid().axes;
-  const auto route = solvers::MakeSolver("lattice", on_grid)->Solve(*field, g0, g1);
-  solvers::GeodesicOptions tight = on_grid;
-  tight.relaxation.length_tolerance = 1e-4;
-  const Row reference =
-      Run(fname, *field, g0, g1, 0, "relax", "length tolerance 1e-4 from the lattice route (reference)", tight, 1, &route.path);
-  rows.push_back(reference);
-  for (int st : {4, 8, 16, 32}) {
-    solvers::GeodesicOptions o = on_grid;
-    o.lattice.stencil = st;
-    rows.push_back(Run(fname, *field, g0, g1, reference.length, "lattice", std::to_string(st) + "-nbr field grid", o, repeats));
-  }
-  for (int n : {65, 129, 257, 513}) {
-    solvers::GeodesicOptions o = on_grid;
-    o.relaxation.points = n;
-    rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax", "N=" + std::to_string(n) + " from the lattice route",
-                       o, repeats, &route.path));
-  }
-  for (double tolerance : {1e-3, 1e-5}) {
-    solvers::GeodesicOptions o = on_grid;
-    o.relaxation.length_tolerance = tolerance;
-    std::ostringstream setting;
-    setting << "length tolerance " << tolerance << " from the lattice route";
-    rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax", setting.str(), o, repeats, &route.path));
-  }
-  rows.push_back(Run(fname, *field, g0, g1, reference.length, "auto", "field grid", on_grid, repeats));
-  for (int refine : {2, 4}) {
-    // A finer lattice than the field's: its route leads relaxation to a lower local minimum.
-    solvers::GeodesicOptions o;
-    o.lattice.resolution = refine * (field_nodes - 1) + 1;
-    o.lattice.lower = Eigen::Vector2d(field->grid().axes[0].front(), field->grid().axes[1].front());
-    o.lattice.upper = Eigen::Vector2d(field->grid().axes[0].back(), field->grid().axes[1].back());
-    const std::string res = std::to_string(o.lattice.resolution) + "^2";
-    rows.push_back(Run(fname, *field, g0, g1, reference.length, "lattice", "16-nbr " + res, o, 1));
-    rows.push_back(Run(fname, *field, g0, g1, reference.length, "auto", "lattice " + res, o, 1));
-  }
-  rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax", "straight start", on_grid, 1));
-  rows.push_back(Run(fname, *field, g0, g1, reference.length, "spectral", "straight start", on_grid, 1));
-  rows.push_back(Run(fname, *field, g0, g1, reference.length, "shooting", "straight start", on_grid, 1));
+    std::shared_ptr<geometry::SampledMetric> field;
+    if (!field_path.empty()) {
+      field = geometry::SampledMetric::Load(field_path);
+    } else {
+      geometry::MetricFieldOptions fo;
+      fo.progress = false;
+      fo.threads = 2;
+      field = geometry::SampledMetric::FromField(geometry::SampleMetricField(
+          mdp::GridWorld(), geometry::GridAxes::Uniform(2, -1.0, 1.0, quick ? 41 : 101), fo));
+    }
+    const Eigen::Vector2d g0(0.0, 0.8), g1(0.8, 0.0);
+    const int field_nodes = static_cast<int>(field->grid().axes[0].size());
+    const std::string fname = "gridworld-" + std::to_string(field_nodes);
+    solvers::GeodesicOptions on_grid;
+    on_grid.lattice.axes = field->grid().axes;
+    const auto route = solvers::MakeSolver("lattice", on_grid)->Solve(*field, g0, g1);
+    solvers::GeodesicOptions tight = on_grid;
+    tight.relaxation.length_tolerance = 1e-4;
+    const Row reference = Run(fname, *field, g0, g1, 0, "relax",
+                              "length tolerance 1e-4 from the lattice route (reference)", tight, 1, &route.path);
+    rows.push_back(reference);
+    for (int st : {4, 8, 16, 32}) {
+      solvers::GeodesicOptions o = on_grid;
+      o.lattice.stencil = st;
+      rows.push_back(
+          Run(fname, *field, g0, g1, reference.length, "lattice", std::to_string(st) + "-nbr field grid", o, repeats));
+    }
+    for (int n : {65, 129, 257, 513}) {
+      solvers::GeodesicOptions o = on_grid;
+      o.relaxation.points = n;
+      rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax",
+                         "N=" + std::to_string(n) + " from the lattice route", o, repeats, &route.path));
+    }
+    for (double tolerance : {1e-3, 1e-5}) {
+      solvers::GeodesicOptions o = on_grid;
+      o.relaxation.length_tolerance = tolerance;
+      std::ostringstream setting;
+      setting << "length tolerance " << tolerance << " from the lattice route";
+      rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax", setting.str(), o, repeats, &route.path));
+    }
+    rows.push_back(Run(fname, *field, g0, g1, reference.length, "auto", "field grid", on_grid, repeats));
+    for (int refine : {2, 4}) {
+      // A finer lattice than the field's: its route leads relaxation to a lower local minimum.
+      solvers::GeodesicOptions o;
+      o.lattice.resolution = refine * (field_nodes - 1) + 1;
+      o.lattice.lower = Eigen::Vector2d(field->grid().axes[0].front(), field->grid().axes[1].front());
+      o.lattice.upper = Eigen::Vector2d(field->grid().axes[0].back(), field->grid().axes[1].back());
+      const std::string res = std::to_string(o.lattice.resolution) + "^2";
+      rows.push_back(Run(fname, *field, g0, g1, reference.length, "lattice", "16-nbr " + res, o, 1));
+      rows.push_back(Run(fname, *field, g0, g1, reference.length, "auto", "lattice " + res, o, 1));
+    }
+    rows.push_back(Run(fname, *field, g0, g1, reference.length, "relax", "straight start", on_grid, 1));
+    rows.push_back(Run(fname, *field, g0, g1, reference.length, "spectral", "straight start", on_grid, 1));
+    rows.push_back(Run(fname, *field, g0, g1, reference.length, "shooting", "straight start", on_grid, 1));
   }
 
   std::printf("| problem | solver | setting | status | length | rel. error | median ms | metric evals |\n");
@@ -304,13 +314,17 @@ int main(int argc, char** argv) {
     seen.emplace_back(r.problem, r.solver);
     const Row* best = nullptr;
     for (const Row& c : rows)
-      if (c.problem == r.problem && c.solver == r.solver && c.reference > 0 && c.status == "converged" && c.error <= 1e-8 &&
-          (!best || c.ms < best->ms))
+      if (c.problem == r.problem && c.solver == r.solver && c.reference > 0 && c.status == "converged" &&
+          c.error <= 1e-8 && (!best || c.ms < best->ms))
         best = &c;
-    if (best) std::printf("| %s | %s | %.2f | %s |\n", r.problem.c_str(), r.solver.c_str(), best->ms, best->setting.c_str());
-    else std::printf("| %s | %s | not reached | |\n", r.problem.c_str(), r.solver.c_str());
+    if (best)
+      std::printf("| %s | %s | %.2f | %s |\n", r.problem.c_str(), r.solver.c_str(), best->ms, best->setting.c_str());
+    else
+      std::printf("| %s | %s | not reached | |\n", r.problem.c_str(), r.solver.c_str());
   }
-  std::printf("\nwrote %s (%d repeats per row, medians; reference: closed forms, or for the grid world relax from the lattice route to length tolerance 1e-4)\n",
-              out.c_str(), repeats);
+  std::printf(
+      "\nwrote %s (%d repeats per row, medians; reference: closed forms, or for the grid world relax from the lattice "
+      "route to length tolerance 1e-4)\n",
+      out.c_str(), repeats);
   return 0;
 }

@@ -37,7 +37,8 @@ std::string DescribeBlas() {
     // The configuration names the kernel set OpenBLAS chose for the CPU, or
     // the one OPENBLAS_CORETYPE forced: "Haswell" (AVX2) on an AVX-512 CPU
     // halves the sgemm rate.
-    if (const char* forced = std::getenv("OPENBLAS_CORETYPE")) kind += std::string(", forced by OPENBLAS_CORETYPE=") + forced;
+    if (const char* forced = std::getenv("OPENBLAS_CORETYPE"))
+      kind += std::string(", forced by OPENBLAS_CORETYPE=") + forced;
   } else if (file.find("atlas") != std::string::npos || file.find("f77blas") != std::string::npos) {
     kind = "ATLAS";
   } else if (file.find("/blas/") != std::string::npos) {

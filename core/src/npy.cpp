@@ -40,8 +40,7 @@ std::string NpyHeader(const std::vector<int64_t>& dims) {
 }
 
 std::string EncodeNpy(const NpyArray& array) {
-  Require(Product(array.shape) == static_cast<int64_t>(array.data.size()),
-          "npy: data size does not match shape");
+  Require(Product(array.shape) == static_cast<int64_t>(array.data.size()), "npy: data size does not match shape");
   std::string out = NpyHeader(array.shape);
   const size_t offset = out.size();
   out.resize(offset + array.data.size() * sizeof(double));
@@ -50,8 +49,7 @@ std::string EncodeNpy(const NpyArray& array) {
 }
 
 NpyArray DecodeNpy(const std::string& bytes, const std::string& what) {
-  Require(bytes.size() >= 10 && bytes.compare(0, 6, "\x93NUMPY") == 0,
-          what + ": not a .npy file");
+  Require(bytes.size() >= 10 && bytes.compare(0, 6, "\x93NUMPY") == 0, what + ": not a .npy file");
   const int major = static_cast<unsigned char>(bytes[6]);
   size_t header_len = 0, offset = 0;
   if (major == 1) {
@@ -103,9 +101,7 @@ NpyArray DecodeNpy(const std::string& bytes, const std::string& what) {
   return array;
 }
 
-void WriteNpy(const std::string& path, const NpyArray& array) {
-  WriteFileAtomically(path, EncodeNpy(array));
-}
+void WriteNpy(const std::string& path, const NpyArray& array) { WriteFileAtomically(path, EncodeNpy(array)); }
 
 NpyArray ReadNpy(const std::string& path) { return DecodeNpy(ReadFile(path), path); }
 

@@ -51,8 +51,8 @@ std::vector<double> ParseVector(const std::string& text, const std::string& what
     pos = comma + 1;
   }
   if (expected_size != 0)
-    Require(values.size() == expected_size, what + ": expected " + std::to_string(expected_size) +
-                                                " comma-separated numbers, got '" + text + "'");
+    Require(values.size() == expected_size,
+            what + ": expected " + std::to_string(expected_size) + " comma-separated numbers, got '" + text + "'");
   return values;
 }
 

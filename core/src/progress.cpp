@@ -7,8 +7,11 @@
 namespace taskgeo {
 
 ProgressBar::ProgressBar(std::string label, int64_t total, bool enabled)
-    : label_(std::move(label)), total_(total), enabled_(enabled && ::isatty(STDERR_FILENO) == 1),
-      start_(std::chrono::steady_clock::now()), last_draw_(start_) {}
+    : label_(std::move(label)),
+      total_(total),
+      enabled_(enabled && ::isatty(STDERR_FILENO) == 1),
+      start_(std::chrono::steady_clock::now()),
+      last_draw_(start_) {}
 
 ProgressBar::~ProgressBar() { Finish(); }
 
@@ -39,8 +42,7 @@ void ProgressBar::Draw(bool final_line) {
   std::string bar(static_cast<size_t>(filled), '#');
   bar.append(static_cast<size_t>(width - filled), '.');
   std::fprintf(stderr, "\r%s [%s] %lld/%lld  %.1fs elapsed, ETA %.1fs%s", label_.c_str(), bar.c_str(),
-               static_cast<long long>(done), static_cast<long long>(total_), elapsed, eta,
-               final_line ? "\n" : "");
+               static_cast<long long>(done), static_cast<long long>(total_), elapsed, eta, final_line ? "\n" : "");
   std::fflush(stderr);
 }
 

@@ -27,8 +27,8 @@ std::string FormatBytes(double bytes) {
 
 void RequireMemory(double bytes, const std::string& what) {
   const double have = static_cast<double>(PhysicalMemoryBytes());
-  Require(!(bytes > have), what + " needs about " + FormatBytes(bytes) + " of memory, more than this machine's " +
-                               FormatBytes(have));
+  Require(!(bytes > have),
+          what + " needs about " + FormatBytes(bytes) + " of memory, more than this machine's " + FormatBytes(have));
 }
 
 }  // namespace taskgeo

@@ -27,8 +27,9 @@ Shard Shard::Parse(const std::string& text, const std::string& what) {
   if (text == "array") {
     const long long id = Count(Environment("SLURM_ARRAY_TASK_ID")), min = Count(Environment("SLURM_ARRAY_TASK_MIN")),
                     n = Count(Environment("SLURM_ARRAY_TASK_COUNT"));
-    Require(id >= 0 && min >= 0 && n >= 1, what + " 'array': SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_MIN and "
-                                                  "SLURM_ARRAY_TASK_COUNT are not all set (not a Slurm job array task)");
+    Require(id >= 0 && min >= 0 && n >= 1, what +
+                                               " 'array': SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_MIN and "
+                                               "SLURM_ARRAY_TASK_COUNT are not all set (not a Slurm job array task)");
     Require(id - min < n, what + " 'array': task " + std::to_string(id) + " of an array from " + std::to_string(min) +
                               " with " + std::to_string(n) + " tasks; number the array without gaps (--array=A-B)");
     return Shard{static_cast<int>(id - min), static_cast<int>(n)};
@@ -41,8 +42,8 @@ Shard Shard::Parse(const std::string& text, const std::string& what) {
 }
 
 Shard Shard::FromLauncher() {
-  for (const auto& [rank, size] : {std::pair{"OMPI_COMM_WORLD_RANK", "OMPI_COMM_WORLD_SIZE"},
-                                   std::pair{"SLURM_PROCID", "SLURM_STEP_NUM_TASKS"}}) {
+  for (const auto& [rank, size] :
+       {std::pair{"OMPI_COMM_WORLD_RANK", "OMPI_COMM_WORLD_SIZE"}, std::pair{"SLURM_PROCID", "SLURM_STEP_NUM_TASKS"}}) {
     const long long r = Count(Environment(rank)), n = Count(Environment(size));
     if (r >= 0 && n >= 1 && r < n) return Shard{static_cast<int>(r), static_cast<int>(n)};
   }

@@ -28,9 +28,12 @@ std::vector<Stage> TemperatureStages(const Eigen::VectorXd& reward, const std::v
 
 std::string ToString(AgentKind kind) {
   switch (kind) {
-    case AgentKind::kLag: return "lag";
-    case AgentKind::kValueIteration: return "vi";
-    case AgentKind::kQAveraging: return "q";
+    case AgentKind::kLag:
+      return "lag";
+    case AgentKind::kValueIteration:
+      return "vi";
+    case AgentKind::kQAveraging:
+      return "q";
   }
   return "unknown";
 }
@@ -101,8 +104,8 @@ const StageOutcome& AgentTracker::Advance(const Stage& st) {
   const auto start = std::chrono::steady_clock::now();
   const size_t k = run_.stages.size();
   Require(st.reward.size() == mdp_.num_pairs() && st.reward.allFinite(),
-          "agent: stage " + std::to_string(k) + " needs a finite reward with S*A = " + std::to_string(mdp_.num_pairs()) +
-              " entries");
+          "agent: stage " + std::to_string(k) +
+              " needs a finite reward with S*A = " + std::to_string(mdp_.num_pairs()) + " entries");
   Require(std::isfinite(st.alpha) && st.alpha > 0,
           "agent: stage " + std::to_string(k) + " has temperature " + std::to_string(st.alpha) + ", not > 0");
   mdp::MaxEntOptions so = options_.solver;
@@ -118,7 +121,9 @@ const StageOutcome& AgentTracker::Advance(const Stage& st) {
     q_ = q_opt;
   } else {
     switch (options_.model.kind) {
-      case AgentKind::kLag: pi = previous_.policy; break;
+      case AgentKind::kLag:
+        pi = previous_.policy;
+        break;
       case AgentKind::kValueIteration:
         // The sweep commutes with constant shifts; removing the mean keeps
         // h bounded while it grows by about theta per sweep.

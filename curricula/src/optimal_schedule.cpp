@@ -108,13 +108,15 @@ class LatticeGraph {
       bool inside = true;
       for (int q = 0; q < L_ && inside; ++q) {
         to_idx_[static_cast<size_t>(q)] = idx_[static_cast<size_t>(q)] + off[static_cast<size_t>(q)];
-        inside = to_idx_[static_cast<size_t>(q)] >= 0 && to_idx_[static_cast<size_t>(q)] < shape_[static_cast<size_t>(q)];
+        inside =
+            to_idx_[static_cast<size_t>(q)] >= 0 && to_idx_[static_cast<size_t>(q)] < shape_[static_cast<size_t>(q)];
       }
       if (!inside) continue;
       const int64_t n = Flat(to_idx_);
       for (int q = 0; q < L_; ++q)
-        step_[static_cast<size_t>(q)] = axes[static_cast<size_t>(q)][static_cast<size_t>(to_idx_[static_cast<size_t>(q)])] -
-                                        axes[static_cast<size_t>(q)][static_cast<size_t>(idx_[static_cast<size_t>(q)])];
+        step_[static_cast<size_t>(q)] =
+            axes[static_cast<size_t>(q)][static_cast<size_t>(to_idx_[static_cast<size_t>(q)])] -
+            axes[static_cast<size_t>(q)][static_cast<size_t>(idx_[static_cast<size_t>(q)])];
       visit(n, BregmanCost(field_.gain[m], g_.data() + m * L_, field_.gain[n], step_.data(), L_));
     }
   }
@@ -344,8 +346,8 @@ Schedule RefineOptimalSchedule(const mdp::Mdp& mdp, const Schedule& initial, dou
 }
 
 Schedule RegretOptimalSchedule(const mdp::Mdp& mdp, const geometry::MetricField& field, const Eigen::VectorXd& from,
-                         const Eigen::VectorXd& to, const RegretOptimalScheduleOptions& options,
-                         RegretOptimalScheduleSummary* summary) {
+                               const Eigen::VectorXd& to, const RegretOptimalScheduleOptions& options,
+                               RegretOptimalScheduleSummary* summary) {
   const Schedule lattice = LatticeOptimalSchedule(field, from, to, options, summary);
   if (!options.refine) return lattice;
   // The refinement is local: it is run from the lattice schedule and from the
@@ -355,8 +357,8 @@ Schedule RegretOptimalSchedule(const mdp::Mdp& mdp, const geometry::MetricField&
   RegretOptimalScheduleSummary from_lattice = summary ? *summary : RegretOptimalScheduleSummary{};
   RegretOptimalScheduleSummary from_line = from_lattice;
   const Schedule a = RefineOptimalSchedule(mdp, lattice, field.alpha, options, &from_lattice);
-  const Schedule b = RefineOptimalSchedule(mdp, LinearSchedule(from, to, options.stages), field.alpha, options,
-                                           &from_line);
+  const Schedule b =
+      RefineOptimalSchedule(mdp, LinearSchedule(from, to, options.stages), field.alpha, options, &from_line);
   const bool line = from_line.refined_cost < from_lattice.refined_cost;
   if (summary) {
     *summary = line ? from_line : from_lattice;

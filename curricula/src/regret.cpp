@@ -59,9 +59,9 @@ CurriculumEvaluation EvaluateCurriculum(const mdp::Mdp& mdp, const Schedule& sch
   const auto start = std::chrono::steady_clock::now();
   RequireValid(options, "curriculum options");
   RequireValid(schedule, "curriculum schedule");
-  Require(schedule.dimension() == mdp.num_features(),
-          "curriculum: the schedule has dimension " + std::to_string(schedule.dimension()) + ", the MDP " +
-              std::to_string(mdp.num_features()) + " features");
+  Require(schedule.dimension() == mdp.num_features(), "curriculum: the schedule has dimension " +
+                                                          std::to_string(schedule.dimension()) + ", the MDP " +
+                                                          std::to_string(mdp.num_features()) + " features");
   const std::vector<Eigen::VectorXd> lambdas = schedule.Lambdas();
   AgentOptions ao = options.agent;
   ao.keep_solutions = true;  // the prediction needs each stage's optimum

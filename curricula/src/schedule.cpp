@@ -9,11 +9,16 @@ namespace taskgeo::curricula {
 
 std::string ToString(ScheduleKind kind) {
   switch (kind) {
-    case ScheduleKind::kLinear: return "linear";
-    case ScheduleKind::kGeodesic: return "geodesic";
-    case ScheduleKind::kLinearMetricSpeed: return "linear-metric-speed";
-    case ScheduleKind::kOptimal: return "optimal";
-    case ScheduleKind::kFile: return "file";
+    case ScheduleKind::kLinear:
+      return "linear";
+    case ScheduleKind::kGeodesic:
+      return "geodesic";
+    case ScheduleKind::kLinearMetricSpeed:
+      return "linear-metric-speed";
+    case ScheduleKind::kOptimal:
+      return "optimal";
+    case ScheduleKind::kFile:
+      return "file";
   }
   return "unknown";
 }
@@ -71,8 +76,8 @@ Schedule ConstantSpeedSchedule(const geometry::Metric& metric, const geometry::P
 
 Schedule LinearMetricSpeedSchedule(const geometry::Metric& metric, const Eigen::VectorXd& from,
                                    const Eigen::VectorXd& to, int stages, double regularization, int dense_points) {
-  Require(dense_points >= 2, "linear-metric-speed schedule: dense_points must be >= 2, got " +
-                                 std::to_string(dense_points));
+  Require(dense_points >= 2,
+          "linear-metric-speed schedule: dense_points must be >= 2, got " + std::to_string(dense_points));
   const geometry::Path line = geometry::StraightPath(from, to, dense_points, geometry::PathInterpolation::kLinear);
   return ConstantSpeedSchedule(metric, line, stages, ScheduleKind::kLinearMetricSpeed, regularization);
 }
@@ -100,8 +105,8 @@ Schedule ScheduleFromCsv(const std::string& text, int dimension, const std::stri
     }
     return cells;
   };
-  Require(static_cast<bool>(std::getline(in, line)), source + ": empty, expected a header with lambda_1..lambda_" +
-                                                         std::to_string(dimension));
+  Require(static_cast<bool>(std::getline(in, line)),
+          source + ": empty, expected a header with lambda_1..lambda_" + std::to_string(dimension));
   const std::vector<std::string> header = split(line);
   std::vector<size_t> column(static_cast<size_t>(dimension), header.size());
   for (int d = 0; d < dimension; ++d) {

@@ -89,25 +89,29 @@ std::vector<Eigen::MatrixXd> AutocovarianceFft::CrossCovariance(const Eigen::Mat
   Require(max_lag >= 0 && max_lag < n_, "autocovariance: max_lag out of range");
   Plans& p = *plans_;
   const int m = static_cast<int>(series.cols()), half = p.padded / 2 + 1;
-  std::vector<std::vector<std::complex<double>>> spectra(static_cast<size_t>(m), std::vector<std::complex<double>>(static_cast<size_t>(half)));
+  std::vector<std::vector<std::complex<double>>> spectra(static_cast<size_t>(m),
+                                                         std::vector<std::complex<double>>(static_cast<size_t>(half)));
   for (int i = 0; i < m; ++i) {
     const double mean = series.col(i).mean();
     for (int t = 0; t < n_; ++t) p.real[t] = series(t, i) - mean;
     for (int t = n_; t < p.padded; ++t) p.real[t] = 0;
     fftw_execute(p.forward);
-    for (int k = 0; k < half; ++k) spectra[static_cast<size_t>(i)][static_cast<size_t>(k)] = {p.spectrum[k][0], p.spectrum[k][1]};
+    for (int k = 0; k < half; ++k)
+      spectra[static_cast<size_t>(i)][static_cast<size_t>(k)] = {p.spectrum[k][0], p.spectrum[k][1]};
   }
   std::vector<Eigen::MatrixXd> out(static_cast<size_t>(max_lag) + 1, Eigen::MatrixXd(m, m));
   for (int i = 0; i < m; ++i)
     for (int j = 0; j < m; ++j) {
       // sum_t a(t+k) b(t) = IFFT( A conj(B) )[k]
       for (int k = 0; k < half; ++k) {
-        const std::complex<double> v = spectra[static_cast<size_t>(i)][static_cast<size_t>(k)] * std::conj(spectra[static_cast<size_t>(j)][static_cast<size_t>(k)]);
+        const std::complex<double> v = spectra[static_cast<size_t>(i)][static_cast<size_t>(k)] *
+                                       std::conj(spectra[static_cast<size_t>(j)][static_cast<size_t>(k)]);
         p.spectrum[k][0] = v.real();
         p.spectrum[k][1] = v.imag();
       }
       fftw_execute(p.backward);
-      for (int k = 0; k <= max_lag; ++k) out[static_cast<size_t>(k)](i, j) = p.real[k] / (double(p.padded) * double(n_ - k));
+      for (int k = 0; k <= max_lag; ++k)
+        out[static_cast<size_t>(k)](i, j) = p.real[k] / (double(p.padded) * double(n_ - k));
     }
   return out;
 }

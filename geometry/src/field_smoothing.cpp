@@ -11,7 +11,8 @@ namespace taskgeo::geometry {
 bool MetricSmoothingOptions::IsValid(std::string* why) const {
   if (!(sigma >= 0) || !std::isfinite(sigma) || !(truncate > 0) || !std::isfinite(truncate) ||
       !(relative_floor >= 0 && relative_floor < 1) || !(absolute_floor > 0)) {
-    if (why) *why = "sigma must be finite and >= 0, truncate finite and > 0, relative_floor in [0, 1), absolute_floor > 0";
+    if (why)
+      *why = "sigma must be finite and >= 0, truncate finite and > 0, relative_floor in [0, 1), absolute_floor > 0";
     return false;
   }
   return true;
@@ -21,9 +22,9 @@ std::vector<Eigen::MatrixXd> SmoothMetric(const GridAxes& grid, const std::vecto
                                           const MetricSmoothingOptions& o) {
   RequireValid(o, "metric smoothing options");
   const int64_t n = grid.num_points();
-  Require(static_cast<int64_t>(node_metrics.size()) == n,
-          "SmoothMetric: " + std::to_string(node_metrics.size()) + " node metrics for a grid of " +
-              std::to_string(n) + " points");
+  Require(static_cast<int64_t>(node_metrics.size()) == n, "SmoothMetric: " + std::to_string(node_metrics.size()) +
+                                                              " node metrics for a grid of " + std::to_string(n) +
+                                                              " points");
   if (o.sigma == 0 || n == 0) return node_metrics;
   const int L = static_cast<int>(node_metrics.front().rows());
 
@@ -32,8 +33,8 @@ std::vector<Eigen::MatrixXd> SmoothMetric(const GridAxes& grid, const std::vecto
   std::vector<Eigen::MatrixXd> S(static_cast<size_t>(n));
   for (int64_t i = 0; i < n; ++i) {
     const Eigen::MatrixXd& g = node_metrics[static_cast<size_t>(i)];
-    Require(g.rows() == L && g.cols() == L, "SmoothMetric: node metrics must all be " + std::to_string(L) + " x " +
-                                                std::to_string(L));
+    Require(g.rows() == L && g.cols() == L,
+            "SmoothMetric: node metrics must all be " + std::to_string(L) + " x " + std::to_string(L));
     if (!log) {
       S[static_cast<size_t>(i)] = 0.5 * (g + g.transpose());
       continue;

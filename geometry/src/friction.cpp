@@ -16,9 +16,12 @@ using mdp::Mdp;
 
 std::string ToString(FrictionMethod method) {
   switch (method) {
-    case FrictionMethod::kExact: return "exact";
-    case FrictionMethod::kTruncated: return "truncated";
-    case FrictionMethod::kSampled: return "sampled";
+    case FrictionMethod::kExact:
+      return "exact";
+    case FrictionMethod::kTruncated:
+      return "truncated";
+    case FrictionMethod::kSampled:
+      return "sampled";
   }
   return "unknown";
 }
@@ -205,15 +208,16 @@ FrictionTensor Sampled(const Mdp& mdp, const MaxEntSolution& sol, const Eigen::M
   const int n = static_cast<int>(o.trajectory_length);
   // The trajectory's features, their FFT (complex, padded to 2n) and the
   // lag sums: about n (8 m + 48) bytes.
-  RequireMemory(double(n) * (8.0 * m + 48.0), "sampled friction of " + std::to_string(n) + " steps x " +
-                                                  std::to_string(m) + " features");
+  RequireMemory(double(n) * (8.0 * m + 48.0),
+                "sampled friction of " + std::to_string(n) + " steps x " + std::to_string(m) + " features");
   std::vector<Sampler> next_state, action;
   for (int x = 0; x < mdp.num_pairs(); ++x) {
     std::vector<double> w;
     for (const mdp::Transition* t = mdp.begin(x); t != mdp.end(x); ++t) w.push_back(t->probability);
     next_state.emplace_back(std::move(w));
   }
-  const Sampler initial(std::vector<double>(sol.pair_distribution.data(), sol.pair_distribution.data() + mdp.num_pairs()));
+  const Sampler initial(
+      std::vector<double>(sol.pair_distribution.data(), sol.pair_distribution.data() + mdp.num_pairs()));
   for (int s = 0; s < S; ++s) {
     std::vector<double> w(static_cast<size_t>(A));
     for (int a = 0; a < A; ++a) w[static_cast<size_t>(a)] = sol.policy(s, a);
@@ -281,9 +285,15 @@ FrictionTensor IntegratedCorrelation(const Mdp& mdp, const MaxEntSolution& solut
                            "; sum_t C(t) does not converge for a periodic chain");
   FrictionTensor out;
   switch (options.method) {
-    case FrictionMethod::kExact: out = Exact(mdp, solution, pair_features); break;
-    case FrictionMethod::kTruncated: out = Truncated(mdp, solution, pair_features, options); break;
-    case FrictionMethod::kSampled: out = Sampled(mdp, solution, pair_features, options); break;
+    case FrictionMethod::kExact:
+      out = Exact(mdp, solution, pair_features);
+      break;
+    case FrictionMethod::kTruncated:
+      out = Truncated(mdp, solution, pair_features, options);
+      break;
+    case FrictionMethod::kSampled:
+      out = Sampled(mdp, solution, pair_features, options);
+      break;
   }
   out.method = options.method;
   out.beta = 1.0;

@@ -133,8 +133,7 @@ void Metric::DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g,
           (dg_shifted[static_cast<size_t>(i)] - (*dg)[static_cast<size_t>(i)]) / h;
   }
   for (size_t i = 0; i < d2g->size(); ++i)
-    for (size_t j = i + 1; j < d2g->size(); ++j)
-      (*d2g)[i][j] = (*d2g)[j][i] = 0.5 * ((*d2g)[i][j] + (*d2g)[j][i]);
+    for (size_t j = i + 1; j < d2g->size(); ++j) (*d2g)[i][j] = (*d2g)[j][i] = 0.5 * ((*d2g)[i][j] + (*d2g)[j][i]);
 }
 
 double Metric::DoSquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const {
@@ -186,8 +185,8 @@ Eigen::VectorXd GeodesicAcceleration(const Eigen::MatrixXd& g, const std::vector
 }
 
 double GaussianCurvature(const Metric& metric, const Eigen::VectorXd& lambda, double regularization, double step) {
-  Require(metric.dimension() == 2, "Gaussian curvature is defined for 2-D metrics; " + metric.name() + " has dimension " +
-                                       std::to_string(metric.dimension()));
+  Require(metric.dimension() == 2, "Gaussian curvature is defined for 2-D metrics; " + metric.name() +
+                                       " has dimension " + std::to_string(metric.dimension()));
   Require(step > 0, "Gaussian curvature: step must be positive");
   const auto gamma = ChristoffelSymbols(metric, lambda, regularization);
   // dgamma[c][a](b, d) = d_c Gamma^a_bd
@@ -199,7 +198,8 @@ double GaussianCurvature(const Metric& metric, const Eigen::VectorXd& lambda, do
     minus[c] -= h;
     const auto gp = ChristoffelSymbols(metric, plus, regularization);
     const auto gm = ChristoffelSymbols(metric, minus, regularization);
-    for (int a = 0; a < 2; ++a) dgamma[static_cast<size_t>(c)].push_back((gp[static_cast<size_t>(a)] - gm[static_cast<size_t>(a)]) / (2 * h));
+    for (int a = 0; a < 2; ++a)
+      dgamma[static_cast<size_t>(c)].push_back((gp[static_cast<size_t>(a)] - gm[static_cast<size_t>(a)]) / (2 * h));
   }
   auto G = [&](int a, int b, int d) { return gamma[static_cast<size_t>(a)](b, d); };
   auto dG = [&](int c, int a, int b, int d) { return dgamma[static_cast<size_t>(c)][static_cast<size_t>(a)](b, d); };
@@ -217,7 +217,11 @@ double GaussianCurvature(const Metric& metric, const Eigen::VectorXd& lambda, do
 // ---- Callback ----------------------------------------------------------------
 
 CallbackMetric::CallbackMetric(std::string name, Domain domain, MetricFn g_fn, DerivativeFn dg_fn, double fd_step)
-    : Metric(std::move(domain)), name_(std::move(name)), g_fn_(std::move(g_fn)), dg_fn_(std::move(dg_fn)), fd_step_(fd_step) {
+    : Metric(std::move(domain)),
+      name_(std::move(name)),
+      g_fn_(std::move(g_fn)),
+      dg_fn_(std::move(dg_fn)),
+      fd_step_(fd_step) {
   Require(static_cast<bool>(g_fn_), "callback metric " + name_ + ": g callback is empty");
   Require(fd_step_ > 0, "callback metric " + name_ + ": fd_step must be positive");
 }
@@ -226,12 +230,13 @@ void CallbackMetric::DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* 
                                 std::vector<Eigen::MatrixXd>* dg) const {
   const int L = dimension();
   *g = g_fn_(lambda);
-  Require(g->rows() == L && g->cols() == L, "callback metric " + name_ + ": g must be " + std::to_string(L) + " x " +
-                                                std::to_string(L));
+  Require(g->rows() == L && g->cols() == L,
+          "callback metric " + name_ + ": g must be " + std::to_string(L) + " x " + std::to_string(L));
   if (!dg) return;
   if (dg_fn_) {
     *dg = dg_fn_(lambda);
-    Require(dg->size() == static_cast<size_t>(L), "callback metric " + name_ + ": dg must hold one matrix per coordinate");
+    Require(dg->size() == static_cast<size_t>(L),
+            "callback metric " + name_ + ": dg must hold one matrix per coordinate");
     return;
   }
   for (int k = 0; k < L; ++k) {
@@ -257,7 +262,9 @@ void CallbackMetric::DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* 
 // ---- Budget --------------------------------------------------------------------
 
 BudgetedMetric::BudgetedMetric(std::shared_ptr<const Metric> inner, int64_t budget, std::string flag)
-    : Metric(inner ? inner->domain() : Domain::Unbounded(1)), inner_(std::move(inner)), budget_(budget),
+    : Metric(inner ? inner->domain() : Domain::Unbounded(1)),
+      inner_(std::move(inner)),
+      budget_(budget),
       flag_(std::move(flag)) {
   Require(inner_ != nullptr, "budgeted metric: no metric");
   Require(budget_ >= 1, "budgeted metric: the budget must be >= 1");
@@ -277,7 +284,8 @@ std::string BudgetedMetric::Exhausted() const {
          "adaptive quadrature keeps bisecting); move the endpoint off the wall or raise the budget";
 }
 
-void BudgetedMetric::DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const {
+void BudgetedMetric::DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g,
+                                std::vector<Eigen::MatrixXd>* dg) const {
   Spend();
   inner_->Evaluate(lambda, g, dg);
 }
@@ -287,7 +295,8 @@ double BudgetedMetric::DoSquaredSpeed(const Eigen::VectorXd& lambda, const Eigen
   return inner_->SquaredSpeed(lambda, velocity);
 }
 
-void BudgetedMetric::DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
+void BudgetedMetric::DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g,
+                                      std::vector<Eigen::MatrixXd>* dg,
                                       std::vector<std::vector<Eigen::MatrixXd>>* d2g) const {
   Spend();
   inner_->EvaluateSecond(lambda, g, dg, d2g);

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <exception>
 #include <filesystem>
-#include <system_error>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <system_error>
 #include <thread>
 
 #include "taskgeo/core/checksum.h"
@@ -88,8 +88,7 @@ std::string MetricFieldSummary::BriefReport() const {
   s.precision(4);
   s << points << " points in " << wall_seconds << " s on ";
   if (ranks > 1) s << ranks << " ranks, ";
-  s << threads << " threads ("
-    << (wall_seconds > 0 ? points / wall_seconds : 0) << " points/s); per point: solve "
+  s << threads << " threads (" << (wall_seconds > 0 ? points / wall_seconds : 0) << " points/s); per point: solve "
     << 1e6 * solve_seconds / std::max<int64_t>(1, points) << " us, friction "
     << 1e6 * friction_seconds / std::max<int64_t>(1, points) << " us; " << chunks << " chunks (" << chunks_resumed
     << " resumed";
@@ -194,27 +193,30 @@ nlohmann::json Manifest(const mdp::Mdp& mdp, const GridAxes& grid, const MetricF
     friction["lag_window"] = ToString(f.lags.window);
     friction["sokal_c"] = f.lags.sokal_c;
   }
-  return {{"format", "taskgeo.metric-field-checkpoint/2"},
-          {"mdp", {{"name", mdp.name()},
-                   {"num_states", mdp.num_states()},
-                   {"num_actions", mdp.num_actions()},
-                   {"num_features", mdp.num_features()},
-                   {"content_crc32", mdp::ContentChecksum(mdp)}}},
-          {"maxent", {{"alpha", m.alpha},
-                      {"tolerance", m.tolerance},
-                      {"method", mdp::ToString(m.method)},
-                      {"max_iterations", m.max_iterations},
-                      {"extended_precision", m.chain.extended_precision},
-                      {"chain", {{"solver", mdp::ToString(m.chain.solver)},
-                                 {"dense_state_limit", m.chain.dense_state_limit},
-                                 {"dense_fallback_limit", m.chain.dense_fallback_limit},
-                                 {"sparse_tolerance", m.chain.sparse_tolerance},
-                                 {"max_refinement_steps", m.chain.max_refinement_steps}}},
-                      {"initial_bias", std::vector<double>(m.initial_bias.data(),
-                                                           m.initial_bias.data() + m.initial_bias.size())}}},
-          {"friction", friction},
-          {"axes", grid.axes},
-          {"chunk_size", ChunkSize(grid, o)}};
+  return {
+      {"format", "taskgeo.metric-field-checkpoint/2"},
+      {"mdp",
+       {{"name", mdp.name()},
+        {"num_states", mdp.num_states()},
+        {"num_actions", mdp.num_actions()},
+        {"num_features", mdp.num_features()},
+        {"content_crc32", mdp::ContentChecksum(mdp)}}},
+      {"maxent",
+       {{"alpha", m.alpha},
+        {"tolerance", m.tolerance},
+        {"method", mdp::ToString(m.method)},
+        {"max_iterations", m.max_iterations},
+        {"extended_precision", m.chain.extended_precision},
+        {"chain",
+         {{"solver", mdp::ToString(m.chain.solver)},
+          {"dense_state_limit", m.chain.dense_state_limit},
+          {"dense_fallback_limit", m.chain.dense_fallback_limit},
+          {"sparse_tolerance", m.chain.sparse_tolerance},
+          {"max_refinement_steps", m.chain.max_refinement_steps}}},
+        {"initial_bias", std::vector<double>(m.initial_bias.data(), m.initial_bias.data() + m.initial_bias.size())}}},
+      {"friction", friction},
+      {"axes", grid.axes},
+      {"chunk_size", ChunkSize(grid, o)}};
 }
 
 // "maxent/alpha: 0.2 in the checkpoint, 0.3 now; ..." for the first few
@@ -223,7 +225,8 @@ std::string Differences(const nlohmann::json& recorded, const nlohmann::json& no
   const nlohmann::json a = recorded.flatten(), b = now.flatten();
   std::vector<std::string> d;
   for (const auto& [key, value] : b.items()) {
-    if (!a.contains(key)) d.push_back(key + ": absent in the checkpoint, " + value.dump() + " now");
+    if (!a.contains(key))
+      d.push_back(key + ": absent in the checkpoint, " + value.dump() + " now");
     else if (a[key] != value)
       d.push_back(key + ": " + a[key].dump() + " in the checkpoint, " + value.dump() + " now" +
                   (key == "/mdp/content_crc32" ? " (the MDP's P, phi or r0 differ)" : ""));
@@ -249,8 +252,9 @@ std::vector<char> ResumeChunks(const std::string& dir, const std::string& job, c
     const bool well_formed = name.size() == kChunkNameLength && name[14] == '-' &&
                              name.find_first_not_of("0123456789", 6) == 14 &&
                              name.find_first_not_of("0123456789abcdef", 15) == 23;
-    Require(well_formed, "checkpoint chunk '" + path + "' is not named chunk-<index>-<crc32>.npy (written by another "
-                         "taskgeo version, or renamed); delete it and rerun to recompute it");
+    Require(well_formed, "checkpoint chunk '" + path +
+                             "' is not named chunk-<index>-<crc32>.npy (written by another "
+                             "taskgeo version, or renamed); delete it and rerun to recompute it");
     const int64_t c = std::stoll(name.substr(6, 8));
     Require(c < chunks, "checkpoint chunk '" + path + "' names chunk " + std::to_string(c) + ", but this job has " +
                             std::to_string(chunks) + " chunks");
@@ -259,8 +263,9 @@ std::vector<char> ResumeChunks(const std::string& dir, const std::string& job, c
                                                std::to_string(c) + "; delete them and rerun to recompute it");
     const std::string bytes = ReadFile(path);
     Require(Crc32Hex(ChunkCrc(job, c, bytes)) == name.substr(15, 8),
-            "checkpoint chunk '" + path + "' fails its checksum (damaged, or copied from another chunk or job); "
-            "delete it and rerun to recompute it");
+            "checkpoint chunk '" + path +
+                "' fails its checksum (damaged, or copied from another chunk or job); "
+                "delete it and rerun to recompute it");
     RestoreRecords(DecodeNpy(bytes, path), field, c * size, std::min(grid.num_points(), (c + 1) * size), path);
     done[static_cast<size_t>(c)] = 1;
   }
@@ -384,7 +389,8 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
   const int64_t chunks = NumChunks(grid, o), size = ChunkSize(grid, o);
   const Shard& shard = o.shard;
   const int64_t owned = chunks / shard.count + (shard.index < chunks % shard.count ? 1 : 0);
-  const int threads = static_cast<int>(std::min<int64_t>(o.threads > 0 ? o.threads : hardware, std::max<int64_t>(1, owned)));
+  const int threads =
+      static_cast<int>(std::min<int64_t>(o.threads > 0 ? o.threads : hardware, std::max<int64_t>(1, owned)));
   RequireMemory(MetricFieldBytes(mdp, grid, o, threads), "metric field on a " + shape_text + " grid (" +
                                                              FormatNumber(points) + " points, " +
                                                              std::to_string(threads) + " threads)");
@@ -410,8 +416,9 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
       } catch (const nlohmann::json::exception&) {
         throw Error("checkpoint manifest '" + manifest_path + "' is damaged (not valid JSON); use another directory");
       }
-      Require(recorded == manifest, "checkpoint directory '" + o.checkpoint_dir + "' holds chunks of a different job (" +
-                                        Differences(recorded, manifest) + "); use another directory");
+      Require(recorded == manifest, "checkpoint directory '" + o.checkpoint_dir +
+                                        "' holds chunks of a different job (" + Differences(recorded, manifest) +
+                                        "); use another directory");
       done = ResumeChunks(o.checkpoint_dir, job, grid, size, chunks, shard, field);
       total.chunks_resumed = std::count(done.begin(), done.end(), 1);
     } else {
@@ -612,11 +619,15 @@ void SaveMetricField(const std::string& path, const MetricField& f) {
   files.push_back({names[static_cast<size_t>(L) + 4], [&](const std::function<void(std::string_view)>& write) {
                      Checksummed(zeta, &crcs.back())([](std::string_view) {});
                      nlohmann::json files_crc = nlohmann::json::object();
-                     for (size_t i = 0; i < members.size(); ++i) files_crc[MemberKey(stem, names[i])] = Crc32Hex(crcs[i]);
+                     for (size_t i = 0; i < members.size(); ++i)
+                       files_crc[MemberKey(stem, names[i])] = Crc32Hex(crcs[i]);
                      files_crc[MemberKey(stem, path)] = Crc32Hex(crcs.back());
-                     nlohmann::json meta = {{"format", "taskgeo.metric-field/2"}, {"alpha", f.alpha},
-                                            {"method", ToString(f.method)},       {"shape", shape},
-                                            {"dimension", L},                     {"files", files_crc}};
+                     nlohmann::json meta = {{"format", "taskgeo.metric-field/2"},
+                                            {"alpha", f.alpha},
+                                            {"method", ToString(f.method)},
+                                            {"shape", shape},
+                                            {"dimension", L},
+                                            {"files", files_crc}};
                      meta["checksum"] = Crc32Hex(MetaCrc(meta));
                      write(meta.dump(1) + "\n");
                    }});
@@ -634,12 +645,13 @@ MetricField LoadMetricField(const std::string& path) {
   } catch (const nlohmann::json::exception&) {
     throw Error("metric field '" + path + "': " + meta_path + " is damaged (not valid JSON)");
   }
-  Require(meta.is_object() && meta.value("format", "") == "taskgeo.metric-field/2" && meta.contains("files") &&
-              meta["files"].is_object() && meta.contains("checksum"),
-          "metric field '" + path + "': " + meta_path +
-              " is not a taskgeo.metric-field/2 description (damaged, or written by another version: rerun metric-field)");
-  Require(meta["checksum"] == Crc32Hex(MetaCrc(meta)), "metric field '" + path + "': " + meta_path +
-                                                           " fails its checksum (damaged or edited)");
+  Require(
+      meta.is_object() && meta.value("format", "") == "taskgeo.metric-field/2" && meta.contains("files") &&
+          meta["files"].is_object() && meta.contains("checksum"),
+      "metric field '" + path + "': " + meta_path +
+          " is not a taskgeo.metric-field/2 description (damaged, or written by another version: rerun metric-field)");
+  Require(meta["checksum"] == Crc32Hex(MetaCrc(meta)),
+          "metric field '" + path + "': " + meta_path + " fails its checksum (damaged or edited)");
   // Reads a member of the set, checking it against the CRC-32 F.json records.
   auto member = [&](const std::string& file) {
     const std::string bytes = ReadFile(file);
@@ -684,12 +696,12 @@ MetricField LoadMetricField(const std::string& path) {
   // autocovariance). Accept rounding: at each point
   //   lambda_min(g) >= -(1e-10 + 8 accuracy) max |lambda(g)|.
   for (int64_t i = 0; i < n; ++i) {
-    const Eigen::VectorXd eig = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(f.Metric(i), Eigen::EigenvaluesOnly).eigenvalues();
+    const Eigen::VectorXd eig =
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(f.Metric(i), Eigen::EigenvaluesOnly).eigenvalues();
     const double scale = eig.cwiseAbs().maxCoeff(), allowed = (1e-10 + 8 * f.accuracy[i]) * scale;
     if (eig.minCoeff() < -allowed) {
       throw Error(path + ": the metric is not positive semi-definite at lambda = (" + FormatVector(f.grid.Point(i)) +
-                  "): eigenvalue " +
-                  FormatNumber(eig.minCoeff()) + " against " + FormatNumber(scale));
+                  "): eigenvalue " + FormatNumber(eig.minCoeff()) + " against " + FormatNumber(scale));
     }
   }
   return f;

@@ -72,13 +72,14 @@ void MdpMetric::Friction(const Eigen::VectorXd& lambda, Eigen::MatrixXd* zeta,
     for (int s = 0; s < S; ++s)
       for (int a = 0; a < A; ++a) dpi[static_cast<size_t>(k)](s, a) = beta * pi(s, a) * (g(s * A + a, k) - gbar(s, k));
   // dP_k w = dPi_k (P w).
-  auto dchain = [&](int k, const Eigen::MatrixXd& w) { return average(dpi[static_cast<size_t>(k)], mdp::ExpectNext(mdp_, w)); };
+  auto dchain = [&](int k, const Eigen::MatrixXd& w) {
+    return average(dpi[static_cast<size_t>(k)], mdp::ExpectNext(mdp_, w));
+  };
 
   // Hessian of theta*: H_jk = mu^T dP_k G_j + mu^T dPi_k phi_j.
   Eigen::MatrixXd H(L, L);
   for (int k = 0; k < L; ++k) {
-    const Eigen::RowVectorXd row =
-        mu.transpose() * (dchain(k, G) + average(dpi[static_cast<size_t>(k)], phi));
+    const Eigen::RowVectorXd row = mu.transpose() * (dchain(k, G) + average(dpi[static_cast<size_t>(k)], phi));
     H.col(k) = row.transpose();
   }
   // u_ij = f_j g_i (pairs): zeta_ij = beta E_rho[u_ij]; column i * L + j.

@@ -11,8 +11,10 @@ namespace taskgeo::geometry {
 
 std::string ToString(SampledInterpolation interpolation) {
   switch (interpolation) {
-    case SampledInterpolation::kMonotone: return "monotone";
-    case SampledInterpolation::kSpline: return "spline";
+    case SampledInterpolation::kMonotone:
+      return "monotone";
+    case SampledInterpolation::kSpline:
+      return "spline";
   }
   return "unknown";
 }
@@ -36,8 +38,8 @@ namespace {
 Domain GridDomain(const GridAxes& grid) {
   const int D = grid.dimension();
   Require(D >= 1 && D <= SampledMetric::kMaxDimension, "sampled metric: grids of dimension 1 to " +
-                                                          std::to_string(SampledMetric::kMaxDimension) +
-                                                          " are supported, got dimension " + std::to_string(D));
+                                                           std::to_string(SampledMetric::kMaxDimension) +
+                                                           " are supported, got dimension " + std::to_string(D));
   Domain d{Eigen::VectorXd(D), Eigen::VectorXd(D), false};
   for (int k = 0; k < D; ++k) {
     const auto& a = grid.axes[static_cast<size_t>(k)];
@@ -211,9 +213,9 @@ SampledMetric::SampledMetric(GridAxes grid, const std::vector<Eigen::MatrixXd>& 
   auto at = [&](size_t node, int subset) { return &data_[(node * size_t(subsets_) + size_t(subset)) * M]; };
   for (size_t i = 0; i < points; ++i) {
     const Eigen::MatrixXd& m = node_metrics[i];
-    Require(m.rows() == D && m.cols() == D && m.allFinite(),
-            "sampled metric: the metric at node " + std::to_string(i) + " is not a finite " + std::to_string(D) + " x " +
-                std::to_string(D) + " matrix");
+    Require(m.rows() == D && m.cols() == D && m.allFinite(), "sampled metric: the metric at node " + std::to_string(i) +
+                                                                 " is not a finite " + std::to_string(D) + " x " +
+                                                                 std::to_string(D) + " matrix");
     bool floored = false;
     try {
       floored = D == 2 ? NodeLog<2>(m, options, D, at(i, 0)) : NodeLog<Eigen::Dynamic>(m, options, D, at(i, 0));
@@ -380,10 +382,14 @@ void SampledMetric::InterpolateIn(const Eigen::VectorXd& lambda, double* S, doub
 
 void SampledMetric::Interpolate(const Eigen::VectorXd& lambda, double* S, double* dS, double* d2S) const {
   switch (dimension()) {
-    case 1: return InterpolateIn<1>(lambda, S, dS, d2S);
-    case 2: return InterpolateIn<2>(lambda, S, dS, d2S);
-    case 3: return InterpolateIn<3>(lambda, S, dS, d2S);
-    default: return InterpolateIn<4>(lambda, S, dS, d2S);
+    case 1:
+      return InterpolateIn<1>(lambda, S, dS, d2S);
+    case 2:
+      return InterpolateIn<2>(lambda, S, dS, d2S);
+    case 3:
+      return InterpolateIn<3>(lambda, S, dS, d2S);
+    default:
+      return InterpolateIn<4>(lambda, S, dS, d2S);
   }
 }
 
@@ -515,7 +521,8 @@ void SinhcDerivatives(double rho, double* D, double* D1, double* D2) {
 
 }  // namespace
 
-void SampledMetric::DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg,
+void SampledMetric::DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g,
+                                     std::vector<Eigen::MatrixXd>* dg,
                                      std::vector<std::vector<Eigen::MatrixXd>>* d2g) const {
   // g = e^a (C(rho) I + D(rho) B), B = [[p, q], [q, -p]], rho = p^2 + q^2, with
   // (a, p, q) linear in S: dg_k = sum_x g_x x_k and
@@ -555,9 +562,10 @@ void SampledMetric::DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::Matri
     for (int l = k; l < 2; ++l) {
       const double* s2 = d2S[k + l];
       const double aa = 0.5 * (s2[0] + s2[2]), pp = 0.5 * (s2[0] - s2[2]), qq = s2[1];
-      const Eigen::Matrix2d h =
-          xa[k] * xa[l] * G + (xa[k] * xp[l] + xp[k] * xa[l]) * gp + (xa[k] * xq[l] + xq[k] * xa[l]) * gq +
-          xp[k] * xp[l] * gpp + (xp[k] * xq[l] + xq[k] * xp[l]) * gpq + xq[k] * xq[l] * gqq + aa * G + pp * gp + qq * gq;
+      const Eigen::Matrix2d h = xa[k] * xa[l] * G + (xa[k] * xp[l] + xp[k] * xa[l]) * gp +
+                                (xa[k] * xq[l] + xq[k] * xa[l]) * gq + xp[k] * xp[l] * gpp +
+                                (xp[k] * xq[l] + xq[k] * xp[l]) * gpq + xq[k] * xq[l] * gqq + aa * G + pp * gp +
+                                qq * gq;
       (*d2g)[static_cast<size_t>(k)][static_cast<size_t>(l)] = h;
       (*d2g)[static_cast<size_t>(l)][static_cast<size_t>(k)] = h;
     }

@@ -14,8 +14,10 @@ namespace taskgeo::geometry {
 
 std::string ToString(PathInterpolation interpolation) {
   switch (interpolation) {
-    case PathInterpolation::kLinear: return "linear";
-    case PathInterpolation::kCubic: return "cubic";
+    case PathInterpolation::kLinear:
+      return "linear";
+    case PathInterpolation::kCubic:
+      return "cubic";
   }
   return "unknown";
 }
@@ -133,7 +135,9 @@ std::vector<Piece> AdaptivePieces(const F& f, double lo, double hi, const Path& 
     total += sum;
     if (pieces.size() > kMaxPieces)
       throw Error("path integral: " + DescribeSegment(path, segment) + " needs more than " +
-                  std::to_string(kMaxPieces) + " Gauss pieces to reach relative 1e-10: the metric is not integrable to that accuracy along it (a wall of the field, or an "
+                  std::to_string(kMaxPieces) +
+                  " Gauss pieces to reach relative 1e-10: the metric is not integrable to that accuracy along it (a "
+                  "wall of the field, or an "
                   "endpoint on one)");
     return true;
   };
@@ -159,7 +163,8 @@ struct SegmentIntegrand {
 
 double SegmentIntegral(const Metric& metric, const Segments& seg, int k, double regularization, bool squared) {
   double total = 0;
-  for (const Piece& p : AdaptivePieces(SegmentIntegrand{metric, seg, k, regularization, squared}, 0.0, 1.0, seg.path, k))
+  for (const Piece& p :
+       AdaptivePieces(SegmentIntegrand{metric, seg, k, regularization, squared}, 0.0, 1.0, seg.path, k))
     total += p.integral;
   return total;
 }
@@ -246,8 +251,7 @@ Path ReparameterizeConstantSpeed(const Metric& metric, const Path& path, int poi
   Eigen::VectorXd s(path.size());
   s[0] = 0;
   for (int k = 0; k + 1 < path.size(); ++k) {
-    pieces.push_back(
-        AdaptivePieces(SegmentIntegrand{metric, seg, k, regularization, false}, 0.0, 1.0, path, k));
+    pieces.push_back(AdaptivePieces(SegmentIntegrand{metric, seg, k, regularization, false}, 0.0, 1.0, path, k));
     s[k + 1] = s[k];
     for (const Piece& p : pieces.back()) s[k + 1] += p.integral;
   }

@@ -100,24 +100,25 @@ Mdp MdpFromJson(const std::string& text, const std::string& source) {
       kernel[static_cast<size_t>(s) * A + a].push_back({next, Number(t[3], at("p"))});
     }
     const auto& f = Array(j.at("features"), Text(source + ": 'features'"));
-    Require(static_cast<int64_t>(f.size()) == pairs,
-            source + ": 'features' must have S*A = " + std::to_string(pairs) + " rows, got " + std::to_string(f.size()));
+    Require(static_cast<int64_t>(f.size()) == pairs, source + ": 'features' must have S*A = " + std::to_string(pairs) +
+                                                         " rows, got " + std::to_string(f.size()));
     const int L = static_cast<int>(Array(f.at(0), Text(source + ": feature row 0")).size());
     Eigen::MatrixXd phi(pairs, L);
     for (int x = 0; x < pairs; ++x) {
       auto row = [&] { return source + ": feature row " + std::to_string(x); };
       const auto& fx = Array(f[static_cast<size_t>(x)], row);
       if (static_cast<int>(fx.size()) != L)
-        throw Error(row() + " has " + std::to_string(fx.size()) + " entries; every row must have L = " + std::to_string(L));
+        throw Error(row() + " has " + std::to_string(fx.size()) +
+                    " entries; every row must have L = " + std::to_string(L));
       for (int l = 0; l < L; ++l)
         phi(x, l) = Number(fx[static_cast<size_t>(l)], [&] { return row() + ", entry " + std::to_string(l); });
     }
     Eigen::VectorXd r0;
     if (j.contains("base_reward")) {
       const auto& b = Array(j["base_reward"], Text(source + ": 'base_reward'"));
-      Require(static_cast<int64_t>(b.size()) == pairs, source + ": 'base_reward' must have S*A = " +
-                                                           std::to_string(pairs) + " entries, got " +
-                                                           std::to_string(b.size()));
+      Require(static_cast<int64_t>(b.size()) == pairs, source +
+                                                           ": 'base_reward' must have S*A = " + std::to_string(pairs) +
+                                                           " entries, got " + std::to_string(b.size()));
       r0.resize(pairs);
       for (int x = 0; x < pairs; ++x)
         r0[x] = Number(b[static_cast<size_t>(x)], [&] { return source + ": base_reward entry " + std::to_string(x); });

@@ -15,9 +15,12 @@ namespace taskgeo::mdp {
 
 std::string ToString(ChainSolver solver) {
   switch (solver) {
-    case ChainSolver::kAuto: return "auto";
-    case ChainSolver::kStateReduction: return "state-reduction";
-    case ChainSolver::kSparseLU: return "sparse-lu";
+    case ChainSolver::kAuto:
+      return "auto";
+    case ChainSolver::kStateReduction:
+      return "state-reduction";
+    case ChainSolver::kSparseLU:
+      return "sparse-lu";
   }
   return "unknown";
 }
@@ -47,7 +50,7 @@ bool ChainOptions::IsValid(std::string* why) const {
 struct SparseEngine {
   using LU = Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>>;
   std::unique_ptr<LU> lu = std::make_unique<LU>();  // SparseLU can be neither copied nor moved
-  std::vector<int> kept;  // state of each unknown (every state but the reference)
+  std::vector<int> kept;                            // state of each unknown (every state but the reference)
 };
 
 struct ChainReduction::Impl {
@@ -82,7 +85,9 @@ int RecurrentState(const SparseChain& P) {
   const ClassStructure classes = CommunicatingClasses(succ);
   Require(classes.num_closed() == 1, "Markov chain is not unichain: it has " + std::to_string(classes.num_closed()) +
                                          " closed communicating classes");
-  auto recurrent = [&](int s) { return classes.closed[static_cast<size_t>(classes.component[static_cast<size_t>(s)])] != 0; };
+  auto recurrent = [&](int s) {
+    return classes.closed[static_cast<size_t>(classes.component[static_cast<size_t>(s)])] != 0;
+  };
   int s = n - 1;
   while (!recurrent(s)) --s;
   return s;
@@ -103,7 +108,8 @@ ChainReduction::ChainReduction(const Eigen::MatrixXd& P, int preferred, bool ext
 ChainReduction::ChainReduction(const SparseChain& P, const ChainOptions& options) : options_(options) {
   RequireValid(options, "chain options");
   const int n = static_cast<int>(P.rows());
-  Require(options.preferred < n, "Markov chain: reference state " + std::to_string(options.preferred) + " out of range");
+  Require(options.preferred < n,
+          "Markov chain: reference state " + std::to_string(options.preferred) + " out of range");
   ValidateStochastic(P);
   P_ = P;
   P_.makeCompressed();
@@ -136,8 +142,9 @@ ChainReduction::ChainReduction(const SparseChain& P, const ChainOptions& options
       ReduceDense(Eigen::MatrixXd(P_), -1, options.extended_precision);
       return;
     }
-    throw ChainTooMetastable("Markov chain: the sparse LU's stationary law is not a distribution (smallest relative mass " +
-                std::to_string(smallest / largest) + "): the chain is too metastable for it; use state reduction");
+    throw ChainTooMetastable(
+        "Markov chain: the sparse LU's stationary law is not a distribution (smallest relative mass " +
+        std::to_string(smallest / largest) + "): the chain is too metastable for it; use state reduction");
   }
   stationary_ = stationary_.cwiseMax(0.0) / stationary_.cwiseMax(0.0).sum();
   if (options.solver == ChainSolver::kAuto && n <= options.dense_fallback_limit && !SparseProbeSettles())
@@ -226,8 +233,8 @@ void ChainReduction::FactorSparse(int reference) {
   B.setFromTriplets(entries.begin(), entries.end());
   e.lu->compute(B);
   if (e.lu->info() != Eigen::Success)
-    throw Error("Markov chain: sparse LU failed (" + e.lu->lastErrorMessage() + "): state " + std::to_string(reference) +
-                " is not reached from every state, or the chain is not unichain");
+    throw Error("Markov chain: sparse LU failed (" + e.lu->lastErrorMessage() + "): state " +
+                std::to_string(reference) + " is not reached from every state, or the chain is not unichain");
   // Stationary law: B^T mu_kept = P(ref, kept)^T with mu_ref = 1.
   const Eigen::VectorXd mu_kept = e.lu->transpose().solve(stationary_rhs);
   Eigen::VectorXd mu(n);
@@ -240,8 +247,10 @@ void ChainReduction::FactorSparse(int reference) {
 double ChainReduction::min_relative_pivot() const {
   return std::visit(
       [](const auto& e) -> double {
-        if constexpr (std::is_same_v<std::decay_t<decltype(e)>, SparseEngine>) return 1.0;
-        else return e.min_relative_pivot();
+        if constexpr (std::is_same_v<std::decay_t<decltype(e)>, SparseEngine>)
+          return 1.0;
+        else
+          return e.min_relative_pivot();
       },
       impl_->engine);
 }

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <vector>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 #include "maxent_quad.h"
 #include "taskgeo/core/error.h"
@@ -15,9 +15,12 @@ namespace taskgeo::mdp {
 
 std::string ToString(MaxEntMethod method) {
   switch (method) {
-    case MaxEntMethod::kPolicyIteration: return "policy-iteration";
-    case MaxEntMethod::kRelativeValueIteration: return "rvi";
-    case MaxEntMethod::kPerron: return "perron";
+    case MaxEntMethod::kPolicyIteration:
+      return "policy-iteration";
+    case MaxEntMethod::kRelativeValueIteration:
+      return "rvi";
+    case MaxEntMethod::kPerron:
+      return "perron";
   }
   return "unknown";
 }
@@ -34,8 +37,10 @@ bool MaxEntOptions::IsValid(std::string* why) const {
     if (why) *why = m;
     return false;
   };
-  if (!(std::isfinite(alpha) && alpha > 0)) return fail("alpha must be a positive finite number, got " + FormatNumber(alpha));
-  if (!(std::isfinite(tolerance) && tolerance > 0)) return fail("tolerance must be positive, got " + FormatNumber(tolerance));
+  if (!(std::isfinite(alpha) && alpha > 0))
+    return fail("alpha must be a positive finite number, got " + FormatNumber(alpha));
+  if (!(std::isfinite(tolerance) && tolerance > 0))
+    return fail("tolerance must be positive, got " + FormatNumber(tolerance));
   if (max_iterations < 0) return fail("max_iterations must be >= 0");
   if (!chain.IsValid(why)) return false;
   if (initial_bias.size() > 0 && !initial_bias.allFinite()) return fail("initial_bias contains a non-finite number");
@@ -79,9 +84,9 @@ PolicyEvaluation EvaluatePolicy(const Mdp& mdp, const Eigen::VectorXd& reward, c
   const int S = mdp.num_states(), A = mdp.num_actions();
   Require(reward.size() == mdp.num_pairs(), "policy evaluation: reward must have S*A entries");
   Require(policy.rows() == S && policy.cols() == A, "policy evaluation: policy must be S x A");
-  Require(policy.allFinite() && policy.minCoeff() >= 0 &&
-              (policy.rowwise().sum().array() - 1.0).abs().maxCoeff() <= 1e-10,
-          "policy evaluation: every row of the policy must be a probability distribution");
+  Require(
+      policy.allFinite() && policy.minCoeff() >= 0 && (policy.rowwise().sum().array() - 1.0).abs().maxCoeff() <= 1e-10,
+      "policy evaluation: every row of the policy must be a probability distribution");
   PolicyEvaluation ev;
   ev.chain = std::make_shared<ChainReduction>(SparseStateChain(mdp, policy), chain);
   ev.stationary = ev.chain->stationary();
@@ -126,7 +131,8 @@ Finished Finish(const Mdp& mdp, const Eigen::VectorXd& reward, const Eigen::Matr
 MaxEntSolution Package(const Mdp& mdp, Finished&& f, const Eigen::MatrixXd& pi, int iterations,
                        const MaxEntOptions& options) {
   Require(std::isfinite(f.ev.gain) && f.ev.bias.allFinite() && f.ev.stationary.allFinite() && std::isfinite(f.residual),
-          "MaxEnt " + ToString(options.method) + ": the solution is not finite (alpha = " + FormatNumber(options.alpha) + ")");
+          "MaxEnt " + ToString(options.method) +
+              ": the solution is not finite (alpha = " + FormatNumber(options.alpha) + ")");
   MaxEntSolution sol;
   sol.gain = f.ev.gain;
   sol.bias = f.ev.bias;
@@ -181,9 +187,9 @@ MaxEntSolution PolishMetastable(const Mdp& mdp, const Eigen::VectorXd& r, const 
       << "which " << mdp.num_states() << " states put out of reach (limit " << kMaxPolishStates << ")";
     throw Error(m.str());
   }
-  const Eigen::MatrixXd start = o.initial_bias.size()
-                                    ? Eigen::MatrixXd::Constant(mdp.num_states(), mdp.num_actions(), 1.0 / mdp.num_actions())
-                                    : best;
+  const Eigen::MatrixXd start =
+      o.initial_bias.size() ? Eigen::MatrixXd::Constant(mdp.num_states(), mdp.num_actions(), 1.0 / mdp.num_actions())
+                            : best;
   const QuadPolish q = PolishInQuad(mdp, r, start, o.alpha, o.tolerance, 100);
   if (!q.converged) NotConverged(o, done + q.iterations, q.residual);
   Finished f{EvaluatePolicy(mdp, r, q.policy, o.alpha, o.chain), q.residual};
@@ -195,9 +201,9 @@ MaxEntSolution PolishMetastable(const Mdp& mdp, const Eigen::VectorXd& r, const 
 }
 
 MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const MaxEntOptions& o, int max_it) {
-  Eigen::MatrixXd pi = o.initial_bias.size() ? SoftmaxPolicy(mdp, r + ExpectNext(mdp, o.initial_bias), o.alpha)
-                                             : Eigen::MatrixXd::Constant(mdp.num_states(), mdp.num_actions(),
-                                                                         1.0 / mdp.num_actions());
+  Eigen::MatrixXd pi = o.initial_bias.size()
+                           ? SoftmaxPolicy(mdp, r + ExpectNext(mdp, o.initial_bias), o.alpha)
+                           : Eigen::MatrixXd::Constant(mdp.num_states(), mdp.num_actions(), 1.0 / mdp.num_actions());
   double residual = INFINITY;
   bool polished = false;
   std::vector<double> history;
@@ -215,8 +221,8 @@ MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const M
       best = pi;
     }
     const size_t n = history.size();
-    const bool stalled =
-        n >= 6 && *std::min_element(history.end() - 3, history.end()) > 0.5 * *std::min_element(history.begin(), history.end() - 3);
+    const bool stalled = n >= 6 && *std::min_element(history.end() - 3, history.end()) >
+                                       0.5 * *std::min_element(history.begin(), history.end() - 3);
     if (stalled) return PolishMetastable(mdp, r, best, it, best_residual, o);
     // The residual of an evaluated policy is quadratic in its error, so a
     // residual at the tolerance still allows a policy error near
@@ -230,8 +236,10 @@ MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const M
     // next chain is numerically reducible. Any mixture (1-t) pi + t pi'
     // still improves the gain (the soft advantage is concave in the
     // policy), so halve the step then; near the solution t = 1 always.
-    Require(improved.allFinite(), "MaxEnt policy-iteration: the bias of an iterate is not finite (the chain is too "
-                                  "close to decomposable for double precision at alpha = " + FormatNumber(o.alpha) + ")");
+    Require(improved.allFinite(),
+            "MaxEnt policy-iteration: the bias of an iterate is not finite (the chain is too "
+            "close to decomposable for double precision at alpha = " +
+                FormatNumber(o.alpha) + ")");
     const bool near_solution = residual < 1e-3;
     pi = near_solution || improved.minCoeff() >= kSafeProbability ? improved : Eigen::MatrixXd(0.5 * (pi + improved));
   }
@@ -274,8 +282,9 @@ MaxEntSolution Perron(const Mdp& mdp, const Eigen::VectorXd& r, const MaxEntOpti
     for (int a = 0; a < A; ++a) M(s, mdp.begin(s * A + a)->next_state) += std::exp((r[s * A + a] - rmax) / o.alpha);
   // Noda iteration: shifted inverse iteration whose shift is the
   // Collatz-Wielandt upper bound, converging quadratically to the Perron root.
-  Eigen::VectorXd x = o.initial_bias.size() ? Eigen::VectorXd(((o.initial_bias.array() - o.initial_bias.maxCoeff()) / o.alpha).exp())
-                                            : Eigen::VectorXd::Ones(S);
+  Eigen::VectorXd x = o.initial_bias.size()
+                          ? Eigen::VectorXd(((o.initial_bias.array() - o.initial_bias.maxCoeff()) / o.alpha).exp())
+                          : Eigen::VectorXd::Ones(S);
   double lambda = (M * x).cwiseQuotient(x).maxCoeff();
   double residual = INFINITY;
   for (int it = 1; it <= max_it; ++it) {
@@ -298,8 +307,8 @@ MaxEntSolution Perron(const Mdp& mdp, const Eigen::VectorXd& r, const MaxEntOpti
     // root in rounding, y loses positivity: lift the shift by a few ulps.
     Eigen::VectorXd y;
     for (int lift = 0;; ++lift) {
-      const Eigen::MatrixXd scaled = lambda * Eigen::MatrixXd::Identity(S, S) -
-                                     x.cwiseInverse().asDiagonal() * M * x.asDiagonal();
+      const Eigen::MatrixXd scaled =
+          lambda * Eigen::MatrixXd::Identity(S, S) - x.cwiseInverse().asDiagonal() * M * x.asDiagonal();
       y = x.cwiseProduct(scaled.partialPivLu().solve(Eigen::VectorXd::Ones(S)));
       if (y.allFinite() && y.minCoeff() > 0) break;
       if (lift == 20) NotConverged(o, it, residual);
@@ -315,8 +324,9 @@ MaxEntSolution Perron(const Mdp& mdp, const Eigen::VectorXd& r, const MaxEntOpti
 
 double ChainFactorBytes(const Mdp& mdp, const ChainOptions& chain) {
   const int64_t S = mdp.num_states();
-  const bool dense = chain.solver == ChainSolver::kStateReduction ||
-                     (chain.solver == ChainSolver::kAuto && S <= std::max(chain.dense_state_limit, chain.dense_fallback_limit));
+  const bool dense =
+      chain.solver == ChainSolver::kStateReduction ||
+      (chain.solver == ChainSolver::kAuto && S <= std::max(chain.dense_state_limit, chain.dense_fallback_limit));
   if (dense) return DenseChainBytes(S);
   // The LU of a matrix of bandwidth b (|s' - s| <= b for every transition)
   // fits in S (3b + 1) entries even with row pivoting; COLAMD's ordering does
@@ -332,14 +342,13 @@ double ChainFactorBytes(const Mdp& mdp, const ChainOptions& chain) {
 
 MaxEntSolution SolveMaxEntForReward(const Mdp& mdp, const Eigen::VectorXd& reward, const MaxEntOptions& options) {
   RequireValid(options, "MaxEnt options");
-  Require(reward.size() == mdp.num_pairs() && reward.allFinite(),
-          "MaxEnt: reward must have S*A finite entries");
+  Require(reward.size() == mdp.num_pairs() && reward.allFinite(), "MaxEnt: reward must have S*A finite entries");
   Require(options.initial_bias.size() == 0 || options.initial_bias.size() == mdp.num_states(),
           "MaxEnt: initial_bias must have one entry per state");
   const int period = CheckUnichain(mdp);
-  RequireMemory(ChainFactorBytes(mdp, options.chain),
-                "MaxEnt on MDP '" + mdp.name() + "' (" + std::to_string(mdp.num_states()) + " states, " +
-                    ToString(options.chain.solver) + " chain factorisation)");
+  RequireMemory(ChainFactorBytes(mdp, options.chain), "MaxEnt on MDP '" + mdp.name() + "' (" +
+                                                          std::to_string(mdp.num_states()) + " states, " +
+                                                          ToString(options.chain.solver) + " chain factorisation)");
   // A failure deep in a method (a policy whose probabilities underflowed to
   // 0 makes a decomposable chain at a tiny alpha, say) is reported with the
   // method and alpha that led to it.

@@ -5,11 +5,11 @@
 #include <limits>
 #include <numeric>
 
+#include "graph.h"
 #include "taskgeo/core/checksum.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/parse.h"
 #include "taskgeo/core/resources.h"
-#include "graph.h"
 
 namespace taskgeo::mdp {
 
@@ -17,10 +17,13 @@ namespace {
 int ClassPeriod(const Mdp& mdp);
 }  // namespace
 
-Mdp::Mdp(int num_states, int num_actions, std::vector<std::vector<Transition>> kernel,
-         Eigen::MatrixXd features, Eigen::VectorXd base_reward, std::string name)
-    : num_states_(num_states), num_actions_(num_actions), features_(std::move(features)),
-      base_reward_(std::move(base_reward)), name_(std::move(name)) {
+Mdp::Mdp(int num_states, int num_actions, std::vector<std::vector<Transition>> kernel, Eigen::MatrixXd features,
+         Eigen::VectorXd base_reward, std::string name)
+    : num_states_(num_states),
+      num_actions_(num_actions),
+      features_(std::move(features)),
+      base_reward_(std::move(base_reward)),
+      name_(std::move(name)) {
   const std::string where = "MDP '" + name_ + "': ";
   Require(num_states_ > 0, where + "num_states must be positive, got " + std::to_string(num_states_));
   Require(num_actions_ > 0, where + "num_actions must be positive, got " + std::to_string(num_actions_));
@@ -55,7 +58,8 @@ Mdp::Mdp(int num_states, int num_actions, std::vector<std::vector<Transition>> k
     if (!(std::abs(sum - 1.0) <= 1e-12)) throw Error(row() + " sums to " + FormatNumber(sum) + ", not 1");
     // Merge duplicate successors and drop zeros so the kernel is canonical.
     auto& succ = kernel[static_cast<size_t>(x)];
-    std::sort(succ.begin(), succ.end(), [](const Transition& l, const Transition& r) { return l.next_state < r.next_state; });
+    std::sort(succ.begin(), succ.end(),
+              [](const Transition& l, const Transition& r) { return l.next_state < r.next_state; });
     size_t count = 0;
     for (const Transition& t : succ) {
       if (t.probability == 0.0) continue;
@@ -233,7 +237,8 @@ int ClassStructure::num_closed() const { return static_cast<int>(std::count(clos
 ClassStructure CommunicatingClasses(const std::vector<std::vector<int>>& succ) {
   const int S = static_cast<int>(succ.size());
   // Tarjan's strongly connected components, iteratively.
-  std::vector<int> index(static_cast<size_t>(S), -1), low(static_cast<size_t>(S), 0), comp(static_cast<size_t>(S), -1), stack;
+  std::vector<int> index(static_cast<size_t>(S), -1), low(static_cast<size_t>(S), 0), comp(static_cast<size_t>(S), -1),
+      stack;
   std::vector<char> on_stack(static_cast<size_t>(S), 0);
   int next_index = 0, num_comp = 0;
   for (int root = 0; root < S; ++root) {
@@ -276,7 +281,8 @@ ClassStructure CommunicatingClasses(const std::vector<std::vector<int>>& succ) {
   ClassStructure out{comp, std::vector<char>(static_cast<size_t>(num_comp), 1)};
   for (int s = 0; s < S; ++s)
     for (int t : succ[static_cast<size_t>(s)])
-      if (comp[static_cast<size_t>(t)] != comp[static_cast<size_t>(s)]) out.closed[static_cast<size_t>(comp[static_cast<size_t>(s)])] = 0;
+      if (comp[static_cast<size_t>(t)] != comp[static_cast<size_t>(s)])
+        out.closed[static_cast<size_t>(comp[static_cast<size_t>(s)])] = 0;
   return out;
 }
 

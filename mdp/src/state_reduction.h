@@ -23,7 +23,9 @@ inline Eigen::VectorXi RecurrentOrder(const Eigen::MatrixXd& P, int reference) {
   const ClassStructure classes = CommunicatingClasses(succ);
   Require(classes.num_closed() == 1, "Markov chain is not unichain: it has " + std::to_string(classes.num_closed()) +
                                          " closed communicating classes");
-  auto recurrent = [&](int s) { return classes.closed[static_cast<size_t>(classes.component[static_cast<size_t>(s)])] != 0; };
+  auto recurrent = [&](int s) {
+    return classes.closed[static_cast<size_t>(classes.component[static_cast<size_t>(s)])] != 0;
+  };
   if (reference < 0) {
     reference = n - 1;
     while (!recurrent(reference)) --reference;

@@ -36,7 +36,7 @@ py::array_t<double> PerPoint(const geometry::MetricField& f, const Eigen::Matrix
                              std::vector<py::ssize_t> tail) {
   py::array_t<double> a(GridShape(f.grid, tail));
   Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(a.mutable_data(), rows.rows(),
-                                                                                      rows.cols()) = rows;
+                                                                                     rows.cols()) = rows;
   return a;
 }
 
@@ -56,7 +56,8 @@ geometry::MetricField SampleInterruptibly(const mdp::Mdp& x, const geometry::Gri
   const int64_t per_row = grid.num_points() / rows;
   const int threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
   // Blocks of >= 4 chunks per thread keep the threads busy; ~1/50 of the field each.
-  const int64_t step = std::max<int64_t>({1, rows / 50, 4 * threads * static_cast<int64_t>(grid.axes.back().size()) / per_row});
+  const int64_t step =
+      std::max<int64_t>({1, rows / 50, 4 * threads * static_cast<int64_t>(grid.axes.back().size()) / per_row});
   ProgressBar progress("metric field", rows, o.progress);
   o.progress = false;
   geometry::MetricField field;
@@ -163,107 +164,138 @@ void BindGeometry(py::module_& m) {
 
   py::class_<Field>(m, "MetricField",
                     "The friction tensor over a rectilinear lambda grid: arrays of shape (n_1, ..., n_L, ...)")
-      .def_property_readonly("axes", [](const Field& f) {
-        py::list axes;
-        for (const auto& a : f.field.grid.axes) axes.append(py::array_t<double>(static_cast<py::ssize_t>(a.size()), a.data()));
-        return axes;
-      })
+      .def_property_readonly(
+          "axes",
+          [](const Field& f) {
+    py::list axes;
+    for (const auto& a : f.field.grid.axes)
+      axes.append(py::array_t<double>(static_cast<py::ssize_t>(a.size()), a.data()));
+    return axes;
+          })
       .def_property_readonly("shape", [](const Field& f) { return py::tuple(py::cast(GridShape(f.field.grid))); })
       .def_property_readonly("alpha", [](const Field& f) { return f.field.alpha; })
       .def_property_readonly("method", [](const Field& f) { return geometry::ToString(f.field.method); })
-      .def_property_readonly("zeta", [](const Field& f) {
-        const py::ssize_t L = f.field.grid.dimension();
-        return PerPoint(f.field, f.field.zeta, {L, L});
-      }, "zeta_ij per point, shape (n_1, ..., n_L, L, L)")
-      .def_property_readonly("metric", [](const Field& f) {
-        const py::ssize_t L = f.field.grid.dimension();
-        Eigen::MatrixXd g(f.field.num_points(), L * L);
-        for (int64_t p = 0; p < f.field.num_points(); ++p) {
-          const Eigen::MatrixXd gp = f.field.Metric(p);
-          for (py::ssize_t i = 0; i < L; ++i)
-            for (py::ssize_t j = 0; j < L; ++j) g(p, i * L + j) = gp(i, j);
-        }
-        return PerPoint(f.field, g, {L, L});
-      }, "(zeta + zeta^T) / 2 per point, shape (n_1, ..., n_L, L, L)")
+      .def_property_readonly(
+          "zeta",
+          [](const Field& f) {
+    const py::ssize_t L = f.field.grid.dimension();
+    return PerPoint(f.field, f.field.zeta, {L, L});
+          },
+          "zeta_ij per point, shape (n_1, ..., n_L, L, L)")
+      .def_property_readonly(
+          "metric",
+          [](const Field& f) {
+    const py::ssize_t L = f.field.grid.dimension();
+    Eigen::MatrixXd g(f.field.num_points(), L * L);
+    for (int64_t p = 0; p < f.field.num_points(); ++p) {
+      const Eigen::MatrixXd gp = f.field.Metric(p);
+      for (py::ssize_t i = 0; i < L; ++i)
+        for (py::ssize_t j = 0; j < L; ++j) g(p, i * L + j) = gp(i, j);
+    }
+    return PerPoint(f.field, g, {L, L});
+          },
+          "(zeta + zeta^T) / 2 per point, shape (n_1, ..., n_L, L, L)")
       .def_property_readonly("gain", [](const Field& f) { return PerPoint(f.field, f.field.gain, {}); })
-      .def_property_readonly("grad", [](const Field& f) {
-        return PerPoint(f.field, f.field.feature_mean, {f.field.grid.dimension()});
-      }, "E[phi] = grad theta*, shape (n_1, ..., n_L, L)")
+      .def_property_readonly(
+          "grad", [](const Field& f) { return PerPoint(f.field, f.field.feature_mean, {f.field.grid.dimension()}); },
+          "E[phi] = grad theta*, shape (n_1, ..., n_L, L)")
       .def_property_readonly("accuracy", [](const Field& f) { return PerPoint(f.field, f.field.accuracy, {}); })
       .def_property_readonly("condition", [](const Field& f) { return PerPoint(f.field, f.field.condition, {}); })
       .def_property_readonly("residual", [](const Field& f) { return PerPoint(f.field, f.field.residual, {}); })
       .def_readonly("summary", &Field::summary)
-      .def("save", [](const Field& f, const std::string& path) { geometry::SaveMetricField(path, f.field); },
-           py::arg("path"), "F.npy and its companions, as `taskgeo metric-field --out F.npy` writes them")
-      .def_static("load", [](const std::string& path) { return Field{geometry::LoadMetricField(path), {}}; },
-                  py::arg("path"), "read what `taskgeo metric-field --out F.npy` wrote");
+      .def(
+          "save", [](const Field& f, const std::string& path) { geometry::SaveMetricField(path, f.field); },
+          py::arg("path"), "F.npy and its companions, as `taskgeo metric-field --out F.npy` writes them")
+      .def_static(
+          "load",
+          [](const std::string& path) {
+    return Field{geometry::LoadMetricField(path), {}};
+          },
+          py::arg("path"), "read what `taskgeo metric-field --out F.npy` wrote");
 
-  m.def("metric_field",
-        [](const mdp::Mdp& x, double alpha, const py::object& range, int resolution, const py::object& axes,
-           const std::string& method, int threads, int64_t chunk_size, const py::object& checkpoint, bool progress,
-           const py::kwargs& kwargs) {
-          py::dict kw(kwargs);
-          geometry::MetricFieldOptions o;
-          o.maxent.alpha = alpha;
-          o.friction.method = geometry::FrictionMethodFromString(method);
-          o.threads = threads;
-          o.chunk_size = chunk_size;
-          o.progress = progress;
-          if (!checkpoint.is_none()) o.checkpoint_dir = py::str(checkpoint);
-          ApplyKeywords(py::cast(&o.friction, py::return_value_policy::reference), kw);
-          ApplyMaxEntKeywords(&o.maxent, kw);
-          RejectLeftover(kw, "metric_field");
-          const geometry::GridAxes grid = AxesFrom(axes, range, resolution, x.num_features());
-          Field f;
-          f.summary.emplace();
-          f.field = SampleInterruptibly(x, grid, o, &*f.summary);
-          return f;
-        },
-        py::arg("mdp"), py::arg("alpha") = 0.2, py::arg("range") = py::make_tuple(-1.0, 1.0),
-        py::arg("resolution") = 101, py::arg("axes") = py::none(), py::arg("method") = "exact",
-        py::arg("threads") = 0, py::arg("chunk_size") = 0, py::arg("checkpoint") = py::none(),
-        py::arg("progress") = true,
-        "The friction tensor on the grid range^L (resolution points per axis) or on explicit axes. "
-        "chunk_size: points per chunk (0: a row of the last axis); checkpoint: a directory of chunk files to "
-        "resume from. Keywords: FrictionOptions (horizon, trajectory_length, ...) and MaxEntOptions fields. "
-        "Ctrl-C stops it between blocks of rows.");
+  m.def(
+      "metric_field",
+      [](const mdp::Mdp& x, double alpha, const py::object& range, int resolution, const py::object& axes,
+         const std::string& method, int threads, int64_t chunk_size, const py::object& checkpoint, bool progress,
+         const py::kwargs& kwargs) {
+    py::dict kw(kwargs);
+    geometry::MetricFieldOptions o;
+    o.maxent.alpha = alpha;
+    o.friction.method = geometry::FrictionMethodFromString(method);
+    o.threads = threads;
+    o.chunk_size = chunk_size;
+    o.progress = progress;
+    if (!checkpoint.is_none()) o.checkpoint_dir = py::str(checkpoint);
+    ApplyKeywords(py::cast(&o.friction, py::return_value_policy::reference), kw);
+    ApplyMaxEntKeywords(&o.maxent, kw);
+    RejectLeftover(kw, "metric_field");
+    const geometry::GridAxes grid = AxesFrom(axes, range, resolution, x.num_features());
+    Field f;
+    f.summary.emplace();
+    f.field = SampleInterruptibly(x, grid, o, &*f.summary);
+    return f;
+      },
+      py::arg("mdp"), py::arg("alpha") = 0.2, py::arg("range") = py::make_tuple(-1.0, 1.0), py::arg("resolution") = 101,
+      py::arg("axes") = py::none(), py::arg("method") = "exact", py::arg("threads") = 0, py::arg("chunk_size") = 0,
+      py::arg("checkpoint") = py::none(), py::arg("progress") = true,
+      "The friction tensor on the grid range^L (resolution points per axis) or on explicit axes. "
+      "chunk_size: points per chunk (0: a row of the last axis); checkpoint: a directory of chunk files to "
+      "resume from. Keywords: FrictionOptions (horizon, trajectory_length, ...) and MaxEntOptions fields. "
+      "Ctrl-C stops it between blocks of rows.");
 
   // ---- Metrics --------------------------------------------------------------
   py::class_<Metric, std::shared_ptr<Metric>>(m, "Metric", "A Riemannian metric g(lambda) on a box of lambda")
       .def_property_readonly("name", &Metric::name)
       .def_property_readonly("dimension", &Metric::dimension)
-      .def_property_readonly("domain", [](const Metric& g) {
-        return py::make_tuple(FromVector(g.domain().lower), FromVector(g.domain().upper), g.domain().open);
-      }, "(lower, upper, open)")
+      .def_property_readonly(
+          "domain",
+          [](const Metric& g) {
+    return py::make_tuple(FromVector(g.domain().lower), FromVector(g.domain().upper), g.domain().open);
+          },
+          "(lower, upper, open)")
       .def_property_readonly("evaluations", &Metric::evaluations)
-      .def("g", [](const Metric& g, const py::object& lam) { return FromMatrix(g.G(Lambda(g, lam))); }, py::arg("lam"))
-      .def("__call__", [](const Metric& g, const py::object& lam) { return FromMatrix(g.G(Lambda(g, lam))); },
-           py::arg("lam"))
-      .def("evaluate", [](const Metric& g, const py::object& lam) {
-        Eigen::MatrixXd G;
-        std::vector<Eigen::MatrixXd> dG;
-        const Eigen::VectorXd l = Lambda(g, lam);
-        {
-          py::gil_scoped_release release;
-          g.Evaluate(l, &G, &dG);
-        }
-        return py::make_tuple(FromMatrix(G), FromMatrices(dG));
-      }, py::arg("lam"), "(g, dg) with dg[k] = d g / d lambda_k, shapes (L, L) and (L, L, L)")
-      .def("squared_speed", [](const Metric& g, const py::object& lam, const py::object& v) {
-        return g.SquaredSpeed(Lambda(g, lam), ToVector(v, "velocity", g.dimension()));
-      }, py::arg("lam"), py::arg("velocity"))
-      .def("christoffel", [](const Metric& g, const py::object& lam, double eps) {
-        const Eigen::VectorXd l = Lambda(g, lam);
-        py::gil_scoped_release release;
-        const auto gamma = geometry::ChristoffelSymbols(g, l, eps);
-        py::gil_scoped_acquire acquire;
-        return FromMatrices(gamma);
-      }, py::arg("lam"), py::arg("regularization") = 0.0, "Gamma[k, i, j] = Gamma^k_ij")
-      .def("gaussian_curvature", [](const Metric& g, const py::object& lam, double eps, double step) {
-        const Eigen::VectorXd l = Lambda(g, lam);
-        py::gil_scoped_release release;
-        return geometry::GaussianCurvature(g, l, eps, step);
-      }, py::arg("lam"), py::arg("regularization") = 0.0, py::arg("step") = 1e-4);
+      .def(
+          "g", [](const Metric& g, const py::object& lam) { return FromMatrix(g.G(Lambda(g, lam))); }, py::arg("lam"))
+      .def(
+          "__call__", [](const Metric& g, const py::object& lam) { return FromMatrix(g.G(Lambda(g, lam))); },
+          py::arg("lam"))
+      .def(
+          "evaluate",
+          [](const Metric& g, const py::object& lam) {
+    Eigen::MatrixXd G;
+    std::vector<Eigen::MatrixXd> dG;
+    const Eigen::VectorXd l = Lambda(g, lam);
+    {
+      py::gil_scoped_release release;
+      g.Evaluate(l, &G, &dG);
+    }
+    return py::make_tuple(FromMatrix(G), FromMatrices(dG));
+          },
+          py::arg("lam"), "(g, dg) with dg[k] = d g / d lambda_k, shapes (L, L) and (L, L, L)")
+      .def(
+          "squared_speed",
+          [](const Metric& g, const py::object& lam, const py::object& v) {
+    return g.SquaredSpeed(Lambda(g, lam), ToVector(v, "velocity", g.dimension()));
+          },
+          py::arg("lam"), py::arg("velocity"))
+      .def(
+          "christoffel",
+          [](const Metric& g, const py::object& lam, double eps) {
+    const Eigen::VectorXd l = Lambda(g, lam);
+    py::gil_scoped_release release;
+    const auto gamma = geometry::ChristoffelSymbols(g, l, eps);
+    py::gil_scoped_acquire acquire;
+    return FromMatrices(gamma);
+          },
+          py::arg("lam"), py::arg("regularization") = 0.0, "Gamma[k, i, j] = Gamma^k_ij")
+      .def(
+          "gaussian_curvature",
+          [](const Metric& g, const py::object& lam, double eps, double step) {
+    const Eigen::VectorXd l = Lambda(g, lam);
+    py::gil_scoped_release release;
+    return geometry::GaussianCurvature(g, l, eps, step);
+          },
+          py::arg("lam"), py::arg("regularization") = 0.0, py::arg("step") = 1e-4);
 
   py::class_<geometry::SampledMetric, Metric, std::shared_ptr<geometry::SampledMetric>>(
       m, "SampledMetric", "A 2-D metric field interpolated log-Euclidean (geometry/metric_sampled.h)")
@@ -286,21 +318,23 @@ void BindGeometry(py::module_& m) {
              o.maxent.alpha = alpha;
              ApplyMaxEntKeywords(&o.maxent, kw);
              RejectLeftover(kw, "MdpMetric");
-             if (!lower.is_none() || !upper.is_none())
-               o.domain = DomainFrom(lower, upper, false, x.num_features());
+             if (!lower.is_none() || !upper.is_none()) o.domain = DomainFrom(lower, upper, false, x.num_features());
              return std::make_shared<geometry::MdpMetric>(x, o);
            }),
            py::arg("mdp"), py::arg("alpha") = 0.2, py::arg("lower") = py::none(), py::arg("upper") = py::none())
-      .def("friction", [](const geometry::MdpMetric& g, const py::object& lam) {
-        Eigen::MatrixXd zeta;
-        std::vector<Eigen::MatrixXd> dzeta;
-        const Eigen::VectorXd l = Lambda(g, lam);
-        {
-          py::gil_scoped_release release;
-          g.Friction(l, &zeta, &dzeta);
-        }
-        return py::make_tuple(FromMatrix(zeta), FromMatrices(dzeta));
-      }, py::arg("lam"), "(zeta, dzeta) with dzeta[k] = d zeta / d lambda_k");
+      .def(
+          "friction",
+          [](const geometry::MdpMetric& g, const py::object& lam) {
+    Eigen::MatrixXd zeta;
+    std::vector<Eigen::MatrixXd> dzeta;
+    const Eigen::VectorXd l = Lambda(g, lam);
+    {
+      py::gil_scoped_release release;
+      g.Friction(l, &zeta, &dzeta);
+    }
+    return py::make_tuple(FromMatrix(zeta), FromMatrices(dzeta));
+          },
+          py::arg("lam"), "(zeta, dzeta) with dzeta[k] = d zeta / d lambda_k");
 
   py::class_<geometry::CallbackMetric, Metric, std::shared_ptr<geometry::CallbackMetric>>(
       m, "CallbackMetric",
@@ -316,14 +350,15 @@ void BindGeometry(py::module_& m) {
              geometry::CallbackMetric::DerivativeFn derivative;
              if (!dg.is_none()) {
                const auto dg_fn = HoldCallable(dg.cast<py::function>());
-               derivative = [dg_fn, L](const Eigen::VectorXd& lam) {
-                 py::gil_scoped_acquire acquire;
-                 const auto a = CheckedArray((*dg_fn)(FromVector(lam)), "metric derivative callback result", {L, L, L});
-                 std::vector<Eigen::MatrixXd> out;
-                 for (int k = 0; k < L; ++k)
-                   out.push_back(Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-                       a.data() + k * L * L, L, L));
-                 return out;
+               derivative =
+                   [dg_fn, L](const Eigen::VectorXd& lam) {
+        py::gil_scoped_acquire acquire;
+        const auto a = CheckedArray((*dg_fn)(FromVector(lam)), "metric derivative callback result", {L, L, L});
+        std::vector<Eigen::MatrixXd> out;
+        for (int k = 0; k < L; ++k)
+          out.push_back(Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+              a.data() + k * L * L, L, L));
+        return out;
                };
              }
              return std::make_shared<geometry::CallbackMetric>(name, DomainFrom(lower, upper, open, L), metric,
@@ -334,21 +369,33 @@ void BindGeometry(py::module_& m) {
            py::arg("fd_step") = 1e-6);
 
   auto constant = [](std::shared_ptr<const Metric> g) { return std::const_pointer_cast<Metric>(g); };
-  m.def("poincare_half_plane", [constant]() { return constant(geometry::PoincareHalfPlane()); },
-        "g = (dx^2 + dy^2) / y^2 on y > 0, K = -1");
-  m.def("unit_sphere", [constant]() { return constant(geometry::UnitSphere()); },
-        "g = dtheta^2 + sin^2(theta) dphi^2, K = 1");
-  m.def("warped_flat", [constant](double shear) { return constant(geometry::WarpedFlat(shear)); },
-        py::arg("shear") = 0.5, "The Euclidean plane in the coordinates (x, y + shear x^2)");
-  m.def("poincare_distance", [](const py::object& p, const py::object& q) {
+  m.def(
+      "poincare_half_plane", [constant]() { return constant(geometry::PoincareHalfPlane()); },
+      "g = (dx^2 + dy^2) / y^2 on y > 0, K = -1");
+  m.def(
+      "unit_sphere", [constant]() { return constant(geometry::UnitSphere()); },
+      "g = dtheta^2 + sin^2(theta) dphi^2, K = 1");
+  m.def(
+      "warped_flat", [constant](double shear) { return constant(geometry::WarpedFlat(shear)); }, py::arg("shear") = 0.5,
+      "The Euclidean plane in the coordinates (x, y + shear x^2)");
+  m.def(
+      "poincare_distance",
+      [](const py::object& p, const py::object& q) {
     return geometry::PoincareDistance(ToVector(p, "p", 2), ToVector(q, "q", 2));
-  }, py::arg("p"), py::arg("q"));
-  m.def("sphere_distance", [](const py::object& p, const py::object& q) {
+      },
+      py::arg("p"), py::arg("q"));
+  m.def(
+      "sphere_distance",
+      [](const py::object& p, const py::object& q) {
     return geometry::SphereDistance(ToVector(p, "p", 2), ToVector(q, "q", 2));
-  }, py::arg("p"), py::arg("q"));
-  m.def("warped_flat_distance", [](const py::object& p, const py::object& q, double shear) {
+      },
+      py::arg("p"), py::arg("q"));
+  m.def(
+      "warped_flat_distance",
+      [](const py::object& p, const py::object& q, double shear) {
     return geometry::WarpedFlatDistance(ToVector(p, "p", 2), ToVector(q, "q", 2), shear);
-  }, py::arg("p"), py::arg("q"), py::arg("shear") = 0.5);
+      },
+      py::arg("p"), py::arg("q"), py::arg("shear") = 0.5);
 
   // ---- Paths ----------------------------------------------------------------
   py::class_<geometry::Path>(m, "Path", "lambda(t) sampled: points (n, L) at times (n,), t from 0 to 1")
@@ -364,30 +411,40 @@ void BindGeometry(py::module_& m) {
            py::arg("points"), py::arg("times") = py::none(), py::arg("interpolation") = "cubic")
       .def_property_readonly("points", [](const geometry::Path& p) { return FromMatrix(p.points); })
       .def_property_readonly("times", [](const geometry::Path& p) { return FromVector(p.times); })
-      .def_property_readonly("interpolation", [](const geometry::Path& p) { return geometry::ToString(p.interpolation); })
+      .def_property_readonly("interpolation",
+                             [](const geometry::Path& p) { return geometry::ToString(p.interpolation); })
       .def("__len__", &geometry::Path::size)
-      .def("point", [](const geometry::Path& p, double t) { return FromVector(geometry::PathPoint(p, t)); }, py::arg("t"))
-      .def("velocity", [](const geometry::Path& p, double t) { return FromVector(geometry::PathVelocity(p, t)); },
-           py::arg("t"));
-  m.def("straight_path", [](const py::object& a, const py::object& b, int n, const std::string& interpolation) {
+      .def(
+          "point", [](const geometry::Path& p, double t) { return FromVector(geometry::PathPoint(p, t)); },
+          py::arg("t"))
+      .def(
+          "velocity", [](const geometry::Path& p, double t) { return FromVector(geometry::PathVelocity(p, t)); },
+          py::arg("t"));
+  m.def(
+      "straight_path",
+      [](const py::object& a, const py::object& b, int n, const std::string& interpolation) {
     const Eigen::VectorXd from = ToVector(a, "start");
     return geometry::StraightPath(from, ToVector(b, "end", from.size()), n,
                                   geometry::PathInterpolationFromString(interpolation));
-  }, py::arg("start"), py::arg("end"), py::arg("n") = 129, py::arg("interpolation") = "cubic");
+      },
+      py::arg("start"), py::arg("end"), py::arg("n") = 129, py::arg("interpolation") = "cubic");
   m.def("length", &geometry::Length, py::arg("metric"), py::arg("path"), py::arg("regularization") = 0.0,
         py::call_guard<py::gil_scoped_release>(), "int sqrt(lambda'^T (g + eps I) lambda') dt");
   m.def("energy", &geometry::Energy, py::arg("metric"), py::arg("path"), py::arg("regularization") = 0.0,
         py::call_guard<py::gil_scoped_release>(), "int lambda'^T (g + eps I) lambda' dt");
   m.def("excess_work", &geometry::ExcessWork, py::arg("metric"), py::arg("path"), py::arg("duration"),
         py::arg("regularization") = 0.0, py::call_guard<py::gil_scoped_release>(), "energy / duration");
-  m.def("cumulative_length", [](const Metric& g, const geometry::Path& p, double eps) {
+  m.def(
+      "cumulative_length",
+      [](const Metric& g, const geometry::Path& p, double eps) {
     Eigen::VectorXd s;
     {
       py::gil_scoped_release release;
       s = geometry::CumulativeLength(g, p, eps);
     }
     return FromVector(s);
-  }, py::arg("metric"), py::arg("path"), py::arg("regularization") = 0.0);
+      },
+      py::arg("metric"), py::arg("path"), py::arg("regularization") = 0.0);
   m.def("reparameterize_constant_speed", &geometry::ReparameterizeConstantSpeed, py::arg("metric"), py::arg("path"),
         py::arg("points") = 0, py::arg("regularization") = 0.0, py::call_guard<py::gil_scoped_release>());
   m.def("path_to_csv", &geometry::PathToCsv, py::arg("metric"), py::arg("path"), py::arg("regularization") = 0.0,

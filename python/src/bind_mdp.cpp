@@ -23,7 +23,7 @@ Eigen::MatrixXd PairFeatures(const py::handle& phi, int S, int A) {
   }
   const auto f = CheckedArray(phi, "phi (S, A, L)", {S, A, -1});
   return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(f.data(), S * A,
-                                                                                                   f.shape(2));
+                                                                                                  f.shape(2));
 }
 
 Eigen::VectorXd BaseReward(const py::object& r0, int S, int A) {
@@ -38,7 +38,8 @@ Eigen::VectorXd BaseReward(const py::object& r0, int S, int A) {
 mdp::Mdp DenseMdp(const py::handle& P, const py::handle& phi, const py::object& r0, const std::string& name) {
   const py::array probe = py::array::ensure(P);
   if (!probe || probe.ndim() != 3)
-    throw py::value_error("P: expected a dense (S, A, S) array or a tuple (states, actions, next_states, probabilities)");
+    throw py::value_error(
+        "P: expected a dense (S, A, S) array or a tuple (states, actions, next_states, probabilities)");
   const auto p = CheckedArray(P, "P (S, A, S)", {-1, -1, probe.shape(0)});
   const int S = static_cast<int>(p.shape(0)), A = static_cast<int>(p.shape(1));
   std::vector<std::vector<mdp::Transition>> kernel(static_cast<size_t>(S * A));
@@ -51,9 +52,10 @@ mdp::Mdp DenseMdp(const py::handle& P, const py::handle& phi, const py::object& 
 }
 
 // Sparse triples ((s, a) -> s', p) as four equal-length arrays.
-mdp::Mdp SparseMdp(const py::tuple& P, const py::handle& phi, const py::object& r0, const std::string& name,
-                   int S, int A) {
-  if (P.size() != 4) throw py::value_error("P: a sparse kernel is a tuple (states, actions, next_states, probabilities)");
+mdp::Mdp SparseMdp(const py::tuple& P, const py::handle& phi, const py::object& r0, const std::string& name, int S,
+                   int A) {
+  if (P.size() != 4)
+    throw py::value_error("P: a sparse kernel is a tuple (states, actions, next_states, probabilities)");
   const auto s = CheckedArray(P[0], "P states", {-1});
   const py::ssize_t n = s.shape(0);
   const auto a = CheckedArray(P[1], "P actions", {n}), t = CheckedArray(P[2], "P next_states", {n});
@@ -118,55 +120,69 @@ void BindMdp(py::module_& m) {
       .def_property_readonly("num_pairs", &mdp::Mdp::num_pairs)
       .def_property_readonly("num_features", &mdp::Mdp::num_features)
       .def_property_readonly("name", &mdp::Mdp::name)
-      .def_property_readonly("features", [](const mdp::Mdp& x) { return FromMatrix(x.features()); },
-                             "(S*A, L) features, pair s*A + a")
-      .def_property_readonly("base_reward", [](const mdp::Mdp& x) {
-        return FromVector(x.base_reward().size() ? x.base_reward() : Eigen::VectorXd::Zero(x.num_pairs()));
-      })
+      .def_property_readonly(
+          "features", [](const mdp::Mdp& x) { return FromMatrix(x.features()); }, "(S*A, L) features, pair s*A + a")
+      .def_property_readonly(
+          "base_reward",
+          [](const mdp::Mdp& x) {
+    return FromVector(x.base_reward().size() ? x.base_reward() : Eigen::VectorXd::Zero(x.num_pairs()));
+          })
       .def_property_readonly("is_deterministic", &mdp::Mdp::IsDeterministic)
       .def_property_readonly("has_state_only_features", &mdp::Mdp::HasStateOnlyFeatures)
-      .def("reward", [](const mdp::Mdp& x, const py::object& lam) {
-        return FromVector(x.Reward(ToVector(lam, "lambda", x.num_features())));
-      }, py::arg("lam"), "r0 + phi . lambda, one entry per pair (S*A,)")
+      .def(
+          "reward",
+          [](const mdp::Mdp& x, const py::object& lam) {
+    return FromVector(x.Reward(ToVector(lam, "lambda", x.num_features())));
+          },
+          py::arg("lam"), "r0 + phi . lambda, one entry per pair (S*A,)")
       .def("kernel", &DenseKernel, "P(s'|s,a) as a dense (S, A, S) array")
       .def("period", &mdp::CheckUnichain, "the period of the closed class (raises unless unichain)")
       .def("to_json", &mdp::MdpToJson, "schema taskgeo.mdp/1 (docs/formats.md)")
-      .def("save", [](const mdp::Mdp& x, const std::string& path) { mdp::SaveMdp(path, x); }, py::arg("path"))
+      .def(
+          "save", [](const mdp::Mdp& x, const std::string& path) { mdp::SaveMdp(path, x); }, py::arg("path"))
       .def_static("load", &mdp::LoadMdp, py::arg("path"))
-      .def_static("from_json", [](const std::string& text) { return mdp::MdpFromJson(text); }, py::arg("text"))
+      .def_static(
+          "from_json", [](const std::string& text) { return mdp::MdpFromJson(text); }, py::arg("text"))
       .def("__repr__", [](const mdp::Mdp& x) {
         return "<taskgeo.Mdp '" + x.name() + "': S=" + std::to_string(x.num_states()) +
                ", A=" + std::to_string(x.num_actions()) + ", L=" + std::to_string(x.num_features()) + ">";
       });
 
-  m.def("gridworld", [](int size, double slip, int features) { return mdp::GridWorld({size, slip, features}); },
-        py::arg("size") = 7, py::arg("slip") = 0.0, py::arg("features") = 2,
-        "The paper's N x N grid world (features: the top-right and bottom-left corners; 3: + the bottom-right "
-        "corner; 4: + the centre cell as a hazard, phi = -1)");
+  m.def(
+      "gridworld",
+      [](int size, double slip, int features) {
+    return mdp::GridWorld({size, slip, features});
+      },
+      py::arg("size") = 7, py::arg("slip") = 0.0, py::arg("features") = 2,
+      "The paper's N x N grid world (features: the top-right and bottom-left corners; 3: + the bottom-right "
+      "corner; 4: + the centre cell as a hazard, phi = -1)");
   m.def("two_state", &mdp::TwoStateChain, py::arg("switch_cost") = 1.0, "Two states, actions stay/switch");
-  m.def("bandit", [](const py::object& arms) { return mdp::Bandit(ToMatrix(arms, "arm_features (K, L)")); },
-        py::arg("arm_features"), "One state, K arms with the given (K, L) features");
-  m.def("random_mdp",
-        [](int states, int actions, int features, int branching, bool deterministic, bool state_only, uint64_t seed) {
-          mdp::RandomMdpOptions o;
-          o.num_states = states;
-          o.num_actions = actions;
-          o.num_features = features;
-          o.branching = branching;
-          o.deterministic = deterministic;
-          o.state_only_features = state_only;
-          o.seed = seed;
-          return mdp::RandomErgodicMdp(o);
-        },
-        py::arg("states") = 10, py::arg("actions") = 3, py::arg("features") = 2, py::arg("branching") = 3,
-        py::arg("deterministic") = false, py::arg("state_only_features") = false, py::arg("seed") = 1,
-        "A random strongly connected, aperiodic MDP (reproducible for a seed)");
+  m.def(
+      "bandit", [](const py::object& arms) { return mdp::Bandit(ToMatrix(arms, "arm_features (K, L)")); },
+      py::arg("arm_features"), "One state, K arms with the given (K, L) features");
+  m.def(
+      "random_mdp",
+      [](int states, int actions, int features, int branching, bool deterministic, bool state_only, uint64_t seed) {
+    mdp::RandomMdpOptions o;
+    o.num_states = states;
+    o.num_actions = actions;
+    o.num_features = features;
+    o.branching = branching;
+    o.deterministic = deterministic;
+    o.state_only_features = state_only;
+    o.seed = seed;
+    return mdp::RandomErgodicMdp(o);
+      },
+      py::arg("states") = 10, py::arg("actions") = 3, py::arg("features") = 2, py::arg("branching") = 3,
+      py::arg("deterministic") = false, py::arg("state_only_features") = false, py::arg("seed") = 1,
+      "A random strongly connected, aperiodic MDP (reproducible for a seed)");
 
   py::class_<mdp::MaxEntOptions> maxent(m, "MaxEntOptions", "Options of the MaxEnt solve (mdp/maxent.h)");
   DefKeywordInit(maxent);
   maxent.def_readwrite("alpha", &mdp::MaxEntOptions::alpha)
-      .def_property("method", [](const mdp::MaxEntOptions& o) { return mdp::ToString(o.method); },
-                    [](mdp::MaxEntOptions& o, const std::string& s) { o.method = mdp::MaxEntMethodFromString(s); })
+      .def_property(
+          "method", [](const mdp::MaxEntOptions& o) { return mdp::ToString(o.method); },
+          [](mdp::MaxEntOptions& o, const std::string& s) { o.method = mdp::MaxEntMethodFromString(s); })
       .def_readwrite("tolerance", &mdp::MaxEntOptions::tolerance)
       .def_readwrite("max_iterations", &mdp::MaxEntOptions::max_iterations)
       .def_readwrite("initial_bias", &mdp::MaxEntOptions::initial_bias)
@@ -186,43 +202,46 @@ void BindMdp(py::module_& m) {
       .def_readonly("feature_mean", &mdp::MaxEntSolution::feature_mean)
       .def_readonly("residual", &mdp::MaxEntSolution::residual)
       .def_readonly("iterations", &mdp::MaxEntSolution::iterations)
-      .def_property_readonly("chain_solver", [](const mdp::MaxEntSolution& s) { return mdp::ToString(s.chain->solver()); })
+      .def_property_readonly("chain_solver",
+                             [](const mdp::MaxEntSolution& s) { return mdp::ToString(s.chain->solver()); })
       .def_readonly("extended_iterations", &mdp::MaxEntSolution::extended_iterations)
       .def_readonly("alpha", &mdp::MaxEntSolution::alpha)
       .def_property_readonly("method", [](const mdp::MaxEntSolution& s) { return mdp::ToString(s.method); })
       .def("__str__", &mdp::MaxEntSolution::BriefReport);
 
-  m.def("solve",
-        [](const mdp::Mdp& x, const py::object& lam, double alpha, const py::kwargs& kwargs) {
-          py::dict kw(kwargs);
-          mdp::MaxEntOptions o;
-          o.alpha = alpha;
-          ApplyMaxEntKeywords(&o, kw);  // here "method" is the MaxEnt method too
-          RejectLeftover(kw, "solve");
-          const Eigen::VectorXd l = ToVector(lam, "lambda", x.num_features());
-          py::gil_scoped_release release;
-          return mdp::SolveMaxEnt(x, l, o);
-        },
-        py::arg("mdp"), py::arg("lam"), py::arg("alpha") = 0.2,
-        "The MaxEnt average-reward solution at lambda; keywords: MaxEntOptions fields (method, tolerance, ...)");
-  m.def("evaluate_policy",
-        [](const mdp::Mdp& x, const py::object& reward, const py::object& policy, double alpha) {
-          const Eigen::VectorXd r = ToVector(reward, "reward", x.num_pairs());
-          const Eigen::MatrixXd p = ToMatrix(policy, "policy (S, A)", x.num_states(), x.num_actions());
-          const mdp::PolicyEvaluation e = mdp::EvaluatePolicy(x, r, p, alpha);
-          return py::dict(py::arg("gain") = e.gain, py::arg("reward_rate") = e.reward_rate,
-                          py::arg("entropy_rate") = e.entropy_rate, py::arg("stationary") = FromVector(e.stationary),
-                          py::arg("bias") = FromVector(e.bias));
-        },
-        py::arg("mdp"), py::arg("reward"), py::arg("policy"), py::arg("alpha") = 0.2,
-        "Exact gain, reward and entropy rates of any policy (S, A) for a reward (S*A,)");
+  m.def(
+      "solve",
+      [](const mdp::Mdp& x, const py::object& lam, double alpha, const py::kwargs& kwargs) {
+    py::dict kw(kwargs);
+    mdp::MaxEntOptions o;
+    o.alpha = alpha;
+    ApplyMaxEntKeywords(&o, kw);  // here "method" is the MaxEnt method too
+    RejectLeftover(kw, "solve");
+    const Eigen::VectorXd l = ToVector(lam, "lambda", x.num_features());
+    py::gil_scoped_release release;
+    return mdp::SolveMaxEnt(x, l, o);
+      },
+      py::arg("mdp"), py::arg("lam"), py::arg("alpha") = 0.2,
+      "The MaxEnt average-reward solution at lambda; keywords: MaxEntOptions fields (method, tolerance, ...)");
+  m.def(
+      "evaluate_policy",
+      [](const mdp::Mdp& x, const py::object& reward, const py::object& policy, double alpha) {
+    const Eigen::VectorXd r = ToVector(reward, "reward", x.num_pairs());
+    const Eigen::MatrixXd p = ToMatrix(policy, "policy (S, A)", x.num_states(), x.num_actions());
+    const mdp::PolicyEvaluation e = mdp::EvaluatePolicy(x, r, p, alpha);
+    return py::dict(py::arg("gain") = e.gain, py::arg("reward_rate") = e.reward_rate,
+                    py::arg("entropy_rate") = e.entropy_rate, py::arg("stationary") = FromVector(e.stationary),
+                    py::arg("bias") = FromVector(e.bias));
+      },
+      py::arg("mdp"), py::arg("reward"), py::arg("policy"), py::arg("alpha") = 0.2,
+      "Exact gain, reward and entropy rates of any policy (S, A) for a reward (S*A,)");
 
-  py::class_<geometry::FrictionOptions> fo(m, "FrictionOptions", "Options of the friction tensor (geometry/friction.h)");
+  py::class_<geometry::FrictionOptions> fo(m, "FrictionOptions",
+                                           "Options of the friction tensor (geometry/friction.h)");
   DefKeywordInit(fo);
-  fo.def_property("method", [](const geometry::FrictionOptions& o) { return geometry::ToString(o.method); },
-                  [](geometry::FrictionOptions& o, const std::string& s) {
-                    o.method = geometry::FrictionMethodFromString(s);
-                  })
+  fo.def_property(
+        "method", [](const geometry::FrictionOptions& o) { return geometry::ToString(o.method); },
+        [](geometry::FrictionOptions& o, const std::string& s) { o.method = geometry::FrictionMethodFromString(s); })
       .def_readwrite("horizon", &geometry::FrictionOptions::horizon)
       .def_readwrite("power_iteration_stationary", &geometry::FrictionOptions::power_iteration_stationary)
       .def_readwrite("power_tolerance", &geometry::FrictionOptions::power_tolerance)
@@ -230,16 +249,17 @@ void BindMdp(py::module_& m) {
       .def_readwrite("trajectory_length", &geometry::FrictionOptions::trajectory_length)
       .def_readwrite("replicas", &geometry::FrictionOptions::replicas)
       .def_readwrite("seed", &geometry::FrictionOptions::seed)
-      .def_property("window", [](const geometry::FrictionOptions& o) { return geometry::ToString(o.lags.window); },
-                    [](geometry::FrictionOptions& o, const std::string& s) {
-                      o.lags.window = geometry::LagWindowFromString(s);
-                    })
-      .def_property("sokal_c", [](const geometry::FrictionOptions& o) { return o.lags.sokal_c; },
-                    [](geometry::FrictionOptions& o, double c) { o.lags.sokal_c = c; });
+      .def_property(
+          "window", [](const geometry::FrictionOptions& o) { return geometry::ToString(o.lags.window); },
+          [](geometry::FrictionOptions& o, const std::string& s) { o.lags.window = geometry::LagWindowFromString(s); })
+      .def_property(
+          "sokal_c", [](const geometry::FrictionOptions& o) { return o.lags.sokal_c; },
+          [](geometry::FrictionOptions& o, double c) { o.lags.sokal_c = c; });
 
   py::class_<FrictionResult>(m, "Friction", "The friction tensor at one lambda, with its MaxEnt solution")
       .def_property_readonly("gain", [](const FrictionResult& r) { return r.solution.gain; })
-      .def_property_readonly("feature_mean", [](const FrictionResult& r) { return FromVector(r.solution.feature_mean); })
+      .def_property_readonly("feature_mean",
+                             [](const FrictionResult& r) { return FromVector(r.solution.feature_mean); })
       .def_property_readonly("residual", [](const FrictionResult& r) { return r.solution.residual; })
       .def_readonly("solution", &FrictionResult::solution)
       .def_property_readonly("method", [](const FrictionResult& r) { return geometry::ToString(r.tensor.method); })
@@ -249,36 +269,39 @@ void BindMdp(py::module_& m) {
       .def_property_readonly("covariance", [](const FrictionResult& r) { return FromMatrix(r.tensor.covariance); })
       .def_property_readonly("accuracy", [](const FrictionResult& r) { return r.tensor.accuracy; })
       .def_property_readonly("condition", [](const FrictionResult& r) { return r.tensor.condition; })
-      .def_property_readonly("standard_error", [](const FrictionResult& r) -> py::object {
-        if (!r.tensor.standard_error.size()) return py::none();
-        return FromMatrix(r.tensor.standard_error);
-      }, "sampled: the standard error of each zeta entry (None otherwise)")
+      .def_property_readonly(
+          "standard_error",
+          [](const FrictionResult& r) -> py::object {
+            if (!r.tensor.standard_error.size()) return py::none();
+            return FromMatrix(r.tensor.standard_error);
+          },
+          "sampled: the standard error of each zeta entry (None otherwise)")
       .def_property_readonly("lag_window", [](const FrictionResult& r) { return r.tensor.lag_window; })
       .def("__str__", [](const FrictionResult& r) { return r.solution.BriefReport() + "\n" + r.tensor.BriefReport(); });
 
-  m.def("friction",
-        [](const mdp::Mdp& x, const py::object& lam, double alpha, const std::string& method,
-           const py::kwargs& kwargs) {
-          py::dict kw(kwargs);
-          mdp::MaxEntOptions mo;
-          mo.alpha = alpha;
-          ApplyMaxEntKeywords(&mo, kw);
-          geometry::FrictionOptions o;
-          o.method = geometry::FrictionMethodFromString(method);
-          ApplyKeywords(py::cast(&o, py::return_value_policy::reference), kw);
-          RejectLeftover(kw, "friction");
-          RequireValid(o, "friction options");
-          const Eigen::VectorXd l = ToVector(lam, "lambda", x.num_features());
-          py::gil_scoped_release release;
-          FrictionResult r;
-          r.solution = mdp::SolveMaxEnt(x, l, mo);
-          r.tensor = geometry::ComputeFriction(x, r.solution, o);
-          return r;
-        },
-        py::arg("mdp"), py::arg("lam"), py::arg("alpha") = 0.2, py::arg("method") = "exact",
-        "The friction tensor zeta at lambda: method exact (T = infinity), truncated (horizon=T) or sampled "
-        "(trajectory_length, replicas, seed, window; error bars in standard_error). Other keywords: "
-        "FrictionOptions and MaxEntOptions fields (the MaxEnt method as maxent_method).");
+  m.def(
+      "friction",
+      [](const mdp::Mdp& x, const py::object& lam, double alpha, const std::string& method, const py::kwargs& kwargs) {
+    py::dict kw(kwargs);
+    mdp::MaxEntOptions mo;
+    mo.alpha = alpha;
+    ApplyMaxEntKeywords(&mo, kw);
+    geometry::FrictionOptions o;
+    o.method = geometry::FrictionMethodFromString(method);
+    ApplyKeywords(py::cast(&o, py::return_value_policy::reference), kw);
+    RejectLeftover(kw, "friction");
+    RequireValid(o, "friction options");
+    const Eigen::VectorXd l = ToVector(lam, "lambda", x.num_features());
+    py::gil_scoped_release release;
+    FrictionResult r;
+    r.solution = mdp::SolveMaxEnt(x, l, mo);
+    r.tensor = geometry::ComputeFriction(x, r.solution, o);
+    return r;
+      },
+      py::arg("mdp"), py::arg("lam"), py::arg("alpha") = 0.2, py::arg("method") = "exact",
+      "The friction tensor zeta at lambda: method exact (T = infinity), truncated (horizon=T) or sampled "
+      "(trajectory_length, replicas, seed, window; error bars in standard_error). Other keywords: "
+      "FrictionOptions and MaxEntOptions fields (the MaxEnt method as maxent_method).");
 }
 
 }  // namespace taskgeo::python

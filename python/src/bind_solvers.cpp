@@ -12,14 +12,21 @@ solvers::GeodesicOptions OptionsFrom(const py::object& options) {
   if (options.is_none()) return {};
   if (py::isinstance<solvers::GeodesicOptions>(options)) return options.cast<solvers::GeodesicOptions>();
   solvers::GeodesicOptions o;
-  if (py::isinstance<solvers::ShootingOptions>(options)) o.shooting = options.cast<solvers::ShootingOptions>();
-  else if (py::isinstance<solvers::RelaxationOptions>(options)) o.relaxation = options.cast<solvers::RelaxationOptions>();
-  else if (py::isinstance<solvers::LatticeOptions>(options)) o.lattice = options.cast<solvers::LatticeOptions>();
-  else if (py::isinstance<solvers::SpectralOptions>(options)) o.spectral = options.cast<solvers::SpectralOptions>();
-  else if (py::isinstance<solvers::PipelineOptions>(options)) o.pipeline = options.cast<solvers::PipelineOptions>();
+  if (py::isinstance<solvers::ShootingOptions>(options))
+    o.shooting = options.cast<solvers::ShootingOptions>();
+  else if (py::isinstance<solvers::RelaxationOptions>(options))
+    o.relaxation = options.cast<solvers::RelaxationOptions>();
+  else if (py::isinstance<solvers::LatticeOptions>(options))
+    o.lattice = options.cast<solvers::LatticeOptions>();
+  else if (py::isinstance<solvers::SpectralOptions>(options))
+    o.spectral = options.cast<solvers::SpectralOptions>();
+  else if (py::isinstance<solvers::PipelineOptions>(options))
+    o.pipeline = options.cast<solvers::PipelineOptions>();
   else
-    throw py::type_error("options: expected GeodesicOptions or ShootingOptions, RelaxationOptions, LatticeOptions, "
-                         "SpectralOptions, PipelineOptions, got " + std::string(py::str(options.get_type())));
+    throw py::type_error(
+        "options: expected GeodesicOptions or ShootingOptions, RelaxationOptions, LatticeOptions, "
+        "SpectralOptions, PipelineOptions, got " +
+        std::string(py::str(options.get_type())));
   return o;
 }
 
@@ -29,8 +36,9 @@ void BindSolvers(py::module_& m) {
   py::class_<solvers::ShootingOptions> shooting(m, "ShootingOptions", "solvers/shooting.h");
   DefKeywordInit(shooting);
   shooting.def_readwrite("segments", &solvers::ShootingOptions::segments)
-      .def_property("method", [](const solvers::ShootingOptions& o) { return solvers::ToString(o.method); },
-                    [](solvers::ShootingOptions& o, const std::string& s) { o.method = solvers::OdeMethodFromString(s); })
+      .def_property(
+          "method", [](const solvers::ShootingOptions& o) { return solvers::ToString(o.method); },
+          [](solvers::ShootingOptions& o, const std::string& s) { o.method = solvers::OdeMethodFromString(s); })
       .def_readwrite("relative_tolerance", &solvers::ShootingOptions::relative_tolerance)
       .def_readwrite("absolute_tolerance", &solvers::ShootingOptions::absolute_tolerance)
       .def_readwrite("max_steps", &solvers::ShootingOptions::max_steps)
@@ -99,7 +107,8 @@ void BindSolvers(py::module_& m) {
 
   py::class_<solvers::SolverSummary>(m, "SolverSummary")
       .def_readonly("solver", &solvers::SolverSummary::solver)
-      .def_property_readonly("termination", [](const solvers::SolverSummary& s) { return solvers::ToString(s.termination); })
+      .def_property_readonly("termination",
+                             [](const solvers::SolverSummary& s) { return solvers::ToString(s.termination); })
       .def_readonly("message", &solvers::SolverSummary::message)
       .def_readonly("iterations", &solvers::SolverSummary::iterations)
       .def_readonly("metric_evaluations", &solvers::SolverSummary::metric_evaluations)
@@ -122,20 +131,21 @@ void BindSolvers(py::module_& m) {
       .def_property_readonly("times", [](const solvers::GeodesicResult& r) { return FromVector(r.path.times); });
 
   m.def("solver_names", &solvers::SolverNames);
-  m.def("geodesic",
-        [](const geometry::Metric& metric, const py::object& start, const py::object& end, const std::string& solver,
-           const py::object& options, const geometry::Path* initial) {
-          const solvers::GeodesicOptions o = OptionsFrom(options);
-          RequireValid(o, "geodesic options");
-          const Eigen::VectorXd from = ToVector(start, "start", metric.dimension());
-          const Eigen::VectorXd to = ToVector(end, "end", metric.dimension());
-          py::gil_scoped_release release;
-          return solvers::MakeSolver(solver, o)->Solve(metric, from, to, initial);
-        },
-        py::arg("metric"), py::arg("start"), py::arg("end"), py::arg("solver") = "auto",
-        py::arg("options") = py::none(), py::arg("initial") = nullptr,
-        "A geodesic from start to end: solver shooting, relax, lattice, spectral or auto; options: GeodesicOptions "
-        "or the solver's own Options; raises taskgeo.Error unless it converged.");
+  m.def(
+      "geodesic",
+      [](const geometry::Metric& metric, const py::object& start, const py::object& end, const std::string& solver,
+         const py::object& options, const geometry::Path* initial) {
+    const solvers::GeodesicOptions o = OptionsFrom(options);
+    RequireValid(o, "geodesic options");
+    const Eigen::VectorXd from = ToVector(start, "start", metric.dimension());
+    const Eigen::VectorXd to = ToVector(end, "end", metric.dimension());
+    py::gil_scoped_release release;
+    return solvers::MakeSolver(solver, o)->Solve(metric, from, to, initial);
+      },
+      py::arg("metric"), py::arg("start"), py::arg("end"), py::arg("solver") = "auto", py::arg("options") = py::none(),
+      py::arg("initial") = nullptr,
+      "A geodesic from start to end: solver shooting, relax, lattice, spectral or auto; options: GeodesicOptions "
+      "or the solver's own Options; raises taskgeo.Error unless it converged.");
 }
 
 }  // namespace taskgeo::python

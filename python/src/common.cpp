@@ -11,7 +11,10 @@ std::string ShapeText(const std::vector<py::ssize_t>& shape) {
   s << "(";
   for (size_t i = 0; i < shape.size(); ++i) {
     if (i) s << ", ";
-    if (shape[i] < 0) s << "n"; else s << shape[i];
+    if (shape[i] < 0)
+      s << "n";
+    else
+      s << shape[i];
   }
   if (shape.size() == 1) s << ",";
   s << ")";
@@ -26,11 +29,13 @@ CArray CheckedArray(const py::handle& object, const std::string& what, const std
     a = CArray::ensure(object);
   } catch (const py::error_already_set&) {
   }
-  if (!a) throw py::value_error(what + ": expected an array of numbers, got " + std::string(py::str(object.get_type())));
+  if (!a)
+    throw py::value_error(what + ": expected an array of numbers, got " + std::string(py::str(object.get_type())));
   std::vector<py::ssize_t> shape(a.shape(), a.shape() + a.ndim());
   bool match = shape.size() == expected_shape.size();
   for (size_t i = 0; match && i < shape.size(); ++i) match = expected_shape[i] < 0 || expected_shape[i] == shape[i];
-  if (!match) throw py::value_error(what + ": expected shape " + ShapeText(expected_shape) + ", got " + ShapeText(shape));
+  if (!match)
+    throw py::value_error(what + ": expected shape " + ShapeText(expected_shape) + ", got " + ShapeText(shape));
   if (finite) {
     const double* d = a.data();
     for (py::ssize_t i = 0; i < a.size(); ++i)
@@ -51,7 +56,7 @@ Eigen::VectorXd ToVector(const py::handle& object, const std::string& what, py::
 Eigen::MatrixXd ToMatrix(const py::handle& object, const std::string& what, py::ssize_t rows, py::ssize_t cols) {
   const auto a = CheckedArray(object, what, {rows, cols});
   return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(a.data(), a.shape(0),
-                                                                                                   a.shape(1));
+                                                                                                  a.shape(1));
 }
 
 py::array_t<double> FromVector(const Eigen::VectorXd& v, std::vector<py::ssize_t> shape) {
@@ -64,7 +69,7 @@ py::array_t<double> FromVector(const Eigen::VectorXd& v, std::vector<py::ssize_t
 py::array_t<double> FromMatrix(const Eigen::MatrixXd& m) {
   py::array_t<double> a({m.rows(), m.cols()});
   Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(a.mutable_data(), m.rows(),
-                                                                                      m.cols()) = m;
+                                                                                     m.cols()) = m;
   return a;
 }
 

@@ -23,9 +23,8 @@ namespace py = pybind11;
 // ValueError naming `what`, the shape wanted and the shape given, or the
 // first non-finite entry when finite is set.
 using CArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
-CArray CheckedArray(const py::handle& object, const std::string& what,
-                                                     const std::vector<py::ssize_t>& expected_shape,
-                                                     bool finite = true);
+CArray CheckedArray(const py::handle& object, const std::string& what, const std::vector<py::ssize_t>& expected_shape,
+                    bool finite = true);
 
 // A 1-D vector (size -1: any) or a 2-D matrix, checked as above.
 Eigen::VectorXd ToVector(const py::handle& object, const std::string& what, py::ssize_t size = -1);

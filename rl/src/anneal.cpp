@@ -91,8 +91,7 @@ class PointCache {
       : mdp_(mdp), reward_(reward), solver_(solver) {}
   TemperaturePoint At(double beta, const TemperaturePoint* near) {
     ++solves_;
-    return ExactTemperaturePoint(mdp_, reward_, beta, solver_, false,
-                                 near ? near->solution.bias : Eigen::VectorXd());
+    return ExactTemperaturePoint(mdp_, reward_, beta, solver_, false, near ? near->solution.bias : Eigen::VectorXd());
   }
   int solves() const { return solves_; }
 
@@ -154,8 +153,8 @@ std::vector<TemperaturePoint> PlaceGrid(PointCache& cache, double beta0, double 
   std::vector<double> arc(static_cast<size_t>(P), 0.0), logs(static_cast<size_t>(P), 0.0);
   for (int i = 1; i < P; ++i) {
     const TemperaturePoint &u = coarse[size_t(i - 1)], &v = coarse[size_t(i)];
-    arc[size_t(i)] = arc[size_t(i - 1)] + 0.5 * (v.beta - u.beta) *
-                                              (std::sqrt(u.curvature / u.beta) + std::sqrt(v.curvature / v.beta));
+    arc[size_t(i)] = arc[size_t(i - 1)] +
+                     0.5 * (v.beta - u.beta) * (std::sqrt(u.curvature / u.beta) + std::sqrt(v.curvature / v.beta));
     logs[size_t(i)] = std::log(v.beta / beta0);
   }
   const double arc_total = arc.back(), log_total = logs.back();
@@ -168,10 +167,12 @@ std::vector<TemperaturePoint> PlaceGrid(PointCache& cache, double beta0, double 
   nodes.reserve(size_t(G));
   for (int j = 0; j < G; ++j) {
     const double q = double(j) / (G - 1);
-    const size_t i = std::min<size_t>(size_t(P - 2), size_t(std::upper_bound(quantile.begin(), quantile.end(), q) -
-                                                             quantile.begin() - 1));
+    const size_t i = std::min<size_t>(
+        size_t(P - 2), size_t(std::upper_bound(quantile.begin(), quantile.end(), q) - quantile.begin() - 1));
     const double f = (q - quantile[i]) / (quantile[i + 1] - quantile[i]);
-    const double b = j == 0 ? beta0 : j == G - 1 ? beta_final : coarse[i].beta + f * (coarse[i + 1].beta - coarse[i].beta);
+    const double b = j == 0       ? beta0
+                     : j == G - 1 ? beta_final
+                                  : coarse[i].beta + f * (coarse[i + 1].beta - coarse[i].beta);
     nodes.push_back(cache.At(b, nodes.empty() ? &coarse[0] : &nodes.back()));
   }
   return nodes;
@@ -199,13 +200,14 @@ class ThirdDerivative {
     for (const TemperaturePoint& p : nodes) beta_.push_back(p.beta);
     for (int j = 0; j < G; ++j) {
       const int l = std::max(0, j - 1), r = std::min(G - 1, j + 1);
-      third_.push_back((nodes[size_t(r)].curvature - nodes[size_t(l)].curvature) / (beta_[size_t(r)] - beta_[size_t(l)]));
+      third_.push_back((nodes[size_t(r)].curvature - nodes[size_t(l)].curvature) /
+                       (beta_[size_t(r)] - beta_[size_t(l)]));
     }
   }
   double operator()(double b) const {
     const size_t G = beta_.size();
-    const size_t i = std::min<size_t>(G - 2, size_t(std::max<long>(
-        0, long(std::upper_bound(beta_.begin(), beta_.end(), b) - beta_.begin()) - 1)));
+    const size_t i = std::min<size_t>(
+        G - 2, size_t(std::max<long>(0, long(std::upper_bound(beta_.begin(), beta_.end(), b) - beta_.begin()) - 1)));
     const double f = std::clamp((b - beta_[i]) / (beta_[i + 1] - beta_[i]), 0.0, 1.0);
     return third_[i] + f * (third_[i + 1] - third_[i]);
   }
@@ -272,8 +274,10 @@ bool LineSearch(PointCache& cache, const std::vector<double>& step, double decre
     bool positive = true;
     for (size_t j = 0; j < n && positive; ++j) {
       const double b = x[j + 1].beta + t * step[j];
-      if (!(b > 0)) positive = false;
-      else trial[j + 1] = cache.At(b, &x[j + 1]);
+      if (!(b > 0))
+        positive = false;
+      else
+        trial[j + 1] = cache.At(b, &x[j + 1]);
     }
     if (!positive) continue;
     const double Ft = CumulativeLagRegret(trial);
@@ -313,8 +317,9 @@ void RefineByNewton(PointCache& cache, const ThirdDerivative& third, const Optim
 
 }  // namespace
 
-OptimalLagScheduleResult OptimalLagSchedule(const Mdp& mdp, const Eigen::VectorXd& reward, double beta0, double beta_final,
-                                   int steps, const mdp::MaxEntOptions& solver, const OptimalLagScheduleOptions& options) {
+OptimalLagScheduleResult OptimalLagSchedule(const Mdp& mdp, const Eigen::VectorXd& reward, double beta0,
+                                            double beta_final, int steps, const mdp::MaxEntOptions& solver,
+                                            const OptimalLagScheduleOptions& options) {
   RequireValid(options, "optimal schedule options");
   Require(std::isfinite(beta0) && beta0 > 0 && std::isfinite(beta_final) && beta_final > beta0,
           "optimal schedule: needs 0 < beta0 < beta_final (cooling), got beta0 " + std::to_string(beta0) +
@@ -343,7 +348,8 @@ bool AnnealOptions::IsValid(std::string* why) const {
   };
   if (!(std::isfinite(alpha0) && alpha0 > 0)) return fail("alpha0 must be positive, got " + std::to_string(alpha0));
   if (!(std::isfinite(alpha_final) && alpha_final > 0 && alpha_final < alpha0))
-    return fail("alpha_final must lie in (0, alpha0 = " + std::to_string(alpha0) + "), got " + std::to_string(alpha_final));
+    return fail("alpha_final must lie in (0, alpha0 = " + std::to_string(alpha0) + "), got " +
+                std::to_string(alpha_final));
   if (steps < 1) return fail("steps S must be >= 1, got " + std::to_string(steps));
   if (!AnnealRuns(schedule)) return fail("schedule const never reaches alpha_final");
   if (!(std::isfinite(eps) && eps >= 0)) return fail("eps must be >= 0, got " + std::to_string(eps));
@@ -384,8 +390,8 @@ template <class F>
 double FindRoot(F f, double u0, double stride, double tolerance, int max_iterations, int& trials,
                 const std::string& what) {
   auto eval = [&](double u) {
-    Require(++trials <= max_iterations, what + ": calibration did not converge in " + std::to_string(max_iterations) +
-                                            " trials");
+    Require(++trials <= max_iterations,
+            what + ": calibration did not converge in " + std::to_string(max_iterations) + " trials");
     return f(u);
   };
   double ua = u0, fa = eval(u0);
@@ -503,10 +509,18 @@ double GeodesicSpeed(const Mdp& mdp, const Eigen::VectorXd& reward, const Anneal
     const double z = std::max(near.friction, 0.0) + options.eps, s2 = std::max(near.two_sided, 0.0) + options.eps;
     double density = 0;
     switch (options.convention) {
-      case MewConvention::kText: density = std::sqrt(z); break;
-      case MewConvention::kAlgorithm1: density = b * std::sqrt(z); break;
-      case MewConvention::kReferenceCode: density = std::sqrt(std::max(b * near.friction, 1e-3)); break;
-      case MewConvention::kBregman: density = std::sqrt(s2 / b); break;
+      case MewConvention::kText:
+        density = std::sqrt(z);
+        break;
+      case MewConvention::kAlgorithm1:
+        density = b * std::sqrt(z);
+        break;
+      case MewConvention::kReferenceCode:
+        density = std::sqrt(std::max(b * near.friction, 1e-3));
+        break;
+      case MewConvention::kBregman:
+        density = std::sqrt(s2 / b);
+        break;
     }
     if (i) length += 0.5 * (b - prev_beta) * (density + prev_density);
     prev_density = density;
@@ -526,9 +540,9 @@ std::vector<double> CalibratedMewAlphas(const Mdp& mdp, const Eigen::VectorXd& r
     if (!best.complete) return std::numeric_limits<double>::infinity();
     return std::log(best.betas.back() / beta_final);
   };
-  const double u = FindRoot(mismatch, std::log(GeodesicSpeed(mdp, reward, options)), std::log(2.0),
-                            options.calibration_tolerance, options.calibration_max_iterations, res.calibration_trials,
-                            "mew");
+  const double u =
+      FindRoot(mismatch, std::log(GeodesicSpeed(mdp, reward, options)), std::log(2.0), options.calibration_tolerance,
+               options.calibration_max_iterations, res.calibration_trials, "mew");
   res.speed = std::exp(u);
   best = RunMew(friction, options, res.speed);
   res.calibration_mismatch = best.complete ? best.betas.back() / beta_final - 1 : INFINITY;
@@ -546,7 +560,8 @@ std::vector<double> CalibratedEntropyTargetAlphas(const Mdp& mdp, const Eigen::V
                                                   const AnnealOptions& options, const curricula::AgentOptions& agent,
                                                   AnnealResult& res) {
   const int S = options.steps;
-  res.target_entropy = ExactTemperaturePoint(mdp, reward, 1.0 / options.alpha_final, options.solver, false).entropy_rate;
+  res.target_entropy =
+      ExactTemperaturePoint(mdp, reward, 1.0 / options.alpha_final, options.solver, false).entropy_rate;
   std::vector<double> trial_alphas;
   auto f = [&](double u) {
     TemperatureOptions t;
@@ -588,14 +603,18 @@ std::vector<double> ScheduleAlphas(const Mdp& mdp, const Eigen::VectorXd& reward
                                    const curricula::AgentOptions& agent, AnnealResult& res) {
   switch (options.schedule) {
     case TemperatureSchedule::kLinearBeta:
-    case TemperatureSchedule::kExponential: return ProgrammedAlphas(options);
+    case TemperatureSchedule::kExponential:
+      return ProgrammedAlphas(options);
     case TemperatureSchedule::kOptimal:
       res.optimal = OptimalLagSchedule(mdp, reward, 1.0 / options.alpha0, 1.0 / options.alpha_final, options.steps,
                                        options.solver, options.optimal);
       return Alphas(res.optimal.betas);
-    case TemperatureSchedule::kMew: return CalibratedMewAlphas(mdp, reward, options, res);
-    case TemperatureSchedule::kEntropyTarget: return CalibratedEntropyTargetAlphas(mdp, reward, options, agent, res);
-    case TemperatureSchedule::kConstant: break;  // refused by IsValid
+    case TemperatureSchedule::kMew:
+      return CalibratedMewAlphas(mdp, reward, options, res);
+    case TemperatureSchedule::kEntropyTarget:
+      return CalibratedEntropyTargetAlphas(mdp, reward, options, agent, res);
+    case TemperatureSchedule::kConstant:
+      break;  // refused by IsValid
   }
   throw Error("anneal: schedule " + ToString(options.schedule) + " does not anneal");
 }

@@ -67,7 +67,8 @@ RewardFriction SumFriction(const std::vector<double>& c, int64_t n, const Fricti
       for (int k = 1; k <= L; ++k) one += c[static_cast<size_t>(k)];
       M = L;
       break;
-    case FrictionWindow::kBatchMeans: break;  // refused above
+    case FrictionWindow::kBatchMeans:
+      break;  // refused above
   }
   f.one_sided = one;
   f.two_sided = 2 * one - c[0];
@@ -114,17 +115,17 @@ RewardFriction RewardFrictionEstimator::Estimate(const double* rewards, int64_t 
   return SumFriction(c, n, options_);
 }
 
-RollingAutocovariance::RollingAutocovariance(int64_t capacity, int max_lag)
-    : capacity_(capacity), max_lag_(max_lag) {
+RollingAutocovariance::RollingAutocovariance(int64_t capacity, int max_lag) : capacity_(capacity), max_lag_(max_lag) {
   Require(capacity >= 2, "rolling autocovariance: capacity must be >= 2, got " + std::to_string(capacity));
-  Require(max_lag >= 0 && max_lag < capacity, "rolling autocovariance: max_lag must lie in [0, capacity - 1], got " +
-                                                  std::to_string(max_lag));
+  Require(max_lag >= 0 && max_lag < capacity,
+          "rolling autocovariance: max_lag must lie in [0, capacity - 1], got " + std::to_string(max_lag));
   ring_.assign(2 * static_cast<size_t>(capacity), 0.0);
   products_.assign(static_cast<size_t>(max_lag) + 1, 0.0);
 }
 
 void RollingAutocovariance::Push(double reward) {
-  if (!std::isfinite(reward)) throw Error("rolling autocovariance: reward " + std::to_string(reward) + " is not finite");
+  if (!std::isfinite(reward))
+    throw Error("rolling autocovariance: reward " + std::to_string(reward) + " is not finite");
   if (!has_shift_) {
     shift_ = reward;
     has_shift_ = true;

@@ -17,10 +17,18 @@ double MewStep(MewConvention convention, double beta, double eta, double eps, do
   const double zeta = std::max(one_sided, 0.0);
   double step = 0;
   switch (convention) {
-    case MewConvention::kText: step = eta / std::sqrt(zeta + eps); break;
-    case MewConvention::kAlgorithm1: step = eta / (beta * std::sqrt(zeta + eps)); break;
-    case MewConvention::kReferenceCode: step = eta / std::sqrt(std::max(beta * one_sided, kReferenceCodeFloor)); break;
-    case MewConvention::kBregman: step = eta * std::sqrt(beta / (std::max(two_sided, 0.0) + eps)); break;
+    case MewConvention::kText:
+      step = eta / std::sqrt(zeta + eps);
+      break;
+    case MewConvention::kAlgorithm1:
+      step = eta / (beta * std::sqrt(zeta + eps));
+      break;
+    case MewConvention::kReferenceCode:
+      step = eta / std::sqrt(std::max(beta * one_sided, kReferenceCodeFloor));
+      break;
+    case MewConvention::kBregman:
+      step = eta * std::sqrt(beta / (std::max(two_sided, 0.0) + eps));
+      break;
   }
   if (!std::isfinite(step))
     throw Error("MEW " + ToString(convention) + ": the step in beta is not finite (friction " +
@@ -33,12 +41,12 @@ bool TemperatureOptions::IsValid(std::string* why) const {
     if (why) *why = m;
     return false;
   };
-  if (!OnlineRuns(mode))
-    return fail("the optimal schedule needs the exact MDP (rl/anneal.h), not a reward stream");
+  if (!OnlineRuns(mode)) return fail("the optimal schedule needs the exact MDP (rl/anneal.h), not a reward stream");
   if (!(std::isfinite(alpha0) && alpha0 > 0)) return fail("alpha0 must be positive, got " + std::to_string(alpha0));
   if (!(std::isfinite(alpha_min) && alpha_min >= 0))
     return fail("alpha_min must be >= 0, got " + std::to_string(alpha_min));
-  if (alpha_min > alpha0) return fail("alpha_min " + std::to_string(alpha_min) + " exceeds alpha0 " + std::to_string(alpha0));
+  if (alpha_min > alpha0)
+    return fail("alpha_min " + std::to_string(alpha_min) + " exceeds alpha0 " + std::to_string(alpha0));
   if (warmup < 0) return fail("warmup must be >= 0, got " + std::to_string(warmup));
   if (mode == TemperatureSchedule::kMew) {
     if (!(std::isfinite(eta) && eta >= 0)) return fail("eta must be >= 0, got " + std::to_string(eta));
@@ -53,7 +61,8 @@ bool TemperatureOptions::IsValid(std::string* why) const {
       return fail("max_lag must lie in [0, recency - 1], got " + std::to_string(max_lag));
   }
   if (mode == TemperatureSchedule::kLinearBeta || mode == TemperatureSchedule::kExponential) {
-    if (total_steps < 1) return fail("total_steps must be >= 1 for " + ToString(mode) + ", got " + std::to_string(total_steps));
+    if (total_steps < 1)
+      return fail("total_steps must be >= 1 for " + ToString(mode) + ", got " + std::to_string(total_steps));
     if (!(std::isfinite(alpha_final) && alpha_final > 0))
       return fail("alpha_final must be positive, got " + std::to_string(alpha_final));
   }
@@ -77,8 +86,8 @@ json Parse(const std::string& state, const std::string& expected_name) {
     throw Error("temperature scheduler: state is not valid JSON: " + std::string(e.what()));
   }
   Require(j.is_object() && j.value("scheduler", "") == expected_name,
-          "temperature scheduler: state belongs to '" + (j.is_object() ? j.value("scheduler", "?") : "?") +
-              "', not '" + expected_name + "'");
+          "temperature scheduler: state belongs to '" + (j.is_object() ? j.value("scheduler", "?") : "?") + "', not '" +
+              expected_name + "'");
   return j;
 }
 
@@ -176,8 +185,8 @@ class EntropyTargetScheduler : public TemperatureScheduler {
     return r;
   }
   std::string SaveState() const override {
-    return json{{"scheduler", name()}, {"log_alpha", log_alpha_}, {"m", m_}, {"v", v_}, {"adam_steps", adam_steps_},
-                {"updates", updates_}}
+    return json{{"scheduler", name()},       {"log_alpha", log_alpha_}, {"m", m_}, {"v", v_},
+                {"adam_steps", adam_steps_}, {"updates", updates_}}
         .dump();
   }
   void LoadState(const std::string& state) override {
@@ -221,8 +230,8 @@ RewardFriction MewScheduler::EstimateFriction(const SchedulerInput& input) {
   }
   // Incremental only when the rewards it holds plus the new ones cover the
   // window the caller sees; otherwise the window is reloaded whole.
-  const bool reload = input.num_new_rewards < 0 || input.num_new_rewards > n ||
-                      rolling_->size() + input.num_new_rewards < n;
+  const bool reload =
+      input.num_new_rewards < 0 || input.num_new_rewards > n || rolling_->size() + input.num_new_rewards < n;
   if (reload) {
     rolling_ = std::make_unique<RollingAutocovariance>(options_.recency, options_.max_lag);
     for (int64_t i = 0; i < n; ++i) rolling_->Push(recent[i]);
@@ -247,8 +256,8 @@ SchedulerReport MewScheduler::Step(const RewardFriction& f) {
   r.lag_window = f.window;
   r.num_rewards = f.samples;
   if (updates_ > options_.warmup) {
-    const bool unresolved = !(f.one_sided > 0) || !f.resolved ||
-                            f.standard_error > options_.max_relative_stderr * f.one_sided;
+    const bool unresolved =
+        !(f.one_sided > 0) || !f.resolved || f.standard_error > options_.max_relative_stderr * f.one_sided;
     if (options_.hold_unresolved && unresolved) {
       r.held = true;
       ++held_;
@@ -277,9 +286,14 @@ std::string MewScheduler::SaveState() const {
   json j = {{"scheduler", name()}, {"beta", beta_}, {"updates", updates_}, {"held", held_}, {"capped", capped_}};
   if (rolling_) {
     const RollingAutocovariance::State s = rolling_->GetState();
-    j["rolling"] = {{"capacity", s.capacity},   {"max_lag", s.max_lag}, {"shift", s.shift},
-                    {"has_shift", s.has_shift}, {"pushes_since_refresh", s.pushes_since_refresh},
-                    {"window", s.window},       {"products", s.products}, {"total", s.total}};
+    j["rolling"] = {{"capacity", s.capacity},
+                    {"max_lag", s.max_lag},
+                    {"shift", s.shift},
+                    {"has_shift", s.has_shift},
+                    {"pushes_since_refresh", s.pushes_since_refresh},
+                    {"window", s.window},
+                    {"products", s.products},
+                    {"total", s.total}};
   }
   return j.dump();
 }
@@ -310,12 +324,17 @@ void MewScheduler::LoadState(const std::string& state) {
 std::unique_ptr<TemperatureScheduler> MakeTemperatureScheduler(const TemperatureOptions& options) {
   RequireValid(options, "temperature options");
   switch (options.mode) {
-    case TemperatureSchedule::kMew: return std::make_unique<MewScheduler>(options);
-    case TemperatureSchedule::kConstant: return std::make_unique<ConstantScheduler>(options);
-    case TemperatureSchedule::kEntropyTarget: return std::make_unique<EntropyTargetScheduler>(options);
+    case TemperatureSchedule::kMew:
+      return std::make_unique<MewScheduler>(options);
+    case TemperatureSchedule::kConstant:
+      return std::make_unique<ConstantScheduler>(options);
+    case TemperatureSchedule::kEntropyTarget:
+      return std::make_unique<EntropyTargetScheduler>(options);
     case TemperatureSchedule::kLinearBeta:
-    case TemperatureSchedule::kExponential: return std::make_unique<ProgrammedScheduler>(options);
-    case TemperatureSchedule::kOptimal: break;  // refused by IsValid
+    case TemperatureSchedule::kExponential:
+      return std::make_unique<ProgrammedScheduler>(options);
+    case TemperatureSchedule::kOptimal:
+      break;  // refused by IsValid
   }
   throw Error("temperature scheduler: no online scheduler for '" + ToString(options.mode) + "'");
 }

@@ -99,18 +99,14 @@ std::string ToString(FrictionWindow window) { return NameOf(kWindows, window); }
 std::string ToString(FrictionEstimatorKind kind) { return NameOf(kEstimators, kind); }
 std::string ToString(FrictionSource source) { return NameOf(kSources, source); }
 
-TemperatureSchedule TemperatureScheduleFromString(const std::string& name) { return ValueOf(kSchedules, name, "schedule"); }
-MewConvention MewConventionFromString(const std::string& name) {
-  return ValueOf(kConventions, name, "MEW convention");
+TemperatureSchedule TemperatureScheduleFromString(const std::string& name) {
+  return ValueOf(kSchedules, name, "schedule");
 }
-FrictionWindow FrictionWindowFromString(const std::string& name) {
-  return ValueOf(kWindows, name, "friction window");
-}
+MewConvention MewConventionFromString(const std::string& name) { return ValueOf(kConventions, name, "MEW convention"); }
+FrictionWindow FrictionWindowFromString(const std::string& name) { return ValueOf(kWindows, name, "friction window"); }
 FrictionEstimatorKind FrictionEstimatorKindFromString(const std::string& name) {
   return ValueOf(kEstimators, name, "friction estimator");
 }
-FrictionSource FrictionSourceFromString(const std::string& name) {
-  return ValueOf(kSources, name, "friction source");
-}
+FrictionSource FrictionSourceFromString(const std::string& name) { return ValueOf(kSources, name, "friction source"); }
 
 }  // namespace taskgeo::rl

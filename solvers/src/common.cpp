@@ -9,9 +9,12 @@ namespace taskgeo::solvers {
 
 std::string ToString(TerminationType type) {
   switch (type) {
-    case TerminationType::kConverged: return "converged";
-    case TerminationType::kNoConvergence: return "no-convergence";
-    case TerminationType::kFailure: return "failure";
+    case TerminationType::kConverged:
+      return "converged";
+    case TerminationType::kNoConvergence:
+      return "no-convergence";
+    case TerminationType::kFailure:
+      return "failure";
   }
   return "unknown";
 }
@@ -38,7 +41,8 @@ std::string SolverSummary::BriefReport() const {
   return s.str();
 }
 
-SolveError::SolveError(SolverSummary summary) : Error("geodesic " + summary.BriefReport()), summary_(std::move(summary)) {}
+SolveError::SolveError(SolverSummary summary)
+    : Error("geodesic " + summary.BriefReport()), summary_(std::move(summary)) {}
 
 SolverSummary Solve(const GeodesicSolver& solver, const geometry::Metric& metric, const Eigen::VectorXd& from,
                     const Eigen::VectorXd& to, GeodesicResult* result, const geometry::Path* initial) {
@@ -56,18 +60,18 @@ namespace internal {
 void CheckProblem(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
                   const geometry::Path* initial, const std::string& solver) {
   const int L = metric.dimension();
-  Require(from.size() == L && to.size() == L, solver + ": endpoints must have " + std::to_string(L) +
-                                                  " coordinates (the metric's dimension)");
+  Require(from.size() == L && to.size() == L,
+          solver + ": endpoints must have " + std::to_string(L) + " coordinates (the metric's dimension)");
   auto describe = [](const Eigen::VectorXd& v) {
     std::ostringstream s;
     s.precision(10);
     for (Eigen::Index i = 0; i < v.size(); ++i) s << (i ? "," : "") << v[i];
     return s.str();
   };
-  Require(metric.domain().Contains(from), solver + ": the start " + describe(from) + " lies outside the metric's domain " +
-                                              metric.domain().ToString());
-  Require(metric.domain().Contains(to), solver + ": the end " + describe(to) + " lies outside the metric's domain " +
-                                            metric.domain().ToString());
+  Require(metric.domain().Contains(from),
+          solver + ": the start " + describe(from) + " lies outside the metric's domain " + metric.domain().ToString());
+  Require(metric.domain().Contains(to),
+          solver + ": the end " + describe(to) + " lies outside the metric's domain " + metric.domain().ToString());
   Require((from - to).norm() > 0, solver + ": the endpoints coincide");
   if (initial) {
     std::string why;

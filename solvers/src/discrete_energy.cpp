@@ -128,7 +128,8 @@ double DiscreteEnergy::Energy(const Eigen::MatrixXd& x, std::vector<SegmentRule>
   double mean = 0;
   for (Eigen::Index k = 0; k + 1 < N; ++k) {
     const Eigen::VectorXd d = (x.row(k + 1) - x.row(k)).transpose();
-    mean += metric_.SquaredSpeed(0.5 * (x.row(k) + x.row(k + 1)).transpose(), d) + options_.regularization * d.squaredNorm();
+    mean += metric_.SquaredSpeed(0.5 * (x.row(k) + x.row(k + 1)).transpose(), d) +
+            options_.regularization * d.squaredNorm();
   }
   mean /= double(N - 1);
   if (rules) rules->clear();
@@ -148,7 +149,8 @@ double DiscreteEnergy::EnergyAt(const Eigen::MatrixXd& x, const std::vector<Segm
   Segment s;
   Scratch scratch;
   for (Eigen::Index k = 0; k + 1 < N; ++k) {
-    if (!EvaluateSegment(x.row(k).transpose(), x.row(k + 1).transpose(), rules[static_cast<size_t>(k)], 0, &s, &scratch))
+    if (!EvaluateSegment(x.row(k).transpose(), x.row(k + 1).transpose(), rules[static_cast<size_t>(k)], 0, &s,
+                         &scratch))
       return std::numeric_limits<double>::infinity();
     e += s.energy;
   }
@@ -169,8 +171,8 @@ double DiscreteEnergy::Assemble(const Eigen::MatrixXd& x, const std::vector<Segm
   Segment s;
   Scratch scratch;
   for (Eigen::Index k = 0; k + 1 < N; ++k) {
-    Require(EvaluateSegment(x.row(k).transpose(), x.row(k + 1).transpose(), rules[static_cast<size_t>(k)], D ? 2 : 1, &s,
-                            &scratch),
+    Require(EvaluateSegment(x.row(k).transpose(), x.row(k + 1).transpose(), rules[static_cast<size_t>(k)], D ? 2 : 1,
+                            &s, &scratch),
             "relax: a path segment leaves the metric's domain");
     e += s.energy;
     if (k >= 1) gradient->row(k - 1) += C * s.grad_a.transpose();
@@ -295,13 +297,13 @@ class DiscreteEnergy::Minimizer {
   // A trial step x + step, measured against the model and the rules.
   struct Trial {
     Eigen::MatrixXd points;
-    double frozen = 0;     // E_N at the rules in use
-    double predicted = 0;  // the model's decrease
-    double actual = 0;     // E_N's decrease at the rules in use
-    double rho = 0;        // actual / predicted
-    bool checked = false;  // the adaptive E_N was evaluated (else extrapolated)
+    double frozen = 0;                                          // E_N at the rules in use
+    double predicted = 0;                                       // the model's decrease
+    double actual = 0;                                          // E_N's decrease at the rules in use
+    double rho = 0;                                             // actual / predicted
+    bool checked = false;                                       // the adaptive E_N was evaluated (else extrapolated)
     double adaptive = std::numeric_limits<double>::infinity();  // the adaptive E_N there
-    std::vector<SegmentRule> rules;                              // its rules, when checked
+    std::vector<SegmentRule> rules;                             // its rules, when checked
   };
 
   // E_N, its gradient and Hessian at x on the rules in use, and the residual.

@@ -1,11 +1,11 @@
 #include "taskgeo/solvers/lattice.h"
 
+#include <algorithm>
+#include <array>
 #include <boost/graph/dijkstra_shortest_paths.hpp>
 #include <boost/iterator/counting_iterator.hpp>
 #include <boost/iterator/iterator_facade.hpp>
 #include <boost/property_map/property_map.hpp>
-#include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -22,8 +22,9 @@ bool LatticeOptions::IsValid(std::string* why) const {
     return false;
   };
   if (StencilDimension(stencil) == 0)
-    return fail("lattice: stencil must be 0 (the dimension's default), 4, 8, 16 or 32 (2-D), or 6, 18 or 26 (3-D), got " +
-                std::to_string(stencil));
+    return fail(
+        "lattice: stencil must be 0 (the dimension's default), 4, 8, 16 or 32 (2-D), or 6, 18 or 26 (3-D), got " +
+        std::to_string(stencil));
   if (axes.empty() && resolution != 0 && resolution < 2)
     return fail("lattice: resolution must be 0 (the dimension's default) or >= 2");
   if (!axes.empty() && axes.size() != 2 && axes.size() != 3) return fail("lattice: axes must hold 2 or 3 axes");
@@ -34,7 +35,8 @@ bool LatticeOptions::IsValid(std::string* why) const {
   }
   if (lower.size() != upper.size()) return fail("lattice: lower and upper must both be given or both empty");
   if (!(margin >= 0)) return fail("lattice: margin must be >= 0");
-  if (!(edge_tolerance > 0) || max_edge_depth < 0) return fail("lattice: edge_tolerance must be > 0, max_edge_depth >= 0");
+  if (!(edge_tolerance > 0) || max_edge_depth < 0)
+    return fail("lattice: edge_tolerance must be > 0, max_edge_depth >= 0");
   if (!(regularization >= 0) || !std::isfinite(regularization)) return fail("lattice: regularization must be >= 0");
   return true;
 }
@@ -46,10 +48,19 @@ LatticeSolver::LatticeSolver(LatticeOptions options) : options_(std::move(option
 
 int StencilDimension(int stencil) {
   switch (stencil) {
-    case 0: return -1;
-    case 4: case 8: case 16: case 32: return 2;
-    case 6: case 18: case 26: return 3;
-    default: return 0;
+    case 0:
+      return -1;
+    case 4:
+    case 8:
+    case 16:
+    case 32:
+      return 2;
+    case 6:
+    case 18:
+    case 26:
+      return 3;
+    default:
+      return 0;
   }
 }
 
@@ -124,7 +135,8 @@ class StencilGraph {
       size_[k] = sizes[static_cast<size_t>(k)];
       block_ *= 4;
     }
-    for (int k = dimension_ - 1; k >= 0; --k) stride_[k] = k == dimension_ - 1 ? 1 : stride_[k + 1] * size_t(size_[k + 1]);
+    for (int k = dimension_ - 1; k >= 0; --k)
+      stride_[k] = k == dimension_ - 1 ? 1 : stride_[k + 1] * size_t(size_[k + 1]);
     // Dijkstra breaks ties between routes of equal length by the order of
     // the out-edges, and the grid world's rank-one triangles are full of
     // such ties: lower-numbered neighbours first (ascending), then the
@@ -344,8 +356,8 @@ class Lattice {
   Lattice(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
           const LatticeOptions& o, int stencil)
       : metric_(metric), o_(o), axes_(LatticeAxes(metric, from, to, o)), graph_(Sizes(axes_), StencilOffsets(stencil)) {
-    Require(static_cast<int>(axes_.size()) == D, "lattice: " + std::to_string(axes_.size()) + " axes for a " +
-                                                     std::to_string(D) + "-D metric");
+    Require(static_cast<int>(axes_.size()) == D,
+            "lattice: " + std::to_string(axes_.size()) + " axes for a " + std::to_string(D) + "-D metric");
     for (const Eigen::VectorXd* p : {&from, &to})
       for (int k = 0; k < D; ++k)
         Require((*p)[k] >= axes_[size_t(k)].front() && (*p)[k] <= axes_[size_t(k)].back(),
@@ -408,7 +420,8 @@ class Lattice {
           graph_, source,
           boost::predecessor_map(
               boost::make_iterator_property_map(s.predecessor.begin(), boost::typed_identity_property_map<size_t>()))
-              .distance_map(boost::make_iterator_property_map(s.distance.begin(), boost::typed_identity_property_map<size_t>()))
+              .distance_map(
+                  boost::make_iterator_property_map(s.distance.begin(), boost::typed_identity_property_map<size_t>()))
               .vertex_index_map(boost::typed_identity_property_map<size_t>())
               .weight_map(LazyWeightMap<decltype(weigh)>{&weigh})
               .visitor(StopAtTarget(target, &s.examined)));
@@ -453,8 +466,8 @@ class Lattice {
     msg.precision(12);
     msg << "Dijkstra (Boost.Graph) on ";
     for (int k = 0; k < D; ++k) msg << (k ? " x " : "") << axes_[size_t(k)].size();
-    msg << " nodes, " << stencil << "-neighbour stencil, " << graph_.edges() << " edges (" << weighed_
-        << " weighed), " << search.examined << " vertices settled; lattice distance " << distance;
+    msg << " nodes, " << stencil << "-neighbour stencil, " << graph_.edges() << " edges (" << weighed_ << " weighed), "
+        << search.examined << " vertices settled; lattice distance " << distance;
     return msg.str();
   }
 
@@ -519,7 +532,8 @@ class Lattice {
     auto accept = [&](const Interval& I, const Interval& left, const Interval& right, int depth) {
       const double refined = left.whole + right.whole, w = I.r - I.l;
       scale = std::max(scale, total + refined);
-      if (depth < o_.max_edge_depth && !(std::abs(refined - I.whole) <= 15 * o_.edge_tolerance * w * scale)) return false;
+      if (depth < o_.max_edge_depth && !(std::abs(refined - I.whole) <= 15 * o_.edge_tolerance * w * scale))
+        return false;
       total += refined + (refined - I.whole) / 15;
       return true;
     };
@@ -581,8 +595,8 @@ GeodesicResult LatticeSolver::Solve(const geometry::Metric& metric, const Eigen:
   const int64_t evaluations = metric.evaluations();
   internal::CheckProblem(metric, from, to, initial, name());
   const int D = metric.dimension();
-  Require(D == 2 || D == 3, "lattice: only 2-D and 3-D metrics are supported; " + metric.name() +
-                                " has dimension " + std::to_string(D));
+  Require(D == 2 || D == 3,
+          "lattice: only 2-D and 3-D metrics are supported; " + metric.name() + " has dimension " + std::to_string(D));
   const int stencil = options_.stencil != 0 ? options_.stencil : (D == 2 ? 16 : 26);
   Require(StencilDimension(stencil) == D, "lattice: a " + std::to_string(stencil) + "-neighbour stencil is " +
                                               std::to_string(StencilDimension(stencil)) + "-D; " + metric.name() +

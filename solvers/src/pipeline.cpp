@@ -32,7 +32,9 @@ double LargestCondition(const geometry::Metric& metric, const geometry::Path& pa
 
 PipelineSolver::PipelineSolver(LatticeOptions lattice, RelaxationOptions relaxation, ShootingOptions shooting,
                                PipelineOptions options)
-    : lattice_(std::move(lattice)), relaxation_(std::move(relaxation)), shooting_(std::move(shooting)),
+    : lattice_(std::move(lattice)),
+      relaxation_(std::move(relaxation)),
+      shooting_(std::move(shooting)),
       options_(options) {
   std::string why;
   Require(options_.IsValid(&why), "auto: " + why);
@@ -58,8 +60,8 @@ GeodesicResult PipelineSolver::Solve(const geometry::Metric& metric, const Eigen
   if (options_.polish && condition > options_.polish_max_condition) {
     std::ostringstream m;
     m.precision(3);
-    m << "relaxation result; shooting polish skipped: g + eps I has condition " << condition
-      << " on the path (> " << options_.polish_max_condition
+    m << "relaxation result; shooting polish skipped: g + eps I has condition " << condition << " on the path (> "
+      << options_.polish_max_condition
       << "), the geodesic equation is singular there and geodesics need not be unique: this is the local"
          " minimum next to "
       << (route.path.size() > 0 ? "the lattice route (a finer lattice may lead to a shorter one)" : "the given start");

@@ -141,8 +141,8 @@ struct CeresStage {
   std::string message;
 };
 
-CeresStage RunCeres(const geometry::Metric& metric, const RelaxationOptions& o, const std::vector<internal::SegmentRule>& rules,
-                    double chord, Eigen::MatrixXd* points) {
+CeresStage RunCeres(const geometry::Metric& metric, const RelaxationOptions& o,
+                    const std::vector<internal::SegmentRule>& rules, double chord, Eigen::MatrixXd* points) {
   const int N = static_cast<int>(points->rows()), L = metric.dimension();
   // Ceres works on contiguous parameter blocks: one per point.
   std::vector<double> x(static_cast<size_t>(N * L));
@@ -160,15 +160,18 @@ CeresStage RunCeres(const geometry::Metric& metric, const RelaxationOptions& o, 
   const geometry::Domain& domain = metric.domain();
   for (int k = 1; k + 1 < N; ++k)
     for (int i = 0; i < L; ++i) {
-      if (std::isfinite(domain.lower[i])) problem.SetParameterLowerBound(&x[static_cast<size_t>(k * L)], i, domain.lower[i]);
-      if (std::isfinite(domain.upper[i])) problem.SetParameterUpperBound(&x[static_cast<size_t>(k * L)], i, domain.upper[i]);
+      if (std::isfinite(domain.lower[i]))
+        problem.SetParameterLowerBound(&x[static_cast<size_t>(k * L)], i, domain.lower[i]);
+      if (std::isfinite(domain.upper[i]))
+        problem.SetParameterUpperBound(&x[static_cast<size_t>(k * L)], i, domain.upper[i]);
     }
 
   double initial_cost = 0;
   problem.Evaluate(ceres::Problem::EvaluateOptions(), &initial_cost, nullptr, nullptr, nullptr);
   double trusted = std::numeric_limits<double>::infinity();
   for (int i = 0; i < L; ++i)
-    if (std::isfinite(domain.upper[i] - domain.lower[i])) trusted = std::min(trusted, 0.01 * (domain.upper[i] - domain.lower[i]));
+    if (std::isfinite(domain.upper[i] - domain.lower[i]))
+      trusted = std::min(trusted, 0.01 * (domain.upper[i] - domain.lower[i]));
   HandOverCallback hand_over(o.stall_window, o.stall_decrease, chord, o.newton_handover, trusted);
   ceres::Solver::Options so;
   so.minimizer_type = ceres::TRUST_REGION;
@@ -271,8 +274,7 @@ GeodesicResult RelaxAt(const RelaxationOptions& o, const std::string& name, cons
     const auto polish = energy.Minimize(&polished, &polished_rules, 1e-3 * o.stationarity_tolerance, o.polish_steps);
     // Stopped by its step limit, its residual is on the rules in use: it
     // counts only once the adaptive rules agree there (no step is taken).
-    const auto checked =
-        polish.converged ? polish : energy.Minimize(&polished, &polished_rules, polish.residual, 0);
+    const auto checked = polish.converged ? polish : energy.Minimize(&polished, &polished_rules, polish.residual, 0);
     if (checked.converged && checked.residual < s.residual) {
       points = std::move(polished);
       s.iterations += polish.iterations;
@@ -291,7 +293,8 @@ GeodesicResult RelaxAt(const RelaxationOptions& o, const std::string& name, cons
   // metric; across a sampled wall it can overshoot into the wall, and the
   // polyline (what E_N measured) is then the shorter curve: return the shorter.
   path.interpolation = geometry::PathInterpolation::kCubic;
-  if (s.tolerance_met && PolylineLength(metric, path, o.regularization) < geometry::Length(metric, path, o.regularization))
+  if (s.tolerance_met &&
+      PolylineLength(metric, path, o.regularization) < geometry::Length(metric, path, o.regularization))
     path.interpolation = geometry::PathInterpolation::kLinear;
   return internal::Finish(metric, std::move(path), std::move(s), evaluations, clock);
 }
@@ -359,7 +362,8 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
                   " did not converge (lengths so far" + lengths() + "): " + e.what());
     }
     const bool same_kind = finer.path.interpolation == result.path.interpolation;
-    const double coarse_length = same_kind ? result.summary.length : PolylineLength(metric, result.path, o.regularization);
+    const double coarse_length =
+        same_kind ? result.summary.length : PolylineLength(metric, result.path, o.regularization);
     const double fine_length = same_kind ? finer.summary.length : PolylineLength(metric, finer.path, o.regularization);
     // Floored at the rounding of the quadrature: two levels can agree to
     // the last digit, and the ratio of two changes at rounding says
@@ -379,8 +383,9 @@ GeodesicResult RelaxationSolver::Solve(const geometry::Metric& metric, const Eig
   const SolverSummary& last = s.stages.back();
   std::ostringstream m;
   m.precision(3);
-  m << "refined by doubling to N = " << last.path_points << ": estimated length error " << estimate << " <= "
-    << o.length_tolerance << " (the last change of L times q / (1 - q), q its observed ratio to the one before, >= 1/4); "
+  m << "refined by doubling to N = " << last.path_points << ": estimated length error " << estimate
+    << " <= " << o.length_tolerance
+    << " (the last change of L times q / (1 - q), q its observed ratio to the one before, >= 1/4); "
     << "last level: " << last.message;
   s.message = m.str();
   s.metric_evaluations = metric.evaluations() - evaluations;

@@ -18,9 +18,12 @@ namespace taskgeo::solvers {
 
 std::string ToString(OdeMethod method) {
   switch (method) {
-    case OdeMethod::kErk: return "erk";
-    case OdeMethod::kAdams: return "adams";
-    case OdeMethod::kBdf: return "bdf";
+    case OdeMethod::kErk:
+      return "erk";
+    case OdeMethod::kAdams:
+      return "adams";
+    case OdeMethod::kBdf:
+      return "bdf";
   }
   return "unknown";
 }
@@ -38,7 +41,8 @@ bool ShootingOptions::IsValid(std::string* why) const {
     return false;
   };
   if (segments < 1) return fail("shooting: segments must be >= 1");
-  if (!(relative_tolerance > 0) || !(absolute_tolerance > 0)) return fail("shooting: CVODES tolerances must be positive");
+  if (!(relative_tolerance > 0) || !(absolute_tolerance > 0))
+    return fail("shooting: CVODES tolerances must be positive");
   if (!(boundary_tolerance > 0)) return fail("shooting: boundary_tolerance must be positive");
   if (max_steps < 1 || max_newton_iterations < 1 || max_step_halvings < 1)
     return fail("shooting: step, iteration and halving limits must be >= 1");
@@ -141,8 +145,8 @@ struct Ode {
     return J->allFinite() ? 0 : 1;
   }
   const Eigen::VectorXd& acceleration() const { return a_; }  // a at the last Jacobian's y
-  Eigen::VectorXd acceleration_buffer;  // the callbacks' output for Acceleration
-  Eigen::MatrixXd jacobian_buffer;      // and for Jacobian
+  Eigen::VectorXd acceleration_buffer;                        // the callbacks' output for Acceleration
+  Eigen::MatrixXd jacobian_buffer;                            // and for Jacobian
 
  private:
   // (Products of these L x L matrices are lazy: coefficient loops, no
@@ -224,7 +228,10 @@ class Integrator {
 class CvodesIntegrator : public Integrator {
  public:
   CvodesIntegrator(Ode& ode, const ShootingOptions& o, int max_order, SUNContext ctx, Eigen::MatrixXd seed)
-      : ode_(ode), n_(2 * ode.L), seed_(std::move(seed)), ns_(static_cast<int>(seed_.cols())),
+      : ode_(ode),
+        n_(2 * ode.L),
+        seed_(std::move(seed)),
+        ns_(static_cast<int>(seed_.cols())),
         ratio_(o.absolute_tolerance / o.relative_tolerance) {
     y_ = N_VNew_Serial(n_, ctx);
     N_VConst(0.0, y_);
@@ -370,8 +377,11 @@ ARKODE_ERKTableID ErkTable(int order) {
 class ErkIntegrator : public Integrator {
  public:
   ErkIntegrator(Ode& ode, const ShootingOptions& o, int order, SUNContext ctx, Eigen::MatrixXd seed)
-      : seed_(std::move(seed)), n_(2 * ode.L), ratio_(o.absolute_tolerance / o.relative_tolerance),
-        max_steps_(o.max_steps), ctx_(ctx) {
+      : seed_(std::move(seed)),
+        n_(2 * ode.L),
+        ratio_(o.absolute_tolerance / o.relative_tolerance),
+        max_steps_(o.max_steps),
+        ctx_(ctx) {
     for (int k = 0; k < 4; ++k) {
       instances_[k].aug = std::make_unique<Augmented>(Augmented{ode, k / 2 ? static_cast<int>(seed_.cols()) : 0});
       instances_[k].table = ErkTable(k % 2 ? std::min(order, 5) : order);
@@ -554,7 +564,8 @@ Eigen::VectorXd StartVelocity(Ode& ode, const geometry::Metric& metric, const Ei
     const Eigen::VectorXd v = d - a / 2;
     if (v.allFinite()) return v;
   }
-  const double length = geometry::Length(metric, geometry::StraightPath(from, to, 2, geometry::PathInterpolation::kLinear), eps);
+  const double length =
+      geometry::Length(metric, geometry::StraightPath(from, to, 2, geometry::PathInterpolation::kLinear), eps);
   const double speed = std::sqrt(metric.SquaredSpeed(from, d) + eps * d.squaredNorm());
   return d * (length / speed);
 }
@@ -571,7 +582,7 @@ struct NewtonOutcome {
   double residual = INFINITY;
   int iterations = 0, halvings = 0, start_halvings = 0;
   bool evaluated = false;
-  std::string stop;  // why it stopped short of the tolerance
+  std::string stop;                      // why it stopped short of the tolerance
   double smallest_singular_value = NAN;  // of the last Jacobian, relative to its largest
   // The states at the shooter's times along u's trajectory, when its F was
   // integrated at the options' rtol (else empty: Solve re-integrates).
@@ -613,7 +624,8 @@ NewtonOutcome Newton(Shooter& shooter, Eigen::VectorXd u, double tolerance, cons
   }
   r.u = u;
   if (!r.evaluated) {
-    r.stop = "every start velocity down to 2^-" + std::to_string(o.max_step_halvings) + " of the straight line's left the domain";
+    r.stop = "every start velocity down to 2^-" + std::to_string(o.max_step_halvings) +
+             " of the straight line's left the domain";
     return r;
   }
   r.residual = F.cwiseAbs().maxCoeff();
@@ -700,7 +712,8 @@ GeodesicResult ShootingSolver::Solve(const geometry::Metric& metric, const Eigen
   const int order = o.max_order > 0 ? std::min(o.max_order, method_order)
                                     : std::min(method_order, std::max(2, metric.smoothness() + 2));
   auto make = [&](Eigen::MatrixXd seed) -> std::unique_ptr<Integrator> {
-    if (o.method == OdeMethod::kErk) return std::make_unique<ErkIntegrator>(ode, o, order, sundials.ctx, std::move(seed));
+    if (o.method == OdeMethod::kErk)
+      return std::make_unique<ErkIntegrator>(ode, o, order, sundials.ctx, std::move(seed));
     return std::make_unique<CvodesIntegrator>(ode, o, order, sundials.ctx, std::move(seed));
   };
   const std::unique_ptr<Integrator> first = make(velocity_seed);
@@ -739,8 +752,8 @@ GeodesicResult ShootingSolver::Solve(const geometry::Metric& metric, const Eigen
   std::ostringstream msg;
   msg.precision(3);
   msg << "start velocity halved " << newton.start_halvings << " times; Newton " << newton.iterations << " iterations, "
-      << newton.halvings << " step halvings; "
-      << ToString(o.method) << " order <= " << order << ", " << M << " segment" << (M > 1 ? "s" : "");
+      << newton.halvings << " step halvings; " << ToString(o.method) << " order <= " << order << ", " << M << " segment"
+      << (M > 1 ? "s" : "");
   if (!s.tolerance_met) msg << "; stopped on " << (ode.out_of_budget ? ode.failure : newton.stop);
   // Near a conjugate point the boundary-value problem is ill-posed: the
   // geodesic is (nearly) not unique there, which the summary says.
@@ -766,7 +779,8 @@ GeodesicResult ShootingSolver::Solve(const geometry::Metric& metric, const Eigen
     if (ok) {
       const Eigen::VectorXd end = samples.back();  // the state at t = 1
       path.points.row(0) = from.transpose();
-      for (int k = 1; k < o.output_points; ++k) path.points.row(k) = samples[static_cast<size_t>(k - 1)].head(L).transpose();
+      for (int k = 1; k < o.output_points; ++k)
+        path.points.row(k) = samples[static_cast<size_t>(k - 1)].head(L).transpose();
       path.points.row(o.output_points - 1) = to.transpose();
       // v^T (g + eps I) v is conserved along a geodesic: L = |v(0)|, E = L^2.
       const Eigen::VectorXd v0 = u.head(L), v1 = end.tail(L);

@@ -16,7 +16,8 @@ bool SpectralOptions::IsValid(std::string* why) const {
     return false;
   };
   if (terms < 1) return fail("spectral: terms must be >= 1");
-  if (quadrature_nodes != 0 && quadrature_nodes < terms + 2) return fail("spectral: quadrature_nodes must be 0 or >= terms + 2");
+  if (quadrature_nodes != 0 && quadrature_nodes < terms + 2)
+    return fail("spectral: quadrature_nodes must be 0 or >= terms + 2");
   try {
     nlopt::opt probe(algorithm.c_str(), 1);
   } catch (const std::exception&) {
@@ -214,8 +215,8 @@ GeodesicResult SpectralSolver::Solve(const geometry::Metric& metric, const Eigen
                                   : (stop.empty() && std::isfinite(energy) ? TerminationType::kNoConvergence
                                                                            : TerminationType::kFailure);
   std::ostringstream msg;
-  msg << "NLopt " << opt.get_algorithm_name() << " result " << int(result) << " after " << restarts << " restarts, " << M
-      << " Chebyshev terms, " << Q << " Gauss nodes, relative gradient " << s.residual;
+  msg << "NLopt " << opt.get_algorithm_name() << " result " << int(result) << " after " << restarts << " restarts, "
+      << M << " Chebyshev terms, " << Q << " Gauss nodes, relative gradient " << s.residual;
   if (!stop.empty()) msg << "; stopped: " << stop;
   s.message = msg.str();
 

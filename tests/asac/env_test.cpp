@@ -58,7 +58,7 @@ TEST(HumanoidEnv, RewardTermsMatchTheTask) {
   const StepResult r = env.Step(action.data(), obs.data());
   const std::vector<double>& t = env.last_terms();
   ASSERT_EQ(env.term_names(), (std::vector<std::string>{"forward", "healthy", "-ctrl_cost", "-contact_cost"}));
-  EXPECT_DOUBLE_EQ(t[1], 5.0);  // healthy at the start (torso at ~1.5 m)
+  EXPECT_DOUBLE_EQ(t[1], 5.0);              // healthy at the start (torso at ~1.5 m)
   EXPECT_NEAR(t[2], -0.1 * ctrl_sq, 1e-7);  // ctrlrange [-1, 1]: ctrl = action
   EXPECT_LE(t[3], 0.0);
   EXPECT_GE(t[3], -10.0);  // clipped at 10

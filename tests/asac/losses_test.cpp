@@ -6,10 +6,10 @@
 #include <cmath>
 #include <random>
 
+#include "random_batch.h"
 #include "taskgeo/asac/agent.h"
 #include "taskgeo/asac/losses.h"
 #include "taskgeo/core/error.h"
-#include "random_batch.h"
 
 namespace {
 
@@ -64,10 +64,11 @@ TEST(Rho, ConvergesToTheRewardRateOfAConstantReward) {
 
 TEST(SquashedGaussian, LogDensityIncludesTanhJacobian) {
   const double mean = 0.3, log_std = -0.5, noise = 0.7;
-  const SquashedSample s = SquashedGaussian(T({0.3f, 0.3f}).view({1, 2}), T({-0.5f, -0.5f}).view({1, 2}),
-                                            T({0.7f, 0.7f}).view({1, 2}));
+  const SquashedSample s =
+      SquashedGaussian(T({0.3f, 0.3f}).view({1, 2}), T({-0.5f, -0.5f}).view({1, 2}), T({0.7f, 0.7f}).view({1, 2}));
   const double u = mean + std::exp(log_std) * noise;
-  const double one = -0.5 * noise * noise - log_std - 0.5 * std::log(2 * M_PI) - std::log(1 - std::tanh(u) * std::tanh(u));
+  const double one =
+      -0.5 * noise * noise - log_std - 0.5 * std::log(2 * M_PI) - std::log(1 - std::tanh(u) * std::tanh(u));
   EXPECT_NEAR(s.action[0][0].item<double>(), std::tanh(u), 1e-6);
   EXPECT_NEAR(s.log_pi[0].item<double>(), 2 * one, 2e-5);
 }

@@ -11,10 +11,10 @@
 #include <cmath>
 #include <sstream>
 
+#include "random_batch.h"
 #include "taskgeo/asac/agent.h"
 #include "taskgeo/asac/losses.h"
 #include "taskgeo/asac/networks.h"
-#include "random_batch.h"
 
 namespace {
 

@@ -80,7 +80,7 @@ TEST(StoreTransition, AsacFallLeadsNonTerminallyIntoNextEpisode) {
   ReplayBatch t;
   r.Get(0, &t);
   EXPECT_EQ(t.next_obs, (std::vector<float>{0, 0}));  // the next episode's first state
-  EXPECT_EQ(t.done[0], 0.0f);                        // bootstrapped: no absorbing state
+  EXPECT_EQ(t.done[0], 0.0f);                         // bootstrapped: no absorbing state
   EXPECT_EQ(t.reward[0], -100.0f);
 
   StoreTransition(&r, Variant::kDiscounted, obs, act, fall, fallen, first);

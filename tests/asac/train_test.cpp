@@ -53,7 +53,7 @@ TEST(Train, ShortHumanoidRunLogsEveryColumn) {
   const TrainSummary s = Train(o);
   EXPECT_EQ(s.steps, 2000);
   EXPECT_EQ(s.updates, 500);  // one per step after the warm-up
-  EXPECT_GT(s.episodes, 0);    // an untrained humanoid falls
+  EXPECT_GT(s.episodes, 0);   // an untrained humanoid falls
   EXPECT_EQ(s.scheduler.rfind("mew", 0), 0u) << s.scheduler;
   const auto rows = ReadCsv(o.run_dir + "/log.csv");
   ASSERT_EQ(rows.size(), 5u);
@@ -84,7 +84,8 @@ TEST(Train, OptionsValidateAndRoundTripThroughJson) {
   const TrainOptions back = TrainOptions::FromJson(o.ToJson());
   EXPECT_EQ(back.ToJson(), o.ToJson());
   // A run.json from before the estimator rename still resumes.
-  EXPECT_EQ(TrainOptions::FromJson(R"({"temperature": {"window": "full"}})").temperature.window, rl::FrictionWindow::kReferenceCode);
+  EXPECT_EQ(TrainOptions::FromJson(R"({"temperature": {"window": "full"}})").temperature.window,
+            rl::FrictionWindow::kReferenceCode);
   std::string why;
   o.eval_every = 1500;
   EXPECT_FALSE(o.IsValid(&why));
@@ -148,7 +149,8 @@ TEST_P(Learning, ReachesStatedReturn) {
 
 INSTANTIATE_TEST_SUITE_P(SmallTasks, Learning,
                          ::testing::Values(LearningCase{"pendulum_auto", TaskKind::kPendulum, "auto", 10000, -600},
-                                           LearningCase{"pendulum_const", TaskKind::kPendulum, "const:0.05", 10000, -600},
+                                           LearningCase{"pendulum_const", TaskKind::kPendulum, "const:0.05", 10000,
+                                                        -600},
                                            LearningCase{"pendulum_mew", TaskKind::kPendulum, "mew", 10000, -600},
                                            LearningCase{"cartpole_auto", TaskKind::kCartPole, "auto", 8000, 50},
                                            LearningCase{"cartpole_const", TaskKind::kCartPole, "const:0.05", 8000, 50},

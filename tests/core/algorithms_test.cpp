@@ -84,15 +84,15 @@ double Simpson(const F& f, double tolerance, BisectionOrder order, std::vector<d
   Bisection<Interval>().Run(
       Interval{0, 1, rule(0, 1)},
       [&](const Interval& I) {
-        const double m = 0.5 * (I.l + I.r);
-        return std::make_pair(Interval{I.l, m, rule(I.l, m)}, Interval{m, I.r, rule(m, I.r)});
+    const double m = 0.5 * (I.l + I.r);
+    return std::make_pair(Interval{I.l, m, rule(I.l, m)}, Interval{m, I.r, rule(m, I.r)});
       },
       [&](const Interval& I, const Interval& a, const Interval& b, int depth) {
-        if (depth < 40 && std::abs(a.whole + b.whole - I.whole) > 15 * tolerance * (I.r - I.l)) return false;
-        total += a.whole + b.whole;
-        lefts->push_back(I.l);
-        return true;
-      },
+    if (depth < 40 && std::abs(a.whole + b.whole - I.whole) > 15 * tolerance * (I.r - I.l)) return false;
+    total += a.whole + b.whole;
+    lefts->push_back(I.l);
+    return true;
+  },
       order);
   return total;
 }

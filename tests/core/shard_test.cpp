@@ -65,8 +65,8 @@ TEST(FileSet, StreamedPiecesEqualTheWholeAndAFailureLeavesNothing) {
   WriteFileSetAtomically(std::vector<StreamedFile>{
       {dir + "/a.npy",
        [&](const std::function<void(std::string_view)>& write) {
-         write(NpyHeader(array.shape));
-         for (const double x : array.data) write(std::string_view(reinterpret_cast<const char*>(&x), sizeof x));
+    write(NpyHeader(array.shape));
+    for (const double x : array.data) write(std::string_view(reinterpret_cast<const char*>(&x), sizeof x));
        }},
       {dir + "/b.txt", [&](const std::function<void(std::string_view)>& write) {
          crc = Crc32(ReadFile(dir + "/a.npy.tmp." + std::to_string(::getpid())));  // written before b's producer runs

@@ -73,9 +73,8 @@ TEST(Curriculum, SlowDrivingIsLinearResponse) {
   const mdp::Mdp m = SmallRandomMdp();
   std::vector<double> regret, ratio;
   for (int K : {10, 20, 40, 80, 160}) {
-    const CurriculumEvaluation ev =
-        EvaluateCurriculum(m, LinearSchedule(Eigen::Vector2d(-0.6, 0.4), Eigen::Vector2d(0.7, -0.5), K),
-                           Options("lag", 0.5));
+    const CurriculumEvaluation ev = EvaluateCurriculum(
+        m, LinearSchedule(Eigen::Vector2d(-0.6, 0.4), Eigen::Vector2d(0.7, -0.5), K), Options("lag", 0.5));
     regret.push_back(ev.cumulative_regret * K);
     ratio.push_back(ev.ratio);
   }
@@ -103,9 +102,8 @@ TEST(Curriculum, ConstantMetricSpeedSpacesStagesEquallyInLength) {
 
 TEST(Curriculum, ScheduleCsvRoundTripsAndNamesBadValues) {
   const mdp::Mdp m = SmallRandomMdp();
-  const CurriculumEvaluation ev =
-      EvaluateCurriculum(m, LinearSchedule(Eigen::Vector2d(0.1, 0.2), Eigen::Vector2d(0.3, -0.4), 7),
-                         Options("vi:2", 0.4));
+  const CurriculumEvaluation ev = EvaluateCurriculum(
+      m, LinearSchedule(Eigen::Vector2d(0.1, 0.2), Eigen::Vector2d(0.3, -0.4), 7), Options("vi:2", 0.4));
   const Schedule back = ScheduleFromCsv(ev.ToCsv(), 2);
   ASSERT_EQ(back.stages(), 7);
   EXPECT_EQ(back.kind, ScheduleKind::kFile);
@@ -189,8 +187,7 @@ TEST(OptimalSchedule, LatticeDpBeatsEveryOtherLatticeScheduleAndRefinementDoesNo
     ASSERT_LT((s.points.row(K).transpose() - to).norm(), 1e-12);
     others.push_back(s);
   }
-  for (const Schedule& s : others)
-    EXPECT_LE(best, EvaluateCurriculum(lat.mdp, s, lag).cumulative_regret + agree);
+  for (const Schedule& s : others) EXPECT_LE(best, EvaluateCurriculum(lat.mdp, s, lag).cumulative_regret + agree);
 
   RegretOptimalScheduleSummary refined_summary;
   oo.max_iterations = 20;
@@ -210,8 +207,8 @@ TEST(OptimalSchedule, LatticeDpBeatsEveryOtherLatticeScheduleAndRefinementDoesNo
 TEST(OptimalSchedule, NeverCostsMoreThanTheStraightLine) {
   const Lattice lat;
   const int K = 12;
-  for (const auto& [from, to] : {std::make_pair(lat.Node(1, 4), lat.Node(4, 1)),
-                                 std::make_pair(lat.Node(7, 13), lat.Node(13, 7))}) {
+  for (const auto& [from, to] :
+       {std::make_pair(lat.Node(1, 4), lat.Node(4, 1)), std::make_pair(lat.Node(7, 13), lat.Node(13, 7))}) {
     RegretOptimalScheduleOptions oo;
     oo.stages = K;
     oo.radius = 2.0;

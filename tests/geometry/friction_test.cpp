@@ -46,8 +46,8 @@ TEST(Friction, TwoStateChainGeometricAutocorrelation) {
   fo.power_iteration_stationary = false;
   fo.horizon = 3;
   const double rho = 1 - q0 - q1;
-  EXPECT_NEAR(geometry::ComputeFriction(chain, sol, fo).zeta(0, 0),
-              2.0 * var * (1 + rho + rho * rho + rho * rho * rho), 1e-13);
+  EXPECT_NEAR(geometry::ComputeFriction(chain, sol, fo).zeta(0, 0), 2.0 * var * (1 + rho + rho * rho + rho * rho * rho),
+              1e-13);
 }
 
 TEST(Friction, TruncatedConvergesToExact) {
@@ -113,7 +113,8 @@ TEST(Friction, MetricSymmetricPositiveSemiDefinite) {
     ro.num_features = 3;
     ro.seed = seed;
     const mdp::Mdp m = mdp::RandomErgodicMdp(ro);
-    const geometry::FrictionTensor z = geometry::ComputeFriction(m, mdp::SolveMaxEnt(m, Eigen::Vector3d(0.2, 0.1, -0.4), {}));
+    const geometry::FrictionTensor z =
+        geometry::ComputeFriction(m, mdp::SolveMaxEnt(m, Eigen::Vector3d(0.2, 0.1, -0.4), {}));
     EXPECT_EQ((z.metric - z.metric.transpose()).cwiseAbs().maxCoeff(), 0.0);
     EXPECT_GE(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(z.metric).eigenvalues().minCoeff(), -1e-12);
   }
@@ -124,7 +125,7 @@ TEST(Friction, FluctuationDissipationOnTheDeterministicGridWorld) {
   const mdp::Mdp m = mdp::GridWorld();
   const double h = 1e-4;
   for (const Eigen::Vector2d& lambda : {Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(0.0, 0.8),
-                                       Eigen::Vector2d(0.5, -0.5), Eigen::Vector2d(-0.3, 0.2)}) {
+                                        Eigen::Vector2d(0.5, -0.5), Eigen::Vector2d(-0.3, 0.2)}) {
     const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, lambda, {});
     const geometry::FrictionTensor z = geometry::ComputeFriction(m, sol);
     const Eigen::MatrixXd predicted = z.zeta + z.zeta.transpose() - z.beta * z.covariance;
@@ -133,10 +134,13 @@ TEST(Friction, FluctuationDissipationOnTheDeterministicGridWorld) {
       Eigen::Vector2d up = lambda, down = lambda;
       up[j] += h;
       down[j] -= h;
-      hessian.col(j) = (mdp::SolveMaxEnt(m, up, {}).feature_mean - mdp::SolveMaxEnt(m, down, {}).feature_mean) / (2 * h);
+      hessian.col(j) =
+          (mdp::SolveMaxEnt(m, up, {}).feature_mean - mdp::SolveMaxEnt(m, down, {}).feature_mean) / (2 * h);
     }
     EXPECT_LT((hessian - predicted).cwiseAbs().maxCoeff(), 1e-6 * std::max(1.0, predicted.cwiseAbs().maxCoeff()))
-        << "lambda " << lambda.transpose() << "\nFD\n" << hessian << "\nGreen-Kubo\n" << predicted;
+        << "lambda " << lambda.transpose() << "\nFD\n"
+        << hessian << "\nGreen-Kubo\n"
+        << predicted;
   }
 }
 
@@ -144,7 +148,7 @@ TEST(Friction, FiniteAndPositiveSemiDefiniteDeepInTheMetastableRegion) {
   const mdp::Mdp m = mdp::GridWorld();
   const geometry::FrictionTensor z = geometry::ComputeFriction(m, mdp::SolveMaxEnt(m, Eigen::Vector2d(0.9, 0.9), {}));
   ASSERT_TRUE(z.zeta.allFinite());
-  EXPECT_GT(z.zeta(0, 0), 1e20);  // the exact friction on the ridge is astronomically large
+  EXPECT_GT(z.zeta(0, 0), 1e20);                        // the exact friction on the ridge is astronomically large
   EXPECT_NEAR(z.zeta(0, 0) / z.zeta(1, 1), 1.0, 1e-6);  // mirror symmetry
   const Eigen::Vector2d eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(z.metric).eigenvalues();
   EXPECT_GE(eig.minCoeff(), -1e-9 * eig.maxCoeff());
@@ -186,7 +190,8 @@ TEST(MetricField, ThreadsChunksAndResumeGiveTheSameField) {
     geometry::SampleMetricField(m, grid, o);
     ADD_FAILURE() << "a checkpoint of alpha 0.2 was resumed at alpha 0.3";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("/maxent/alpha: 0.2 in the checkpoint, 0.3 now"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("/maxent/alpha: 0.2 in the checkpoint, 0.3 now"), std::string::npos)
+        << e.what();
   }
   // So is a chunk whose bytes changed (its checksum fails).
   o.maxent.alpha = 0.2;

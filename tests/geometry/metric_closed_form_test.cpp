@@ -72,7 +72,8 @@ TEST(ClosedFormDistances, MatchKnownValues) {
   // Vertical geodesic: log(y2 / y1).
   EXPECT_NEAR(geometry::PoincareDistance(Eigen::Vector2d(0, 1), Eigen::Vector2d(0, std::exp(2.0))), 2.0, 1e-14);
   // Equator quarter turn and pole-to-equator arc.
-  EXPECT_NEAR(geometry::SphereDistance(Eigen::Vector2d(M_PI / 2, 0), Eigen::Vector2d(M_PI / 2, M_PI / 2)), M_PI / 2, 1e-15);
+  EXPECT_NEAR(geometry::SphereDistance(Eigen::Vector2d(M_PI / 2, 0), Eigen::Vector2d(M_PI / 2, M_PI / 2)), M_PI / 2,
+              1e-15);
   EXPECT_NEAR(geometry::SphereDistance(Eigen::Vector2d(0.2, 0.3), Eigen::Vector2d(1.2, 0.3)), 1.0, 1e-15);
 }
 

@@ -47,7 +47,7 @@ TEST(MdpMetric, MatchesTheFrictionTensor) {
 TEST(MdpMetric, GridWorldDerivativesMatchCentralDifferences) {
   const geometry::MdpMetric m(mdp::GridWorld());
   for (const Eigen::Vector2d& x : {Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(0.1, -0.2), Eigen::Vector2d(0.35, 0.3),
-                                Eigen::Vector2d(-0.2, -0.15)})
+                                   Eigen::Vector2d(-0.2, -0.15)})
     ExpectDerivativesMatchDifferences(m, x, 1e-5);
 }
 

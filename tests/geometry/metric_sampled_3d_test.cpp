@@ -53,8 +53,8 @@ TEST(HyperbolicHalfSpace, MetricAndDistance) {
   EXPECT_LT((dg[2] + 2.0 / 0.125 * Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-13);
   // Points in a vertical plane y = const: the half-plane's distance.
   const Eigen::Vector3d a(-1.0, 0.3, 0.5), b(1.2, 0.3, 1.5);
-  EXPECT_NEAR(geometry::PoincareDistance(a, b), geometry::PoincareDistance(Eigen::Vector2d(-1.0, 0.5), Eigen::Vector2d(1.2, 1.5)),
-              1e-15);
+  EXPECT_NEAR(geometry::PoincareDistance(a, b),
+              geometry::PoincareDistance(Eigen::Vector2d(-1.0, 0.5), Eigen::Vector2d(1.2, 1.5)), 1e-15);
   // Vertical: log(z2 / z1). Horizontal at height z: 2 asinh(|dx| / (2 z)).
   EXPECT_NEAR(geometry::PoincareDistance(Eigen::Vector3d(0, 0, 0.5), Eigen::Vector3d(0, 0, 2.0)), std::log(4.0), 1e-15);
   EXPECT_NEAR(geometry::PoincareDistance(Eigen::Vector3d(0, 0, 0.5), Eigen::Vector3d(0.6, 0.8, 0.5)),
@@ -67,8 +67,9 @@ TEST(SampledMetric3d, InterpolationOrderOnTheHyperbolicSpace) {
   for (auto interpolation : {geometry::SampledInterpolation::kMonotone, geometry::SampledInterpolation::kSpline}) {
     const double coarse = MaxRelativeError(SampledHyperbolic3(21, interpolation));
     const double fine = MaxRelativeError(SampledHyperbolic3(41, interpolation));
-    std::printf("%s tricubic log-Euclidean, hyperbolic 3-space: max relative error %.3g (21^3), %.3g (41^3), ratio %.1f\n",
-                geometry::ToString(interpolation).c_str(), coarse, fine, coarse / fine);
+    std::printf(
+        "%s tricubic log-Euclidean, hyperbolic 3-space: max relative error %.3g (21^3), %.3g (41^3), ratio %.1f\n",
+        geometry::ToString(interpolation).c_str(), coarse, fine, coarse / fine);
     // h^3 (8) for Steffen's slopes, h^4 (16) for the spline.
     EXPECT_GT(coarse / fine, interpolation == geometry::SampledInterpolation::kSpline ? 12.0 : 6.0);
     EXPECT_LT(fine, 2e-3);
@@ -83,9 +84,7 @@ TEST(SampledMetric3d, ReducesToThe2dInterpolantOnAFieldConstantAlongAnAxis) {
   // A non-diagonal 2-D metric: the half-plane sheared, g = J^T g_h J, J = [[1, 0.4], [0, 1]].
   Eigen::Matrix2d J;
   J << 1, 0.4, 0, 1;
-  auto g2 = [&](double x, double y) -> Eigen::Matrix2d {
-    return J.transpose() * base->G(Eigen::Vector2d(x, y)) * J;
-  };
+  auto g2 = [&](double x, double y) -> Eigen::Matrix2d { return J.transpose() * base->G(Eigen::Vector2d(x, y)) * J; };
   const geometry::GridAxes grid2{{Axis(-1.0, 1.0, 9), Axis(0.4, 1.6, 7)}};
   const geometry::GridAxes grid3{{grid2.axes[0], grid2.axes[1], Axis(-0.5, 0.5, 5)}};
   std::vector<Eigen::MatrixXd> n2, n3;

@@ -14,15 +14,15 @@ using namespace taskgeo;
 
 geometry::SampledMetric SampledPoincare(int n, geometry::SampledMetricOptions options = {}) {
   const geometry::GridAxes grid{{[&] {
-                                   std::vector<double> a(static_cast<size_t>(n));
-                                   for (int i = 0; i < n; ++i) a[static_cast<size_t>(i)] = -1.5 + 3.0 * i / (n - 1);
-                                   return a;
+    std::vector<double> a(static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) a[static_cast<size_t>(i)] = -1.5 + 3.0 * i / (n - 1);
+    return a;
                                  }(),
                                  [&] {
-                                   std::vector<double> a(static_cast<size_t>(n));
-                                   for (int i = 0; i < n; ++i) a[static_cast<size_t>(i)] = 0.2 + 2.0 * i / (n - 1);
-                                   return a;
-                                 }()}};
+    std::vector<double> a(static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) a[static_cast<size_t>(i)] = 0.2 + 2.0 * i / (n - 1);
+    return a;
+  }()}};
   return geometry::SampledMetric(grid, geometry::SampleNodes(*geometry::PoincareHalfPlane(), grid), options);
 }
 
@@ -41,7 +41,8 @@ double MaxRelativeError(const geometry::SampledMetric& s) {
 TEST(SampledMetric, InterpolatesASmoothMetricAtThirdOrder) {
   const double coarse = MaxRelativeError(SampledPoincare(21));
   const double fine = MaxRelativeError(SampledPoincare(41));
-  std::printf("log-Euclidean interpolation of the half-plane: max relative error %.3g (21 nodes), %.3g (41 nodes)\n", coarse, fine);
+  std::printf("log-Euclidean interpolation of the half-plane: max relative error %.3g (21 nodes), %.3g (41 nodes)\n",
+              coarse, fine);
   EXPECT_LT(fine, 1e-3);
   EXPECT_GT(coarse / fine, 6.0);  // h^3: 8
 }
@@ -82,7 +83,8 @@ geometry::SampledMetric WideField(std::mt19937& rng, int rank_one_node) {
     const double a = angle(rng);
     Eigen::Matrix2d R;
     R << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
-    const Eigen::Vector2d values(std::pow(10.0, exponent(rng)), i == rank_one_node ? 0.0 : std::pow(10.0, exponent(rng)));
+    const Eigen::Vector2d values(std::pow(10.0, exponent(rng)),
+                                 i == rank_one_node ? 0.0 : std::pow(10.0, exponent(rng)));
     nodes.push_back(R * values.asDiagonal() * R.transpose());
   }
   return geometry::SampledMetric(grid, nodes);
@@ -182,7 +184,8 @@ TEST(SampledMetric, SecondDerivativesAreForwardDifferencesOfDg) {
   // Metric::EvaluateSecond's default, inside cells (the monotone patches are
   // C1 only: d2 g jumps across cell edges).
   const geometry::SampledMetric s = SampledPoincare(21);
-  for (const Eigen::Vector2d& x : {Eigen::Vector2d(0.123, 0.77), Eigen::Vector2d(-1.03, 1.93), Eigen::Vector2d(0.61, 0.31)}) {
+  for (const Eigen::Vector2d& x :
+       {Eigen::Vector2d(0.123, 0.77), Eigen::Vector2d(-1.03, 1.93), Eigen::Vector2d(0.61, 0.31)}) {
     double scale = 0;
     const double error = SecondDerivativeError(s, x, &scale);
     EXPECT_LE(error, 1e-5 * scale) << x.transpose();
@@ -238,7 +241,8 @@ TEST(SampledMetricSpline, ReproducesACubicLogMetricExactly) {
   geometry::SampledMetricOptions spline;
   spline.interpolation = geometry::SampledInterpolation::kSpline;
   const geometry::SampledMetric s(grid, nodes, spline);
-  for (const Eigen::Vector2d& x : {Eigen::Vector2d(-0.93, 0.11), Eigen::Vector2d(0.05, 0.77), Eigen::Vector2d(0.97, 1.43)})
+  for (const Eigen::Vector2d& x :
+       {Eigen::Vector2d(-0.93, 0.11), Eigen::Vector2d(0.05, 0.77), Eigen::Vector2d(0.97, 1.43)})
     EXPECT_NEAR(std::log(s.G(x)(0, 0)), c(x[0], x[1]), 1e-12) << x.transpose();
 }
 

@@ -31,7 +31,8 @@ TEST(MdpJson, IntegersMustBeIntegersAndProbabilitiesNumbers) {
   EXPECT_EQ(m.num_states(), 2);
   EXPECT_EQ(m.begin(0)->probability, 0.7);
   EXPECT_EQ(Refusal(TwoStates("2.7", "[0,0,0,0.7]")), "m.json: num_states must be an integer, got 2.7");
-  EXPECT_EQ(Refusal(TwoStates("2", "[0.5,0,0,0.7]")), "m.json: transition [0.5,0,0,0.7]: s must be an integer, got 0.5");
+  EXPECT_EQ(Refusal(TwoStates("2", "[0.5,0,0,0.7]")),
+            "m.json: transition [0.5,0,0,0.7]: s must be an integer, got 0.5");
   EXPECT_EQ(Refusal(TwoStates("2", "[0,0,true,0.7]")),
             "m.json: transition [0,0,true,0.7]: s_next must be an integer, got true");
   EXPECT_EQ(Refusal(TwoStates("2", "[0,0,0,\"0.7\"]")),
@@ -56,8 +57,9 @@ TEST(ContentChecksum, TellsMdpsOfOneNameApart) {
   const std::string a = mdp::ContentChecksum(mdp::GridWorld({5, 0.0}));
   EXPECT_EQ(a, mdp::ContentChecksum(mdp::GridWorld({5, 0.0})));
   EXPECT_NE(a, mdp::ContentChecksum(mdp::GridWorld({5, 0.2})));
-  const std::string other = "{\"num_states\": 2, \"num_actions\": 1, \"transitions\": [[0,0,0,0.6], [0,0,1,0.4], "
-                            "[1,0,0,1.0]], \"features\": [[1],[0]]}";
+  const std::string other =
+      "{\"num_states\": 2, \"num_actions\": 1, \"transitions\": [[0,0,0,0.6], [0,0,1,0.4], "
+      "[1,0,0,1.0]], \"features\": [[1],[0]]}";
   EXPECT_NE(mdp::ContentChecksum(mdp::MdpFromJson(TwoStates("2", "[0,0,0,0.7]"))),
             mdp::ContentChecksum(mdp::MdpFromJson(other)));
   EXPECT_EQ(a.size(), 8u);

@@ -47,7 +47,9 @@ TEST(SparseChain, StationaryAndPoissonAgreeWithStateReduction) {
     const Eigen::VectorXd& mu = dense.stationary();
     EXPECT_LE((sparse.stationary() - mu).cwiseAbs().maxCoeff(), 1e-13 * mu.maxCoeff());
     // mu^T P = mu: an independent check of both.
-    EXPECT_LE((Eigen::RowVectorXd(sparse.stationary().transpose() * P) - sparse.stationary().transpose()).cwiseAbs().maxCoeff(),
+    EXPECT_LE((Eigen::RowVectorXd(sparse.stationary().transpose() * P) - sparse.stationary().transpose())
+                  .cwiseAbs()
+                  .maxCoeff(),
               1e-15);
     Eigen::MatrixXd f = Eigen::MatrixXd::Random(300, 2);
     f.rowwise() -= mu.transpose() * f;

@@ -35,7 +35,8 @@ TEST(TemperaturePoint, CurvatureIsTheDerivativeOfTheRewardRate) {
     const double h = 1e-5 * beta;
     const TemperaturePoint p = ExactTemperaturePoint(rm, rr, beta, {}, true);
     const double fd = (ExactTemperaturePoint(rm, rr, beta + h, {}, false).reward_rate -
-                       ExactTemperaturePoint(rm, rr, beta - h, {}, false).reward_rate) / (2 * h);
+                       ExactTemperaturePoint(rm, rr, beta - h, {}, false).reward_rate) /
+                      (2 * h);
     EXPECT_NEAR(p.curvature / fd, 1.0, 1e-7) << "beta " << beta;
     EXPECT_NEAR(p.scaled_gain, beta * p.reward_rate + p.entropy_rate, 1e-12);
   }
@@ -135,10 +136,11 @@ TEST(Annealing, EveryScheduleSpansAlpha0ToAlphaFinalAndNoneBeatsTheOptimum) {
     EXPECT_LE(best.optimal.regret, best.optimal.grid_regret);
     EXPECT_NEAR(best.cumulative_regret, best.optimal.regret, 1e-10);  // agent model vs Bregman formula
     std::vector<AnnealResult> others;
-    for (TemperatureSchedule s : {TemperatureSchedule::kLinearBeta, TemperatureSchedule::kExponential, TemperatureSchedule::kEntropyTarget})
+    for (TemperatureSchedule s :
+         {TemperatureSchedule::kLinearBeta, TemperatureSchedule::kExponential, TemperatureSchedule::kEntropyTarget})
       others.push_back(Anneal(m, r, s, S));
-    for (MewConvention c : {MewConvention::kText, MewConvention::kAlgorithm1, MewConvention::kReferenceCode,
-                            MewConvention::kBregman})
+    for (MewConvention c :
+         {MewConvention::kText, MewConvention::kAlgorithm1, MewConvention::kReferenceCode, MewConvention::kBregman})
       others.push_back(Anneal(m, r, TemperatureSchedule::kMew, S, c));
     for (const AnnealResult& o : others) {
       SCOPED_TRACE(o.BriefReport());
@@ -196,7 +198,8 @@ TEST(Annealing, OneStepOptimumIsTheDirectJump) {
   const Eigen::VectorXd r = GridReward(m);
   const OptimalLagScheduleResult o = OptimalLagSchedule(m, r, 5.0, 50.0, 1, {});
   ASSERT_EQ(o.betas.size(), 2u);
-  const double direct = LagStepRegret(ExactTemperaturePoint(m, r, 5.0, {}, false), ExactTemperaturePoint(m, r, 50.0, {}, false));
+  const double direct =
+      LagStepRegret(ExactTemperaturePoint(m, r, 5.0, {}, false), ExactTemperaturePoint(m, r, 50.0, {}, false));
   EXPECT_NEAR(o.regret, direct, 1e-15);
 }
 
@@ -211,7 +214,8 @@ TEST(Annealing, RejectsBadOptionsByName) {
     EXPECT_NE(std::string(e.what()).find("alpha_final"), std::string::npos) << e.what();
   }
   EXPECT_THROW(TemperatureScheduleFromString("cosine"), Error);
-  EXPECT_EQ(TemperatureScheduleFromString(ToString(TemperatureSchedule::kEntropyTarget)), TemperatureSchedule::kEntropyTarget);
+  EXPECT_EQ(TemperatureScheduleFromString(ToString(TemperatureSchedule::kEntropyTarget)),
+            TemperatureSchedule::kEntropyTarget);
 }
 
 // The help texts' lists come from the spelling table: every listed name parses

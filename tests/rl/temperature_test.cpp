@@ -156,7 +156,8 @@ TEST(MewStep, FourConventions) {
   EXPECT_DOUBLE_EQ(MewStep(MewConvention::kReferenceCode, beta, eta, eps, -1.0, s2), eta / std::sqrt(1e-3));
   EXPECT_DOUBLE_EQ(MewStep(MewConvention::kText, beta, eta, eps, -1.0, s2), eta / std::sqrt(eps));
   EXPECT_THROW(MewStep(MewConvention::kText, beta, eta, 0.0, 0.0, s2), Error);
-  for (auto c : {MewConvention::kText, MewConvention::kAlgorithm1, MewConvention::kReferenceCode, MewConvention::kBregman})
+  for (auto c :
+       {MewConvention::kText, MewConvention::kAlgorithm1, MewConvention::kReferenceCode, MewConvention::kBregman})
     EXPECT_EQ(MewConventionFromString(ToString(c)), c);
 }
 
@@ -171,7 +172,7 @@ TEST(MewScheduler, HoldsOnUnresolvedEstimatesAndCapsTheStep) {
   SchedulerReport r = s.Step(f);  // resolved: the text rule's step
   EXPECT_FALSE(r.held);
   EXPECT_NEAR(r.delta_beta, 1e-3 / std::sqrt(2.0 + 1e-8), 1e-14);  // (beta + d) - beta rounds
-  for (double zeta : {0.0, -3.0}) {  // non-positive
+  for (double zeta : {0.0, -3.0}) {                                // non-positive
     f.one_sided = zeta;
     r = s.Step(f);
     EXPECT_TRUE(r.held);
@@ -275,7 +276,8 @@ TEST(EntropyTarget, AdamOnLogAlphaMovesTowardTheTarget) {
 // Saves mid-run, restores into a fresh scheduler, continues both with the
 // same inputs: every later alpha must agree bit for bit.
 void CheckRoundTrip(const TemperatureOptions& o) {
-  SCOPED_TRACE(ToString(o.mode) + "/" + ToString(o.convention) + "/" + ToString(o.estimator) + "/" + ToString(o.window));
+  SCOPED_TRACE(ToString(o.mode) + "/" + ToString(o.convention) + "/" + ToString(o.estimator) + "/" +
+               ToString(o.window));
   const std::vector<double> rewards = Ar1(3000, 0.8, 7, 1.5);
   auto a = MakeTemperatureScheduler(o);
   auto feed = [&](TemperatureScheduler& s, int64_t t) {

@@ -83,7 +83,8 @@ TEST(Relaxation, RefinesToALengthToleranceWithAnHonestEstimate) {
     o.relaxation.length_tolerance = 1e-8;
     const auto r = solvers::MakeSolver("relax", o)->Solve(*c.metric, c.from, c.to);
     const double error = std::abs(r.summary.length / c.distance - 1);
-    std::printf("%-12s N = %d, estimated %.2e, actual %.2e\n", c.name, r.summary.path_points, r.summary.length_error, error);
+    std::printf("%-12s N = %d, estimated %.2e, actual %.2e\n", c.name, r.summary.path_points, r.summary.length_error,
+                error);
     EXPECT_LE(error, r.summary.length_error);
     // The estimate from the last two changes (same curve kind here): the
     // last change times q / (1 - q), q their ratio but at least 1/4.

@@ -55,7 +55,8 @@ Eigen::Vector2d Crossing(const geometry::Path& p) {
 TEST(GridWorldField, LatticeStencilsAgreeAndCrossTheRidgeCellOnItsAntiDiagonal) {
   const auto r16 = Lattice(16), r32 = Lattice(32);
   const Eigen::Vector2d c = Crossing(r16.path);
-  std::printf("lattice 16: %.10f, 32: %.10f, crossing (%.4f, %.4f)\n", r16.summary.length, r32.summary.length, c[0], c[1]);
+  std::printf("lattice 16: %.10f, 32: %.10f, crossing (%.4f, %.4f)\n", r16.summary.length, r32.summary.length, c[0],
+              c[1]);
   // In the triangles the metric is rank one (g depends on the coordinate
   // of the visited corner only), so any monotone route costs the same and
   // the stencil's angular error all but vanishes.
@@ -190,8 +191,8 @@ TEST(GridWorldField, RelaxationConvergesOnTheTruncatedField) {
   const auto route = solvers::MakeSolver("lattice", o)->Solve(*field, kFrom, kTo);
   const auto r = solvers::MakeSolver("relax", o)->Solve(*field, kFrom, kTo, &route.path);
   const Eigen::Vector2d c = Crossing(r.path);
-  std::printf("truncated: lattice %.9f, relax %.9f crossing (%.4f, %.4f)\n%s\n", route.summary.length,
-              r.summary.length, c[0], c[1], r.summary.BriefReport().c_str());
+  std::printf("truncated: lattice %.9f, relax %.9f crossing (%.4f, %.4f)\n%s\n", route.summary.length, r.summary.length,
+              c[0], c[1], r.summary.BriefReport().c_str());
   EXPECT_TRUE(r.summary.tolerance_met);
   EXPECT_LT(r.summary.length, route.summary.length);
   EXPECT_GT(r.summary.length, 0.85 * route.summary.length);

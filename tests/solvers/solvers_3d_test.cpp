@@ -79,7 +79,7 @@ TEST(Lattice3d, MetricationErrorShrinksWithStencilAndResolution) {
   const double coarse = LatticeError(26, 11), fine = LatticeError(26, 41);
   EXPECT_LT(std::abs(fine - e26), 0.1 * std::abs(e26 - coarse));
   EXPECT_LT(fine, bound);
-  EXPECT_EQ(solvers::LatticeOptions{}.stencil, 0);  // 26 in 3-D
+  EXPECT_EQ(solvers::LatticeOptions{}.stencil, 0);       // 26 in 3-D
   EXPECT_LT(std::abs(LatticeError(0, 0) - e26), 1e-15);  // and 21 nodes per axis
 }
 

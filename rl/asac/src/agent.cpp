@@ -12,8 +12,8 @@
 #include <torch/utils.h>
 
 #include <chrono>
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 
 #include "taskgeo/asac/agent.h"
@@ -72,8 +72,7 @@ torch::Tensor CriticLossGrad(const torch::Tensor& q1, const torch::Tensor& q2, c
   return torch::stack({q1 - y, q2 - y}) / static_cast<double>(y.numel());
 }
 
-torch::Tensor ActorLoss(const torch::Tensor& log_pi, const torch::Tensor& q1, const torch::Tensor& q2,
-                        double alpha) {
+torch::Tensor ActorLoss(const torch::Tensor& log_pi, const torch::Tensor& q1, const torch::Tensor& q2, double alpha) {
   return (alpha * log_pi - torch::min(q1, q2)).mean();
 }
 
@@ -145,7 +144,7 @@ struct Agent::Impl {
 
   AgentOptions options;
   int obs_dim, act_dim;
-  ParallelMlp actor_net, critic_net;  // obs -> [mean, log std]; [obs, action] -> [Q1, Q2]
+  ParallelMlp actor_net, critic_net;    // obs -> [mean, log std]; [obs, action] -> [Q1, Q2]
   torch::Tensor actor, critic, target;  // flat parameters; target: the critics' Polyak average
   torch::Tensor actor_grad, critic_grad;
   FlatAdam actor_adam, critic_adam;
@@ -188,8 +187,8 @@ struct Agent::Impl {
 Agent::Agent(int obs_dim, int act_dim, const AgentOptions& options, uint64_t seed) {
   std::string why;
   if (!options.IsValid(&why)) throw Error("agent options: " + why);
-  Require(obs_dim > 0 && act_dim > 0, "agent dimensions " + std::to_string(obs_dim) + "x" +
-                                          std::to_string(act_dim) + " are not positive");
+  Require(obs_dim > 0 && act_dim > 0,
+          "agent dimensions " + std::to_string(obs_dim) + "x" + std::to_string(act_dim) + " are not positive");
   SetComputeThreads(options.threads);
   torch::manual_seed(seed);
   impl_ = std::make_unique<Impl>(obs_dim, act_dim, options);

@@ -18,12 +18,18 @@ const std::map<std::string, std::string>& BuiltinModels();  // generated models.
 
 std::string ToString(TaskKind kind) {
   switch (kind) {
-    case TaskKind::kHumanoid: return "humanoid";
-    case TaskKind::kHopper: return "hopper";
-    case TaskKind::kHalfCheetah: return "half-cheetah";
-    case TaskKind::kPendulum: return "pendulum";
-    case TaskKind::kCartPole: return "cartpole";
-    case TaskKind::kFile: return "file";
+    case TaskKind::kHumanoid:
+      return "humanoid";
+    case TaskKind::kHopper:
+      return "hopper";
+    case TaskKind::kHalfCheetah:
+      return "half-cheetah";
+    case TaskKind::kPendulum:
+      return "pendulum";
+    case TaskKind::kCartPole:
+      return "cartpole";
+    case TaskKind::kFile:
+      return "file";
   }
   return "unknown";
 }
@@ -43,8 +49,7 @@ bool EnvOptions::IsValid(std::string* why) const {
   if (task == TaskKind::kFile && model_path.empty()) return fail("task 'file' needs a model path");
   if (frame_skip < 0) return fail("frame_skip " + std::to_string(frame_skip) + " is negative");
   if (!std::isfinite(reset_noise)) return fail("reset_noise is not finite");
-  if (max_episode_steps < 0)
-    return fail("max_episode_steps " + std::to_string(max_episode_steps) + " is negative");
+  if (max_episode_steps < 0) return fail("max_episode_steps " + std::to_string(max_episode_steps) + " is negative");
   return true;
 }
 
@@ -75,9 +80,7 @@ constexpr double kPendulumMaxSpeed = 8.0;
 
 double WrapAngle(double a) { return std::remainder(a, 2.0 * M_PI); }
 
-void Append(std::string* out, const void* data, size_t bytes) {
-  out->append(static_cast<const char*>(data), bytes);
-}
+void Append(std::string* out, const void* data, size_t bytes) { out->append(static_cast<const char*>(data), bytes); }
 void AppendDoubles(std::string* out, const mjtNum* data, int n) {
   const int64_t count = n;
   Append(out, &count, sizeof(count));
@@ -209,12 +212,16 @@ struct Env::Impl {
 
   int ObsDim() const {
     switch (options.task) {
-      case TaskKind::kHumanoid: return (m->nq - 2) + m->nv + 22 * (m->nbody - 1) + (m->nv - 6);
+      case TaskKind::kHumanoid:
+        return (m->nq - 2) + m->nv + 22 * (m->nbody - 1) + (m->nv - 6);
       case TaskKind::kHopper:
-      case TaskKind::kHalfCheetah: return (m->nq - 1) + m->nv;
-      case TaskKind::kPendulum: return 3;
+      case TaskKind::kHalfCheetah:
+        return (m->nq - 1) + m->nv;
+      case TaskKind::kPendulum:
+        return 3;
       case TaskKind::kCartPole:
-      case TaskKind::kFile: return m->nq - (free_root ? 2 : 0) + m->nv;
+      case TaskKind::kFile:
+        return m->nq - (free_root ? 2 : 0) + m->nv;
     }
     return 0;
   }
@@ -337,10 +344,9 @@ double Env::root_height() const { return impl_->free_root ? impl_->d->qpos[2] : 
 std::string Env::Describe() const {
   const Impl& s = *impl_;
   std::ostringstream o;
-  o << ToString(s.options.task) << " on " << s.model_label << ": obs " << s.obs_dim << ", act " << s.m->nu
-    << ", nq " << s.m->nq << ", nv " << s.m->nv << ", frame skip " << s.frame_skip << " x "
-    << s.m->opt.timestep << " s = " << s.dt() << " s, episodes of " << s.max_steps << " steps, reset noise "
-    << s.noise;
+  o << ToString(s.options.task) << " on " << s.model_label << ": obs " << s.obs_dim << ", act " << s.m->nu << ", nq "
+    << s.m->nq << ", nv " << s.m->nv << ", frame skip " << s.frame_skip << " x " << s.m->opt.timestep
+    << " s = " << s.dt() << " s, episodes of " << s.max_steps << " steps, reset noise " << s.noise;
   return o.str();
 }
 

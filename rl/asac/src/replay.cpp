@@ -19,8 +19,8 @@ void AppendPod(std::string* out, const T& v) {
 ReplayBuffer::ReplayBuffer(int64_t capacity, int obs_dim, int act_dim)
     : capacity_(capacity), obs_dim_(obs_dim), act_dim_(act_dim) {
   Require(capacity > 0, "replay capacity " + std::to_string(capacity) + " is not positive");
-  Require(obs_dim > 0 && act_dim > 0, "replay dimensions " + std::to_string(obs_dim) + "x" +
-                                          std::to_string(act_dim) + " are not positive");
+  Require(obs_dim > 0 && act_dim > 0,
+          "replay dimensions " + std::to_string(obs_dim) + "x" + std::to_string(act_dim) + " are not positive");
 }
 
 void ReplayBuffer::Add(const float* obs, const float* action, float reward, const float* next_obs, bool done) {

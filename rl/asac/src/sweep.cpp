@@ -15,9 +15,9 @@
 #include <set>
 #include <sstream>
 
+#include "directory_lock.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
-#include "directory_lock.h"
 
 namespace taskgeo::asac {
 namespace {
@@ -121,8 +121,8 @@ std::string SweepSummary::Brief() const {
   std::ostringstream o;
   o << "sweep of " << runs << " runs";
   if (!shard.IsWhole()) o << ", shard " << shard.ToString() << " takes " << shard_runs;
-  o << ": " << skipped << " already finished, " << resumed << " resumed, " << started
-    << " started, " << failed << " failed";
+  o << ": " << skipped << " already finished, " << resumed << " resumed, " << started << " started, " << failed
+    << " failed";
   for (const std::string& f : failures) o << "; " << f;
   return o.str();
 }

@@ -14,20 +14,20 @@
 #include <random>
 #include <sstream>
 
+#include "directory_lock.h"
 #include "taskgeo/core/blas.h"
 #include "taskgeo/core/checksum.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
 #include "taskgeo/core/parse.h"
 #include "taskgeo/core/progress.h"
-#include "directory_lock.h"
 
 namespace taskgeo::asac {
 
 const std::vector<std::string> kLogColumns = {
-    "step",        "eval_return", "reward_rate",  "episode_length", "alpha",          "friction",
-    "friction_stderr", "window",  "held_updates", "capped_updates", "rho",            "critic_loss",
-    "actor_loss",  "steps_per_s"};
+    "step",     "eval_return",     "reward_rate", "episode_length", "alpha",
+    "friction", "friction_stderr", "window",      "held_updates",   "capped_updates",
+    "rho",      "critic_loss",     "actor_loss",  "steps_per_s"};
 
 namespace {
 
@@ -104,8 +104,8 @@ std::map<std::string, std::string> DecodeSections(const std::string& bytes, cons
     pos += sizeof(stored);
     const uint32_t actual = Crc32(bytes.substr(pos));
     const std::string hex = "stored " + Crc32Hex(stored) + ", computed " + Crc32Hex(actual);
-    Require(stored == actual, "checkpoint '" + path + "' is corrupt (CRC-32 " + hex +
-                                  "); restore it or start the run again");
+    Require(stored == actual,
+            "checkpoint '" + path + "' is corrupt (CRC-32 " + hex + "); restore it or start the run again");
   } else {
     Require(bytes.compare(0, magic, kCheckpointMagicV1) == 0, "'" + path + "' is not a taskgeo ASAC checkpoint");
   }
@@ -208,8 +208,8 @@ void RestoreLog(const std::string& path, const CheckpointRecord& record) {
   }
   const size_t n = *record.log_bytes;
   const std::string at = " when the checkpoint at step " + std::to_string(record.step) + " was taken";
-  Require(FileExists(path), "'" + path + "' is missing; it held " + std::to_string(n) + " bytes" + at +
-                                "; the run cannot be resumed");
+  Require(FileExists(path),
+          "'" + path + "' is missing; it held " + std::to_string(n) + " bytes" + at + "; the run cannot be resumed");
   const std::string text = ReadFile(path);
   Require(text.size() >= n, "'" + path + "' holds " + std::to_string(text.size()) + " bytes, fewer than the " +
                                 std::to_string(n) + " it held" + at + "; the run cannot be resumed");
@@ -280,9 +280,15 @@ json EnvToJson(const EnvOptions& e) {
 }
 
 json AgentToJson(const AgentOptions& a) {
-  return {{"variant", ToString(a.variant)},       {"gamma", a.gamma},         {"hidden", a.hidden},
-          {"learning_rate", a.learning_rate},     {"tau", a.tau},             {"rho_step", a.rho_step},
-          {"rho0", a.rho0},                       {"log_std_min", a.log_std_min}, {"log_std_max", a.log_std_max},
+  return {{"variant", ToString(a.variant)},
+          {"gamma", a.gamma},
+          {"hidden", a.hidden},
+          {"learning_rate", a.learning_rate},
+          {"tau", a.tau},
+          {"rho_step", a.rho_step},
+          {"rho0", a.rho0},
+          {"log_std_min", a.log_std_min},
+          {"log_std_max", a.log_std_max},
           {"threads", a.threads}};
 }
 
@@ -407,9 +413,10 @@ TrainOptions TrainOptions::FromJson(const std::string& text) {
       Get(t, "warmup", &o.temperature.warmup);
       Get(t, "alpha_min", &o.temperature.alpha_min);
       // run.json files written before the rename call the full lag sum "full".
-      GetNamed(t, "window", [](const std::string& w) {
-        return rl::FrictionWindowFromString(w == "full" ? "reference-code" : w);
-      }, &o.temperature.window);
+      GetNamed(
+          t, "window",
+          [](const std::string& w) { return rl::FrictionWindowFromString(w == "full" ? "reference-code" : w); },
+          &o.temperature.window);
       Get(t, "hold_unresolved", &o.temperature.hold_unresolved);
       Get(t, "max_relative_stderr", &o.temperature.max_relative_stderr);
       Get(t, "max_relative_step", &o.temperature.max_relative_step);
@@ -448,15 +455,16 @@ void ParseTemperature(const std::string& text, rl::TemperatureOptions* out) {
   } catch (const Error& e) {
     throw Error("temperature '" + text + "': " + e.what() + "; const:ALPHA sets alpha0");
   }
-  if (colon != std::string::npos) out->alpha0 = ParseFinite(text.substr(colon + 1), "temperature alpha in '" + text + "'");
+  if (colon != std::string::npos)
+    out->alpha0 = ParseFinite(text.substr(colon + 1), "temperature alpha in '" + text + "'");
 }
 
 std::string TrainSummary::Brief() const {
   std::ostringstream o;
   o << "trained " << steps << " steps (" << updates << " updates, " << episodes << " episodes"
-    << (resumed_from >= 0 ? ", resumed from step " + std::to_string(resumed_from) : std::string()) << ") in "
-    << seconds << " s; last eval return " << last_eval_return << ", alpha " << final_alpha << " (" << scheduler
-    << "), rho " << rho << "; " << env << "; BLAS: " << blas;
+    << (resumed_from >= 0 ? ", resumed from step " + std::to_string(resumed_from) : std::string()) << ") in " << seconds
+    << " s; last eval return " << last_eval_return << ", alpha " << final_alpha << " (" << scheduler << "), rho " << rho
+    << "; " << env << "; BLAS: " << blas;
   return o.str();
 }
 
@@ -502,7 +510,8 @@ class Run {
         rng_(Mix(o_.seed, 0)),
         obs_(static_cast<size_t>(env_.obs_dim())) {
     rl::TemperatureOptions t = o_.temperature;
-    if (t.mode == rl::TemperatureSchedule::kEntropyTarget && t.target_entropy == 0) t.target_entropy = -static_cast<double>(env_.act_dim());
+    if (t.mode == rl::TemperatureSchedule::kEntropyTarget && t.target_entropy == 0)
+      t.target_entropy = -static_cast<double>(env_.act_dim());
     std::string why;
     if (!t.IsValid(&why)) throw Error("temperature options: " + why);
     scheduler_ = rl::MakeTemperatureScheduler(t);

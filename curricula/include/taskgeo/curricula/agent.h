@@ -72,9 +72,9 @@ struct StageOutcome {
 
 struct AgentRun {
   AgentModel model;
-  std::vector<StageOutcome> stages;  // stage 0 starts from the exact solution: regret 0
-  double cumulative_regret = 0;      // sum over all stages
-  double max_residual = 0;           // worst Bellman residual of the stage solves
+  std::vector<StageOutcome> stages;          // stage 0 starts from the exact solution: regret 0
+  double cumulative_regret = 0;              // sum over all stages
+  double max_residual = 0;                   // worst Bellman residual of the stage solves
   std::vector<mdp::MaxEntSolution> optimal;  // pi*(stage k), if kept
   double wall_seconds = 0;
 

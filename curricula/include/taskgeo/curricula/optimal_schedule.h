@@ -31,11 +31,11 @@ namespace taskgeo::curricula {
 double BregmanCost(double gain_from, const double* grad_from, double gain_to, const double* step, int dimension);
 
 struct RegretOptimalScheduleOptions {
-  int stages = 100;     // K >= 1
+  int stages = 100;  // K >= 1
   // Lattice steps: integer offsets d with |d|_2 <= radius (in cells), the
   // zero step included. K * radius must reach `to` from `from`.
   double radius = 3.0;
-  bool refine = true;   // the off-lattice refinement
+  bool refine = true;         // the off-lattice refinement
   mdp::MaxEntOptions maxent;  // the exact solves of the refinement (alpha = the field's)
   // Ceres L-BFGS stops when
   //   |C_{i+1} - C_i| <= function_tolerance * C_i               (relative cost change), or
@@ -58,15 +58,15 @@ struct RegretOptimalScheduleOptions {
 
 struct RegretOptimalScheduleSummary {
   int lattice_nodes = 0;
-  int steps_per_node = 0;        // stencil size of the layered graph, the stay included
-  double lattice_cost = 0;       // DP minimum: sum of B from the field's gains and E[phi]
+  int steps_per_node = 0;   // stencil size of the layered graph, the stay included
+  double lattice_cost = 0;  // DP minimum: sum of B from the field's gains and E[phi]
   double lattice_seconds = 0;
-  bool refined = false;          // the refinement ran and lowered the cost
-  double initial_exact_cost = 0; // the lattice schedule's cost from exact solves
-  double refined_cost = 0;       // after the refinement (= initial when it did not help)
+  bool refined = false;           // the refinement ran and lowered the cost
+  double initial_exact_cost = 0;  // the lattice schedule's cost from exact solves
+  double refined_cost = 0;        // after the refinement (= initial when it did not help)
   int refine_iterations = 0;
   int cost_evaluations = 0;
-  std::string refine_message;    // Ceres' termination
+  std::string refine_message;  // Ceres' termination
   double refine_seconds = 0;
   // RegretOptimalSchedule: which start the kept refinement came from ("lattice" or
   // "straight line"; the fields above describe that one) and the other's result.
@@ -85,12 +85,13 @@ Schedule LatticeOptimalSchedule(const geometry::MetricField& field, const Eigen:
 
 // Ceres refinement of the interior points with the exact Bregman cost.
 Schedule RefineOptimalSchedule(const mdp::Mdp& mdp, const Schedule& initial, double alpha,
-                               const RegretOptimalScheduleOptions& options = {}, RegretOptimalScheduleSummary* summary = nullptr);
+                               const RegretOptimalScheduleOptions& options = {},
+                               RegretOptimalScheduleSummary* summary = nullptr);
 
 // The lattice DP, then (when options.refine) the refinement from the DP
 // schedule and from the straight line, keeping the cheaper.
 Schedule RegretOptimalSchedule(const mdp::Mdp& mdp, const geometry::MetricField& field, const Eigen::VectorXd& from,
-                         const Eigen::VectorXd& to, const RegretOptimalScheduleOptions& options = {},
-                         RegretOptimalScheduleSummary* summary = nullptr);
+                               const Eigen::VectorXd& to, const RegretOptimalScheduleOptions& options = {},
+                               RegretOptimalScheduleSummary* summary = nullptr);
 
 }  // namespace taskgeo::curricula

@@ -34,9 +34,9 @@ struct CurriculumOptions {
 
 struct CurriculumStage {
   Eigen::VectorXd lambda;
-  double regret = 0;              // theta*(lambda_k) - theta^{pi_k}(lambda_k)
-  double cumulative_regret = 0;   // sum over stages 0..k
-  double predicted = 0;           // W_k (0 at stage 0)
+  double regret = 0;             // theta*(lambda_k) - theta^{pi_k}(lambda_k)
+  double cumulative_regret = 0;  // sum over stages 0..k
+  double predicted = 0;          // W_k (0 at stage 0)
   double cumulative_predicted = 0;
 };
 

@@ -31,10 +31,10 @@ struct LagSumOptions {
 // for the geometry's feature traces and the rl layer's reward windows
 // (rl::RewardFriction is this type).
 struct LagSum {
-  double one_sided = 0;       // sum_{k=0}^{M} C(k): the friction's sum (definitions §2)
-  double two_sided = 0;       // C(0) + 2 sum_{k=1}^{M} C(k)
-  double variance = 0;        // C(0)
-  int window = 0;             // M, the last lag summed (batch means: the batch length)
+  double one_sided = 0;  // sum_{k=0}^{M} C(k): the friction's sum (definitions §2)
+  double two_sided = 0;  // C(0) + 2 sum_{k=1}^{M} C(k)
+  double variance = 0;   // C(0)
+  int window = 0;        // M, the last lag summed (batch means: the batch length)
   // Standard error of one_sided, by the estimator's own formula: SumLags
   // uses Madras-Sokal's large-n error sqrt(2 (2M + 1) / n) |two_sided| (for
   // the full window it shows how noisy that sum is); rl/reward_friction.h
@@ -44,7 +44,7 @@ struct LagSum {
   // M >= c tau_int(M); geyer: a non-positive pair ended the sequence). When
   // false the estimate is a lower bound of unknown quality.
   bool resolved = true;
-  int64_t samples = 0;        // n, the length of the series
+  int64_t samples = 0;  // n, the length of the series
 };
 
 // Reusable FFT plans for sequences of one length n (FFTW). Plan creation is

@@ -25,10 +25,10 @@ namespace taskgeo::geometry {
 enum class SmoothingSpace { kLog, kLinear };
 
 struct MetricSmoothingOptions {
-  double sigma = 0.1;     // lambda units (the paper's sigma = 0.1)
+  double sigma = 0.1;  // lambda units (the paper's sigma = 0.1)
   SmoothingSpace space = SmoothingSpace::kLog;
-  double truncate = 4.0;  // kernel radius in standard deviations (scipy's default)
-  double relative_floor = 1e-14;   // kLog: eigenvalue floor before the log, as SampledMetric's
+  double truncate = 4.0;          // kernel radius in standard deviations (scipy's default)
+  double relative_floor = 1e-14;  // kLog: eigenvalue floor before the log, as SampledMetric's
   double absolute_floor = 1e-300;
   bool IsValid(std::string* why) const;
 };

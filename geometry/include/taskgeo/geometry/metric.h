@@ -78,7 +78,8 @@ class Metric {
   explicit Metric(Domain domain);
   // lambda is finite and inside the domain; g is to be filled, and dg (when
   // not null) sized to dimension() matrices.
-  virtual void DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const = 0;
+  virtual void DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g,
+                          std::vector<Eigen::MatrixXd>* dg) const = 0;
   // lambda as for DoEvaluate, velocity of size dimension(). Default: from DoEvaluate's g.
   virtual double DoSquaredSpeed(const Eigen::VectorXd& lambda, const Eigen::VectorXd& velocity) const;
   // lambda as for DoEvaluate; g, dg and d2g sized. Default: the differences above.

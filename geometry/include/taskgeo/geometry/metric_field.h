@@ -37,15 +37,15 @@ struct GridAxes {
 };
 
 struct MetricFieldOptions {
-  mdp::MaxEntOptions maxent;  // alpha, tolerance, method
-  FrictionOptions friction;   // exact, truncated or sampled
-  int threads = 0;            // 0: all hardware threads; at most kMaxThreads,
-                              // and never more than there are chunks
-  int64_t chunk_size = 0;     // points per chunk; 0: the length of the last axis
-  std::string checkpoint_dir; // empty: no chunk files, nothing to resume
-  Shard shard;                // 0/1: every chunk; I/N: chunks c with c mod N = I
-                              // (the others stay zero and count as missing)
-  bool progress = true;       // a progress bar when stderr is a terminal
+  mdp::MaxEntOptions maxent;   // alpha, tolerance, method
+  FrictionOptions friction;    // exact, truncated or sampled
+  int threads = 0;             // 0: all hardware threads; at most kMaxThreads,
+                               // and never more than there are chunks
+  int64_t chunk_size = 0;      // points per chunk; 0: the length of the last axis
+  std::string checkpoint_dir;  // empty: no chunk files, nothing to resume
+  Shard shard;                 // 0/1: every chunk; I/N: chunks c with c mod N = I
+                               // (the others stay zero and count as missing)
+  bool progress = true;        // a progress bar when stderr is a terminal
 
   bool IsValid(std::string* why) const;
 };
@@ -71,18 +71,18 @@ struct MetricField {
 struct MetricFieldSummary {
   int64_t points = 0;
   int64_t chunks = 0;
-  int64_t chunks_resumed = 0;  // read back from the checkpoint directory
-  int64_t chunks_computed = 0; // computed by this call
-  int64_t chunks_missing = 0;  // other shards' (neither resumed nor computed)
+  int64_t chunks_resumed = 0;   // read back from the checkpoint directory
+  int64_t chunks_computed = 0;  // computed by this call
+  int64_t chunks_missing = 0;   // other shards' (neither resumed nor computed)
   int64_t points_computed = 0;
-  int threads = 0;             // summed over the ranks
-  int ranks = 1;               // MPI ranks that shared the job
+  int threads = 0;  // summed over the ranks
+  int ranks = 1;    // MPI ranks that shared the job
   double wall_seconds = 0;
   double solve_seconds = 0;     // summed over threads
   double friction_seconds = 0;  // summed over threads
   double max_residual = 0;
   double max_accuracy = 0;
-  double mean_iterations = 0;   // MaxEnt iterations per computed point
+  double mean_iterations = 0;  // MaxEnt iterations per computed point
   std::string BriefReport() const;
 };
 

@@ -40,7 +40,8 @@ struct Path {
 };
 
 // n equally timed points on the straight segment from -> to.
-Path StraightPath(const Eigen::VectorXd& from, const Eigen::VectorXd& to, int n, PathInterpolation interpolation = PathInterpolation::kCubic);
+Path StraightPath(const Eigen::VectorXd& from, const Eigen::VectorXd& to, int n,
+                  PathInterpolation interpolation = PathInterpolation::kCubic);
 
 // lambda(t) and lambda'(t) of the interpolated path.
 Eigen::VectorXd PathPoint(const Path& path, double t);

@@ -8,10 +8,10 @@
 namespace taskgeo::mdp {
 
 struct GridWorldOptions {
-  int size = 7;          // N: an N x N grid, state index = row * N + column.
-  double slip = 0.0;     // with this probability the chosen move is replaced
-                         // by a uniformly random one of the 5 actions.
-  int features = 2;      // L = 2 (the paper's), 3 or 4: the features below.
+  int size = 7;       // N: an N x N grid, state index = row * N + column.
+  double slip = 0.0;  // with this probability the chosen move is replaced
+                      // by a uniformly random one of the 5 actions.
+  int features = 2;   // L = 2 (the paper's), 3 or 4: the features below.
 };
 
 // The paper's grid world (definitions §1): actions right, left, down, up, stay (in
@@ -41,8 +41,8 @@ struct RandomMdpOptions {
   int num_states = 10;
   int num_actions = 3;
   int num_features = 2;
-  int branching = 3;            // successors per pair (distinct, random weights)
-  bool deterministic = false;   // then branching is ignored: one successor
+  int branching = 3;           // successors per pair (distinct, random weights)
+  bool deterministic = false;  // then branching is ignored: one successor
   bool state_only_features = false;
   uint64_t seed = 1;
 };

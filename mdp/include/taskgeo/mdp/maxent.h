@@ -16,12 +16,12 @@
 namespace taskgeo::mdp {
 
 enum class MaxEntMethod {
-  kPolicyIteration,          // soft policy iteration: Newton's method on the
-                             // Bellman equation; a handful of iterations,
-                             // even where value iteration crawls.
-  kRelativeValueIteration,   // the paper's method; linear rate |lambda_2(P*)|.
-  kPerron,                   // deterministic dynamics only: e^{theta/alpha} is
-                             // the Perron root of M(s,s') = sum_{a->s'} e^{r(s,a)/alpha}.
+  kPolicyIteration,         // soft policy iteration: Newton's method on the
+                            // Bellman equation; a handful of iterations,
+                            // even where value iteration crawls.
+  kRelativeValueIteration,  // the paper's method; linear rate |lambda_2(P*)|.
+  kPerron,                  // deterministic dynamics only: e^{theta/alpha} is
+                            // the Perron root of M(s,s') = sum_{a->s'} e^{r(s,a)/alpha}.
 };
 std::string ToString(MaxEntMethod method);
 MaxEntMethod MaxEntMethodFromString(const std::string& name);
@@ -46,13 +46,13 @@ struct MaxEntOptions {
 };
 
 struct MaxEntSolution {
-  double gain = 0;                  // theta*
-  Eigen::VectorXd bias;             // h, S entries, mu^T h = 0
-  Eigen::MatrixXd policy;           // pi*(a|s), S x A
-  Eigen::VectorXd stationary;       // mu(s) under pi*
+  double gain = 0;                    // theta*
+  Eigen::VectorXd bias;               // h, S entries, mu^T h = 0
+  Eigen::MatrixXd policy;             // pi*(a|s), S x A
+  Eigen::VectorXd stationary;         // mu(s) under pi*
   Eigen::VectorXd pair_distribution;  // rho(s,a) = mu(s) pi(a|s), pair index s*A + a
-  Eigen::VectorXd feature_mean;     // E_rho[phi] = grad_lambda theta* (envelope identity)
-  double residual = 0;              // Bellman residual reached
+  Eigen::VectorXd feature_mean;       // E_rho[phi] = grad_lambda theta* (envelope identity)
+  double residual = 0;                // Bellman residual reached
   // Newton iterations carried out in float128: policy iteration switches to
   // it when double precision stalls, as it does in metastable chains (the
   // optimal policy is conditioned like the mixing time there; definitions §2).
@@ -86,7 +86,7 @@ struct PolicyEvaluation {
   double reward_rate = 0;   // sum rho r
   double entropy_rate = 0;  // -sum rho log pi  (gain = reward_rate + alpha entropy_rate)
   Eigen::VectorXd stationary;
-  Eigen::VectorXd bias;     // solves gain + h = r_pi + P_pi h, mu^T h = 0
+  Eigen::VectorXd bias;  // solves gain + h = r_pi + P_pi h, mu^T h = 0
   std::shared_ptr<const ChainReduction> chain;
 };
 // chain.preferred: a state likely to carry much stationary mass (a previous

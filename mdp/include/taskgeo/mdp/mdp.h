@@ -26,8 +26,8 @@ class Mdp {
   // base_reward has S*A entries or is empty (zero). Validates everything and
   // throws taskgeo::Error naming the first problem found: dimensions,
   // negative or non-finite numbers, rows not summing to 1 (|sum - 1| <= 1e-12).
-  Mdp(int num_states, int num_actions, std::vector<std::vector<Transition>> kernel,
-      Eigen::MatrixXd features, Eigen::VectorXd base_reward = {}, std::string name = "mdp");
+  Mdp(int num_states, int num_actions, std::vector<std::vector<Transition>> kernel, Eigen::MatrixXd features,
+      Eigen::VectorXd base_reward = {}, std::string name = "mdp");
 
   int num_states() const { return num_states_; }
   int num_actions() const { return num_actions_; }
@@ -40,7 +40,7 @@ class Mdp {
   const Transition* begin(int pair) const { return transitions_.data() + row_start_[static_cast<size_t>(pair)]; }
   const Transition* end(int pair) const { return transitions_.data() + row_start_[static_cast<size_t>(pair) + 1]; }
 
-  const Eigen::MatrixXd& features() const { return features_; }   // (S*A) x L
+  const Eigen::MatrixXd& features() const { return features_; }        // (S*A) x L
   const Eigen::VectorXd& base_reward() const { return base_reward_; }  // S*A
 
   // r_lambda = r0 + Phi lambda, one entry per pair; lambda must have L entries.

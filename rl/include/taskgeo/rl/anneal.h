@@ -89,8 +89,8 @@ struct OptimalLagScheduleResult {
 // exact gradient (theta_s, theta_s', theta_s'' at the points) and a Hessian
 // whose theta_s''' comes from differences of theta_s'' on the grid.
 OptimalLagScheduleResult OptimalLagSchedule(const mdp::Mdp& mdp, const Eigen::VectorXd& reward, double beta0,
-                                   double beta_final, int steps, const mdp::MaxEntOptions& solver,
-                                   const OptimalLagScheduleOptions& options = {});
+                                            double beta_final, int steps, const mdp::MaxEntOptions& solver,
+                                            const OptimalLagScheduleOptions& options = {});
 
 struct AnnealOptions {
   double alpha0 = 0.2;        // the paper's initial temperature
@@ -109,7 +109,7 @@ struct AnnealOptions {
   int64_t samples = 5000;  // sampled: N rewards per stage (the recency window)
   FrictionWindow window = FrictionWindow::kSokal;
   double sokal_c = 5.0;  // sampled, Sokal window: M >= c tau_int(M)
-  uint64_t seed = 1;  // sampled: stage k uses seed + k, for every trial speed alike
+  uint64_t seed = 1;     // sampled: stage k uses seed + k, for every trial speed alike
   // mew (eta) and entropy-target (learning rate) are calibrated so that the
   // last stage lands on alpha_final: stop when
   //   |beta_S / beta_final - 1| <= calibration_tolerance
@@ -127,13 +127,13 @@ struct AnnealOptions {
 
 struct AnnealResult {
   AnnealOptions options;
-  std::vector<double> alphas;     // S + 1 stage temperatures
-  curricula::AgentRun run;        // the agent's regret at every stage
+  std::vector<double> alphas;  // S + 1 stage temperatures
+  curricula::AgentRun run;     // the agent's regret at every stage
   double cumulative_regret = 0;
   double final_alpha = 0;
   // mew: the calibrated eta; entropy-target: the calibrated learning rate.
   double speed = 0;
-  double target_entropy = 0;      // entropy-target: H(pi*(alpha_final))
+  double target_entropy = 0;  // entropy-target: H(pi*(alpha_final))
   int calibration_trials = 0;
   // beta_S / beta_final - 1 of the calibrated run before its last stage was
   // set to alpha_final: within calibration_tolerance for exact friction; with
@@ -141,7 +141,7 @@ struct AnnealResult {
   double calibration_mismatch = 0;
   std::vector<double> friction;         // mew: friction used at each step (S entries)
   std::vector<double> friction_stderr;  // mew, sampled: its standard error
-  OptimalLagScheduleResult optimal;              // optimal: how it was found
+  OptimalLagScheduleResult optimal;     // optimal: how it was found
   double wall_seconds = 0;
   std::string BriefReport() const;
 };

@@ -16,8 +16,8 @@ namespace taskgeo::rl {
 struct SchedulerInput {
   const double* rewards = nullptr;  // the most recent rewards, oldest first
   int64_t num_rewards = 0;
-  double mean_log_pi = 0;           // batch mean of log pi(a|s) (entropy-target controller)
-  int64_t step = 0;                 // updates so far
+  double mean_log_pi = 0;  // batch mean of log pi(a|s) (entropy-target controller)
+  int64_t step = 0;        // updates so far
   // How many of `rewards` (at the end) arrived since the previous update;
   // -1 = unknown. Only the rolling estimator uses it (-1 or a gap larger
   // than its window makes it reload the whole window).
@@ -28,10 +28,10 @@ struct SchedulerInput {
 struct SchedulerReport {
   double alpha = 0;
   double beta = 0;
-  double friction = 0;         // the friction estimate used (0 when none)
-  double friction_stderr = 0;  // its standard error
-  bool updated = false;        // false during warm-up or for constant schedules
-  double delta_beta = 0;       // the step taken in beta
+  double friction = 0;            // the friction estimate used (0 when none)
+  double friction_stderr = 0;     // its standard error
+  bool updated = false;           // false during warm-up or for constant schedules
+  double delta_beta = 0;          // the step taken in beta
   double friction_two_sided = 0;  // S2 (bregman), 0 when none
   int lag_window = 0;             // lags summed by the estimator
   int64_t num_rewards = 0;        // rewards the estimate used
@@ -61,15 +61,15 @@ double MewStep(MewConvention convention, double beta, double eta, double eps, do
 
 // Options for MakeTemperatureScheduler; see rl/src for the defaults' sources.
 struct TemperatureOptions {
-  TemperatureSchedule mode = TemperatureSchedule::kMew;      // any but optimal (that one needs the exact MDP: rl/anneal.h)
-  MewConvention convention = MewConvention::kText;  // mew: the update rule
-  double alpha0 = 0.2;                 // the paper's initial temperature
-  double eta = 1e-5;                   // mew: thermodynamic speed (paper sweeps 1e-7..1e-4)
-  int64_t recency = 5000;              // mew: N most recent rewards (paper: 5000)
-  double eps = 1e-8;                   // mew: zeta + eps under the root
-  int64_t warmup = 0;                  // updates before the first change
-  double alpha_min = 0;                // optional floor (0: none)
-  FrictionWindow window = FrictionWindow::kSokal;  // mew: the friction estimator's window
+  TemperatureSchedule mode = TemperatureSchedule::kMew;  // any but optimal (that one needs the exact MDP: rl/anneal.h)
+  MewConvention convention = MewConvention::kText;       // mew: the update rule
+  double alpha0 = 0.2;                                   // the paper's initial temperature
+  double eta = 1e-5;                                     // mew: thermodynamic speed (paper sweeps 1e-7..1e-4)
+  int64_t recency = 5000;                                // mew: N most recent rewards (paper: 5000)
+  double eps = 1e-8;                                     // mew: zeta + eps under the root
+  int64_t warmup = 0;                                    // updates before the first change
+  double alpha_min = 0;                                  // optional floor (0: none)
+  FrictionWindow window = FrictionWindow::kSokal;        // mew: the friction estimator's window
   // mew: no step from an unresolved estimate. With hold_unresolved, beta is
   // held (and the update counted as held) when
   //   zeta <= 0,  or the window rule was not met,  or  se(zeta) / zeta > max_relative_stderr.
@@ -80,13 +80,13 @@ struct TemperatureOptions {
   // single estimate moves alpha by more than 0.1% (the default); a thousand
   // capped updates in a row change alpha by at most a factor e.
   double max_relative_step = 1e-3;
-  double target_entropy = 0;           // auto: usually -dim(A)
-  double learning_rate = 3e-4;         // auto: Adam step on log alpha (SAC's default)
-  int64_t total_steps = 0;             // linear-beta / exp: steps from alpha0 to alpha_final
-  double alpha_final = 0.02;           // linear-beta / exp
+  double target_entropy = 0;                                      // auto: usually -dim(A)
+  double learning_rate = 3e-4;                                    // auto: Adam step on log alpha (SAC's default)
+  int64_t total_steps = 0;                                        // linear-beta / exp: steps from alpha0 to alpha_final
+  double alpha_final = 0.02;                                      // linear-beta / exp
   FrictionEstimatorKind estimator = FrictionEstimatorKind::kFft;  // mew: fft (reference) | rolling
-  int max_lag = 1000;                  // mew, rolling: last lag held
-  double sokal_c = 5.0;                // mew, sokal window: M >= c tau_int(M)
+  int max_lag = 1000;                                             // mew, rolling: last lag held
+  double sokal_c = 5.0;                                           // mew, sokal window: M >= c tau_int(M)
   // auto: Adam's constants (PyTorch defaults, as SAC uses them).
   double adam_beta1 = 0.9, adam_beta2 = 0.999, adam_epsilon = 1e-8;
 

@@ -57,12 +57,12 @@ struct SolverSummary {
   int iterations = 0;              // the solver's outer iterations (Newton, LM, L-BFGS; 1 for Dijkstra)
   int64_t metric_evaluations = 0;  // calls of Metric::Evaluate during the solve
   double wall_ms = 0;
-  double residual = 0;             // the quantity its tolerance bounds (see each solver's Options)
+  double residual = 0;  // the quantity its tolerance bounds (see each solver's Options)
   double tolerance = 0;
   bool tolerance_met = false;
-  double regularization = 0;       // the eps of g + eps I
-  double length = 0;               // Length(metric, path, eps)
-  double energy = 0;               // Energy(metric, path, eps)
+  double regularization = 0;  // the eps of g + eps I
+  double length = 0;          // Length(metric, path, eps)
+  double energy = 0;          // Energy(metric, path, eps)
   int path_points = 0;
   // Estimated relative error of `length` from the discretisation (relax
   // refined to a length_tolerance); NaN where the solver gives none.

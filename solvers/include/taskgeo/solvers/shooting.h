@@ -79,8 +79,8 @@ struct ShootingOptions {
   // Metric evaluations for the whole solve; beyond it the solve fails
   // naming the budget (a stuck solve ends instead of hanging).
   int64_t max_evaluations = 5000000;
-  int output_points = 129;         // samples of the returned path
-  double regularization = 1e-14;   // eps of g + eps I (absolute)
+  int output_points = 129;        // samples of the returned path
+  double regularization = 1e-14;  // eps of g + eps I (absolute)
   bool IsValid(std::string* why) const;
 };
 

@@ -14,8 +14,8 @@
 namespace taskgeo::solvers {
 
 struct SpectralOptions {
-  int terms = 24;                 // M Chebyshev terms per coordinate
-  int quadrature_nodes = 0;       // Gauss-Legendre nodes; 0: 2 M + 16
+  int terms = 24;                      // M Chebyshev terms per coordinate
+  int quadrature_nodes = 0;            // Gauss-Legendre nodes; 0: 2 M + 16
   std::string algorithm = "LD_LBFGS";  // an NLopt gradient algorithm name (LD_LBFGS, LD_MMA, LD_SLSQP, ...)
   // Converged when NLopt stops (on its relative energy tolerance
   //   |E_i - E_{i+1}| <= energy_tolerance |E_i|,
@@ -26,7 +26,7 @@ struct SpectralOptions {
   // 16 terms: the length exact to 7e-15 at a relative gradient of 1.2e-8).
   double energy_tolerance = 1e-15;
   double gradient_tolerance = 1e-7;
-  int max_evaluations = 20000;    // objective evaluations per NLopt run
+  int max_evaluations = 20000;  // objective evaluations per NLopt run
   // NLopt runs started again from where the last stopped on its own
   // tolerances above the gradient tolerance, while the energy still falls.
   int restarts = 4;

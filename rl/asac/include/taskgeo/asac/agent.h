@@ -22,14 +22,14 @@ Variant VariantFromString(const std::string& text);  // "average" | "discounted"
 
 struct AgentOptions {
   Variant variant = Variant::kAverageReward;
-  double gamma = 0.99;                 // discounted only (ASAC's is 1)
-  std::vector<int> hidden = {256, 256};  // both MLPs (actor and each critic)
-  double learning_rate = 3e-4;         // Adam, actor and critics
-  double tau = 0.005;                  // Polyak factor of the target critics
-  double rho_step = 0.1;               // ASAC: SGD step of rho on mean(Qbar(s,a) - y)
-  double rho0 = 0;                     // ASAC: initial reward-rate estimate
+  double gamma = 0.99;                        // discounted only (ASAC's is 1)
+  std::vector<int> hidden = {256, 256};       // both MLPs (actor and each critic)
+  double learning_rate = 3e-4;                // Adam, actor and critics
+  double tau = 0.005;                         // Polyak factor of the target critics
+  double rho_step = 0.1;                      // ASAC: SGD step of rho on mean(Qbar(s,a) - y)
+  double rho0 = 0;                            // ASAC: initial reward-rate estimate
   double log_std_min = -20, log_std_max = 2;  // clamp of the policy's log std (SAC's)
-  int threads = 1;  // the BLAS's threads (SetComputeThreads); 1 makes runs reproducible
+  int threads = 1;                            // the BLAS's threads (SetComputeThreads); 1 makes runs reproducible
 
   bool IsValid(std::string* why) const;
 };

@@ -26,8 +26,7 @@ double UpdateRho(double rho, const torch::Tensor& target_q1_sa, const torch::Ten
                  const torch::Tensor& y, double step);
 
 // mean(alpha log pi(a|s) - min_i Q_i(s, a)), a ~ pi(.|s).
-torch::Tensor ActorLoss(const torch::Tensor& log_pi, const torch::Tensor& q1, const torch::Tensor& q2,
-                        double alpha);
+torch::Tensor ActorLoss(const torch::Tensor& log_pi, const torch::Tensor& q1, const torch::Tensor& q2, double alpha);
 // Its gradient: alpha / B for each log pi ([B]), and -1 / B on the smaller
 // critic ([2, B]; a tie splits it in halves, as autograd's minimum does).
 struct ActorLossGrads {

@@ -43,9 +43,9 @@ struct SweepConfig {
 };
 
 struct SweepSummary {
-  int64_t runs = 0;          // in the whole sweep
+  int64_t runs = 0;  // in the whole sweep
   Shard shard;
-  int64_t shard_runs = 0;    // this shard's; the counts below are of these
+  int64_t shard_runs = 0;  // this shard's; the counts below are of these
   int64_t skipped = 0, resumed = 0, started = 0, failed = 0;
   std::vector<std::string> failures;  // "name: exit status"
   std::string Brief() const;

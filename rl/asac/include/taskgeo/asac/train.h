@@ -39,16 +39,16 @@ struct TrainOptions {
   rl::TemperatureOptions temperature;  // target_entropy 0 under "auto" means -dim(A)
   int64_t steps = 1000000;             // environment steps
   uint64_t seed = 0;
-  int64_t warmup = 10000;              // uniformly random actions before the first update
-  int64_t buffer = 1000000;            // replay capacity
+  int64_t warmup = 10000;    // uniformly random actions before the first update
+  int64_t buffer = 1000000;  // replay capacity
   int64_t batch = 256;
-  int64_t updates_per_step = 1;        // gradient steps per environment step after warm-up
-  int64_t log_every = 1000;            // steps between log rows
-  int64_t eval_every = 10000;          // steps between evaluations (a multiple of log_every)
-  int64_t eval_episodes = 5;           // deterministic episodes per evaluation
-  int64_t checkpoint_every = 10000;    // C: steps between checkpoints (a multiple of log_every)
+  int64_t updates_per_step = 1;      // gradient steps per environment step after warm-up
+  int64_t log_every = 1000;          // steps between log rows
+  int64_t eval_every = 10000;        // steps between evaluations (a multiple of log_every)
+  int64_t eval_episodes = 5;         // deterministic episodes per evaluation
+  int64_t checkpoint_every = 10000;  // C: steps between checkpoints (a multiple of log_every)
   std::string run_dir;
-  bool progress = true;                // progress line with ETA when stderr is a terminal
+  bool progress = true;  // progress line with ETA when stderr is a terminal
 
   bool IsValid(std::string* why) const;
   std::string ToJson() const;
@@ -60,16 +60,16 @@ struct TrainOptions {
 void ParseTemperature(const std::string& text, rl::TemperatureOptions* out);
 
 struct TrainSummary {
-  int64_t steps = 0;            // environment steps done in total
-  int64_t resumed_from = -1;    // checkpoint step the run continued from (-1: fresh)
+  int64_t steps = 0;          // environment steps done in total
+  int64_t resumed_from = -1;  // checkpoint step the run continued from (-1: fresh)
   int64_t updates = 0;
   int64_t episodes = 0;
   double last_eval_return = 0;  // nan if never evaluated
   double final_alpha = 0;
   double rho = 0;
-  double seconds = 0;           // wall clock of this invocation
-  std::string scheduler;        // the scheduler's name (which convention ran)
-  std::string env;              // Env::Describe()
+  double seconds = 0;     // wall clock of this invocation
+  std::string scheduler;  // the scheduler's name (which convention ran)
+  std::string env;        // Env::Describe()
   std::string blas;
   std::string Brief() const;
 };
