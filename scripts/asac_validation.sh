@@ -3,8 +3,11 @@
 # another, one training process per driver. Restart it to resume: finished
 # runs are skipped and interrupted ones continue from their checkpoints.
 #
-#   scripts/asac_validation.sh freeze   copy build/apps/taskgeo{,-rl} and the sweep
-#                                       configs to $ASAC_BIN (with the commit)
+#   scripts/asac_validation.sh freeze [COMMIT]
+#                                       build taskgeo{,-rl} of COMMIT (default
+#                                       HEAD) in a clean worktree and copy them
+#                                       and every sweep config to $ASAC_BIN
+#                                       (with the commit)
 #   scripts/asac_validation.sh run [SWEEP...]
 #                                       run (or resume) the named sweeps, or
 #                                       every sweep in priority order, from the
@@ -41,15 +44,22 @@ sweeps=(half-cheetah_fig2_seed0 half-cheetah_fig2_seed1 half-cheetah_fig2_seed2 
 
 case "${1:-}" in
   freeze)
+    commit=$(git -C "$repo" rev-parse --verify "${2:-HEAD}^{commit}")
+    src="$bin/src"
     mkdir -p "$bin/sweeps"
-    [ -z "$(git -C "$repo" status --porcelain)" ] || { echo "asac_validation: commit first (the worktree is not clean)" >&2; exit 1; }
+    # A worktree of the commit itself: nothing uncommitted can reach the binary.
+    git -C "$repo" worktree remove --force "$src" 2>/dev/null || rm -rf "$src"
+    git -C "$repo" worktree add --detach "$src" "$commit" > /dev/null
+    cmake -S "$src" -B "$src/build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DTASKGEO_BUILD_TESTS=OFF \
+      -DTASKGEO_BUILD_BENCH=OFF -DTASKGEO_BUILD_PYTHON=OFF > "$bin/build.log" 2>&1 || { cat "$bin/build.log"; exit 1; }
+    ninja -C "$src/build" taskgeo taskgeo-rl >> "$bin/build.log" 2>&1 || { tail -30 "$bin/build.log"; exit 1; }
     # taskgeo hands train and sweep to taskgeo-rl beside it: both are frozen.
     for exe in taskgeo-rl taskgeo; do
-      cp "$repo/build/apps/$exe" "$bin/$exe.new" && mv "$bin/$exe.new" "$bin/$exe"
+      cp "$src/build/apps/$exe" "$bin/$exe.new" && mv "$bin/$exe.new" "$bin/$exe"
     done
-    for s in "${sweeps[@]}"; do cp "$repo/rl/asac/sweeps/$s.json" "$bin/sweeps/"; done
-    git -C "$repo" rev-parse HEAD > "$bin/COMMIT"
-    echo "frozen $(cat "$bin/COMMIT") into $bin"
+    cp "$src"/rl/asac/sweeps/*.json "$bin/sweeps/"
+    echo "$commit" > "$bin/COMMIT"
+    echo "frozen $commit into $bin"
     ;;
   run)
     shift
@@ -67,6 +77,19 @@ case "${1:-}" in
       sweeps=("$@")
       [ "${#shard[@]}" -gt 0 ] || lane="driver-$1"
     fi
+    # One kernel setting on every machine (docs/results/asac/protocol-c.md):
+    # AVX2 kernels for OpenBLAS, libtorch and oneDNN. A machine that sets one
+    # of these to something else runs no lane.
+    for setting in OPENBLAS_CORETYPE=Haswell ATEN_CPU_CAPABILITY=avx2 ONEDNN_MAX_CPU_ISA=AVX2; do
+      name=${setting%%=*}
+      want=${setting#*=}
+      have=${!name-}
+      if [ -n "$have" ] && [ "$have" != "$want" ]; then
+        echo "asac_validation: $name is '$have' on this machine; the runs use $want, so no lane runs here" >&2
+        exit 2
+      fi
+      export "$name=$want"
+    done
     mkdir -p "$runs"
     exec 9> "$runs/$lane.lock"
     flock -n 9 || { echo "asac_validation: already running (lock $runs/$lane.lock)" >&2; exit 1; }
@@ -77,7 +100,7 @@ case "${1:-}" in
       mkdir -p "$out"
       cp "$bin/COMMIT" "$out/COMMIT"
       echo "$(date -u +%FT%TZ) sweep $s (binary of commit $(cat "$bin/COMMIT"))"
-      nice -n 5 "$bin/taskgeo" sweep "${shard[@]}" "$bin/sweeps/$s.json" ||
+      "$bin/taskgeo" sweep "${shard[@]}" "$bin/sweeps/$s.json" ||
         echo "$(date -u +%FT%TZ) sweep $s stopped with exit $? (held by the other lane, or a run failed: see above)"
     done
     echo "$(date -u +%FT%TZ) all sweeps done"
@@ -90,7 +113,7 @@ case "${1:-}" in
       dir="$runs/$task/$name"
       [ -e "$dir" ] && continue
       mkdir -p "$dir"
-      for f in log.csv run.json summary.json COMMIT; do
+      for f in log.csv run.json provenance.jsonl summary.json COMMIT; do
         [ -f "$src/$f" ] && cp "$src/$f" "$dir/"
       done
       echo "restored $task/$name"
@@ -103,7 +126,7 @@ case "${1:-}" in
       name=$(basename "$dir")
       dest="$repo/docs/results/asac/$task/$name"
       mkdir -p "$dest"
-      for f in log.csv run.json summary.json; do
+      for f in log.csv run.json provenance.jsonl summary.json; do
         [ -f "$dir/$f" ] && cp "$dir/$f" "$dest/"
       done
       # A run's own COMMIT (a finished run restored from the committed logs

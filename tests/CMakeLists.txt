@@ -42,22 +42,31 @@ foreach(script ${cli_tests})
   endif()
   add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:taskgeo>)
 endforeach()
+# A pytest suite as one CTest test, reported as skipped, not passed, where a
+# module it imports is missing (pytest exits 5 when it collects no test,
+# which fails here like any non-zero code).
+function(taskgeo_add_pytest name directory modules packages environment)
+  string(REPLACE ";" ", " imports "${modules}")
+  execute_process(COMMAND ${Python_EXECUTABLE} -c "import ${imports}" RESULT_VARIABLE missing OUTPUT_QUIET ERROR_QUIET)
+  if(missing)
+    add_test(NAME ${name} COMMAND ${Python_EXECUTABLE} -c
+      "print('SKIP: one of ${imports} is missing for ${Python_EXECUTABLE} (${packages})'); exit(77)")
+    set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77)
+  else()
+    add_test(NAME ${name} COMMAND ${Python_EXECUTABLE} -m pytest -p no:cacheprovider -q ${directory})
+    set_tests_properties(${name} PROPERTIES TIMEOUT 600 ENVIRONMENT "${environment};PYTHONDONTWRITEBYTECODE=1")
+  endif()
+endfunction()
 # The Python module through pytest, against the CLI's numbers.
 if(TARGET taskgeo_python)
-  execute_process(COMMAND ${Python_EXECUTABLE} -c "import pytest, numpy" RESULT_VARIABLE no_pytest
-    OUTPUT_QUIET ERROR_QUIET)
-  if(no_pytest)
-    # Reported as skipped, not passed, where python3-pytest is missing.
-    add_test(NAME python.pytest COMMAND ${Python_EXECUTABLE} -c
-      "print('SKIP: pytest or numpy missing for ${Python_EXECUTABLE} (python3-pytest, python3-numpy)'); exit(77)")
-    set_tests_properties(python.pytest PROPERTIES SKIP_RETURN_CODE 77)
-  else()
-    # pytest exits 5 when it collects no test, which fails here like any non-zero code.
-    add_test(NAME python.pytest
-      COMMAND ${Python_EXECUTABLE} -m pytest -p no:cacheprovider -q ${CMAKE_CURRENT_SOURCE_DIR}/python)
-    set_tests_properties(python.pytest PROPERTIES TIMEOUT 600 ENVIRONMENT
-      "PYTHONPATH=$<TARGET_FILE_DIR:taskgeo_python>;TASKGEO_CLI=$<TARGET_FILE:taskgeo>;PYTHONDONTWRITEBYTECODE=1")
-  endif()
+  taskgeo_add_pytest(python.pytest ${CMAKE_CURRENT_SOURCE_DIR}/python "pytest;numpy" "python3-pytest, python3-numpy"
+    "PYTHONPATH=$<TARGET_FILE_DIR:taskgeo_python>;TASKGEO_CLI=$<TARGET_FILE:taskgeo>")
+endif()
+# The analysis scripts of docs/results (statistics, the protocol's verdict
+# rule) on synthetic runs.
+if(Python_EXECUTABLE)
+  taskgeo_add_pytest(scripts.pytest ${CMAKE_CURRENT_SOURCE_DIR}/scripts "pytest;numpy;scipy"
+    "python3-pytest, python3-scipy" "")
 endif()
 # The build without MPI (TASKGEO_WITH_MPI=OFF, or no MPI found): configured only.
 add_test(NAME package.without_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/without_mpi.sh ${CMAKE_SOURCE_DIR})

@@ -47,6 +47,13 @@ std::string DescribeBlas() {
   return kind + ", sgemm_ from " + file;
 }
 
+std::string BlasKernel() {
+  using GetCorename = char* (*)();
+  auto corename = reinterpret_cast<GetCorename>(::dlsym(RTLD_DEFAULT, "openblas_get_corename"));
+  const char* name = corename ? corename() : nullptr;
+  return name ? name : "";
+}
+
 ScopedBlasThreads::ScopedBlasThreads(int threads) : previous_(BlasThreads()) {
   if (previous_ > 0) SetBlasThreads(threads);
 }

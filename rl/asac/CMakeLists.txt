@@ -51,9 +51,18 @@ if(TARGET c10)
   list(TRANSFORM TASKGEO_TORCH_LIBRARIES REPLACE "^/.*/libc10\\.so$" c10)
 endif()
 
+# The binary's own commit (asac/provenance.h), regenerated at every build.
+add_custom_target(taskgeo_asac_build_commit
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/build_commit.cpp
+    -P ${PROJECT_SOURCE_DIR}/cmake/WriteBuildCommit.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/build_commit.cpp
+  COMMENT "taskgeo: the build's git commit")
+
 taskgeo_add_layer(asac
   SOURCES
     ${CMAKE_CURRENT_BINARY_DIR}/models.cpp
+    ${CMAKE_CURRENT_BINARY_DIR}/build_commit.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/provenance.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/env.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/replay.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/src/agent.cpp
@@ -63,6 +72,7 @@ taskgeo_add_layer(asac
   PUBLIC_DEPS taskgeo::core ${TASKGEO_TORCH_LIBRARIES}
   PRIVATE_DEPS mujoco::mujoco nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 target_link_libraries(taskgeo_asac PUBLIC taskgeo::rl)
+add_dependencies(taskgeo_asac taskgeo_asac_build_commit)
 if(TASKGEO_OPENBLAS)
   # The installed package's taskgeoConfig.cmake finds OpenBLAS again (no absolute path exported).
   target_link_options(taskgeo_asac INTERFACE

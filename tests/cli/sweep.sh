@@ -38,6 +38,13 @@ for n in 1 2 3 4 5; do
   [ "$got" = "$(echo $all | tr ' ' '\n' | sort | tr '\n' ' ')" ] || fail "the $n shards do not take every run once: $got"
 done
 echo "ok: shards 0..N-1 of N = 1..5 take every run once (run i to shard i mod N), from --shard, 'array' and srun"
+# "order": "by-seed" runs every method of a seed before the next seed.
+sed 's/"processes": 1,/"processes": 1, "order": "by-seed",/' "$tmp/a.json" > "$tmp/by-seed.json"
+[ "$(names "$tmp/by-seed.json")" = "const_0.1_seed1 auto_seed1 const_0.1_seed2 auto_seed2 " ] ||
+  fail "by-seed order: $(names "$tmp/by-seed.json")"
+sed 's/"processes": 1,/"processes": 1, "order": "seedwise",/' "$tmp/a.json" > "$tmp/bad-order.json"
+expect_error_naming "'order' is 'seedwise'" sweep "$tmp/bad-order.json" --list
+echo "ok: by-seed order, and an unknown order refused"
 expect_error_naming "expected I/N" sweep "$tmp/a.json" --shard 2/2 --list
 last_error=$(OMPI_COMM_WORLD_RANK=0 OMPI_COMM_WORLD_SIZE=2 "$taskgeo" sweep "$tmp/a.json" --shard 0/2 --list 2>&1 >/dev/null) \
   && fail "--shard inside a 2-rank launch accepted"

@@ -57,6 +57,25 @@ expect_error_naming "only --steps" train --resume "$tmp/b" --seed 3
 [ "$(tail -2 "$tmp/b/log.csv" | cut -d, -f1 | tr '\n' ' ')" = "3100 3120 " ] || fail "extended rows: $(tail -2 "$tmp/b/log.csv" | cut -d, -f1 | tr '\n' ' ')"
 head -32 "$tmp/b/log.csv" | cut -d, -f1-13 | diff - "$tmp/a.cut" > /dev/null || fail "the extension rewrote earlier rows"
 grep -q '"held_updates"' "$tmp/b/summary.json" || fail "summary.json lacks held_updates"
+# Provenance: run.json keeps the starting process's, provenance.jsonl has one
+# line per process (start, the resume after the kill, the extension), and
+# summary.json the finishing one's; the kernel is OpenBLAS's own answer.
+/usr/bin/python3 - "$tmp/b" "$(git -C "$(dirname "$0")" rev-parse HEAD 2> /dev/null || echo unknown)" <<'PY' || fail "provenance"
+import json, sys
+run, head = sys.argv[1], sys.argv[2]
+start = json.load(open(run + "/run.json"))["provenance"]
+lines = [json.loads(l) for l in open(run + "/provenance.jsonl")]
+final = json.load(open(run + "/summary.json"))["provenance"]
+assert [l["event"] for l in lines] == ["start", "resume", "resume"], [l["event"] for l in lines]
+assert lines[0]["step"] == 0 and 0 < lines[1]["step"] < 3050 and lines[2]["step"] == 3050, [l["step"] for l in lines]
+assert start["commit"].split("-")[0] == head or head == "unknown", (start["commit"], head)
+assert start["blas_kernel"] and start["blas_kernel"] in start["blas"], start
+assert start["torch_cpu_capability"] in ("DEFAULT", "AVX2", "AVX512"), start
+assert start["torch_threads"] == 1 and start["blas_threads"] == 1, start
+for key in ("commit", "blas", "blas_kernel", "torch_cpu_capability", "torch_threads"):
+    assert all(l[key] == start[key] for l in lines) and final[key] == start[key], key
+PY
+echo "ok: provenance in run.json, provenance.jsonl (start, resume, extension) and summary.json"
 
 # A sweep of two methods, two processes; started again it skips both.
 cat > "$tmp/sweep.json" <<JSON

@@ -63,7 +63,7 @@ SweepConfig SweepConfig::FromJson(const std::string& text) {
     if (!j.is_object()) throw Error("sweep config is not a JSON object (it is " + std::string(j.type_name()) + ")");
     for (const auto& [key, value] : j.items())
       if (key != "out" && key != "processes" && key != "args" && key != "methods" && key != "seeds" && key != "eta" &&
-          key != "recency")
+          key != "recency" && key != "order")
         throw Error("sweep config has an unknown field '" + key + "'");
     if (!j.contains("out")) throw Error("sweep config has no 'out' (the directory of its runs)");
     c.out = j.at("out").get<std::string>();
@@ -76,6 +76,12 @@ SweepConfig SweepConfig::FromJson(const std::string& text) {
     }
     if (j.contains("eta")) c.eta = j.at("eta").get<std::vector<double>>();
     if (j.contains("recency")) c.recency = j.at("recency").get<std::vector<int64_t>>();
+    if (j.contains("order")) {
+      const std::string order = j.at("order").get<std::string>();
+      if (order != "by-method" && order != "by-seed")
+        throw Error("sweep 'order' is '" + order + "'; it is 'by-method' or 'by-seed'");
+      c.by_seed = order == "by-seed";
+    }
   } catch (const nlohmann::json::exception& e) {
     throw Error(std::string("sweep config: ") + e.what());
   }
@@ -105,6 +111,13 @@ std::vector<SweepRun> SweepConfig::Expand() const {
           if (mew) r.args.insert(r.args.end(), {"--eta", Compact(e), "--recency", std::to_string(n)});
           runs.push_back(std::move(r));
         }
+  }
+  if (by_seed) {
+    // Expand's loops put the seed innermost: run i has seed i mod |seeds|.
+    std::vector<SweepRun> by_seed_runs;
+    for (size_t s = 0; s < seeds.size(); ++s)
+      for (size_t i = s; i < runs.size(); i += seeds.size()) by_seed_runs.push_back(runs[i]);
+    return by_seed_runs;
   }
   return runs;
 }

@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "directory_lock.h"
+#include "taskgeo/asac/provenance.h"
 #include "taskgeo/core/blas.h"
 #include "taskgeo/core/checksum.h"
 #include "taskgeo/core/error.h"
@@ -220,10 +221,12 @@ void RestoreLog(const std::string& path, const CheckpointRecord& record) {
   if (text.size() > n) WriteFileAtomically(path, text.substr(0, n));
 }
 
-// run.json: the options and a CRC-32 of their content, so that an edited or
-// damaged file is refused on resume instead of changing the run.
-std::string RunConfigText(const TrainOptions& o) {
+// run.json: the options, the provenance of the process that started the run
+// (provenance.h), and a CRC-32 of their content, so that an edited or damaged
+// file is refused on resume instead of changing the run.
+std::string RunConfigText(const TrainOptions& o, const json& provenance) {
   json j = json::parse(o.ToJson());
+  if (!provenance.is_null()) j["provenance"] = provenance;
   j["checksum"] = Crc32Hex(Crc32(j.dump()));
   return j.dump(2) + "\n";
 }
@@ -270,6 +273,15 @@ class LogFile {
   std::string path_;
   int fd_;
 };
+
+// One line per training process in provenance.jsonl: which binary and which
+// kernels made the steps from `step` on.
+void AppendProvenance(const std::string& dir, const char* event, int64_t step, const RunProvenance& p) {
+  json line = json::parse(p.ToJson());
+  line["event"] = event;
+  line["step"] = step;
+  LogFile(Path(dir, "provenance.jsonl")).Write(line.dump() + "\n");
+}
 
 json EnvToJson(const EnvOptions& e) {
   return {{"task", ToString(e.task)},
@@ -654,7 +666,8 @@ class Run {
                     {"seconds", s.seconds},
                     {"scheduler", s.scheduler},
                     {"env", s.env},
-                    {"blas", s.blas}};
+                    {"blas", s.blas},
+                    {"provenance", json::parse(CollectRunProvenance().ToJson())}};
     WriteFileAtomically(Path(dir, "summary.json"), j.dump(2) + "\n");
     return s;
   }
@@ -714,8 +727,10 @@ TrainSummary Train(const TrainOptions& options) {
   if (FileExists(Path(dir, "run.json")))  // another process started it meanwhile
     throw Error("run directory '" + dir + "' holds a run already (continue it with --resume)");
   Run run(options);
-  WriteFileAtomically(Path(dir, "run.json"), RunConfigText(options));
+  const RunProvenance provenance = CollectRunProvenance();
+  WriteFileAtomically(Path(dir, "run.json"), RunConfigText(options, json::parse(provenance.ToJson())));
   WriteFileAtomically(Path(dir, "log.csv"), Header());
+  AppendProvenance(dir, "start", 0, provenance);
   return run.Loop(-1);
 }
 
@@ -737,7 +752,11 @@ TrainSummary Resume(const std::string& run_dir, int64_t steps, bool progress) {
     throw Error("--steps " + std::to_string(steps) + " is below the " + std::to_string(record.step) + " steps '" +
                 run_dir + "' has already done (a resume can only extend a run)");
   RestoreLog(Path(run_dir, "log.csv"), record);
-  if (steps > 0) WriteFileAtomically(config, RunConfigText(options));
+  if (steps > 0) {
+    const json stored = json::parse(ReadFile(config));
+    WriteFileAtomically(config, RunConfigText(options, stored.value("provenance", json())));
+  }
+  AppendProvenance(run_dir, "resume", record.step, CollectRunProvenance());
   return run.Loop(record.step);
 }
 

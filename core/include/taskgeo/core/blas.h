@@ -17,6 +17,12 @@ int BlasThreads();
 // OPENBLAS_CORETYPE that forced the kernels.
 std::string DescribeBlas();
 
+// The kernel set OpenBLAS selected at run time (openblas_get_corename(), e.g.
+// "Haswell", "SkylakeX", "Zen"): what the CPU and any OPENBLAS_CORETYPE made
+// it choose, queried rather than inferred from the environment. Empty when
+// the BLAS is not OpenBLAS.
+std::string BlasKernel();
+
 // OpenBLAS on `threads` threads for the guard's lifetime, then back to its
 // previous count. Process-wide: not for code that runs BLAS on other
 // threads meanwhile.

@@ -13,7 +13,8 @@
 //    "args": ["--env", "pendulum", "--steps", "20000"],   common train arguments
 //    "methods": ["mew", "auto", "const:0.05", "const:0.2"],
 //    "seeds": [0, 1, 2],
-//    "eta": [1e-5], "recency": [5000]}     swept for mew only
+//    "eta": [1e-5], "recency": [5000],     swept for mew only
+//    "order": "by-seed"}                   run order: "by-method" (default) or "by-seed"
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -36,6 +37,11 @@ struct SweepConfig {
   std::vector<int64_t> seeds;
   std::vector<double> eta{1e-5};
   std::vector<int64_t> recency{5000};
+  // The order of Expand()'s runs, in which the sweep starts them: by method
+  // ("by-method": every seed of the first method, then of the next), or by
+  // seed ("by-seed": every method of the first seed, then the next seed), so
+  // that an interrupted sweep leaves whole seed blocks of every method.
+  bool by_seed = false;
 
   bool IsValid(std::string* why) const;
   static SweepConfig FromJson(const std::string& text);  // throws Error naming a bad field

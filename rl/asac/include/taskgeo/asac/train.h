@@ -4,7 +4,10 @@
 // evaluation and atomic checkpoints from which a killed run resumes exactly.
 //
 // Run directory:
-//   run.json        the options (written once; --resume reads them back)
+//   run.json        the options and the starting process's provenance
+//                   (provenance.h; written once; --resume reads them back)
+//   provenance.jsonl one line per training process (start or resume): the
+//                   binary's commit and the kernels selected at run time
 //   log.csv         one row every log_every steps and one at the last step
 //                   (columns in kLogColumns),
 //                   each row written and flushed whole, so a kill -9 leaves
