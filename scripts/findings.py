@@ -277,17 +277,24 @@ def anneal(out, vals, tables):
 
 
 def asac(directory, verdicts, tables):
-    """Claim (c) from the committed deep-RL logs, by the verdict rule of docs/results/asac/README.md."""
+    """Claim (c) from the committed deep-RL logs: the verdict of the pre-registered
+    experiment (docs/results/asac/protocol-c.md; a count of complete runs until
+    all are done), and the earlier 3-seed experiment as history."""
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    import plot_asac  # the one reader of run directories and home of the rule
-    lines, decisions = [], {}
+    import asac_protocol_c  # the protocol's analysis
+    import plot_asac  # the reader of the 3-seed experiment's run directories and its rule
+    decision, analysis = asac_protocol_c.analyse(directory)
+    verdicts["asac"] = decision
+    lines = [f"**Protocol C (half-cheetah, {'complete' if analysis else 'in progress'})**: {decision}", ""]
+    if analysis:
+        lines += asac_protocol_c.markdown(analysis).split("\n")[4:] + [""]
+    lines += ["**History: the 3-seed experiment (underpowered; docs/results/asac/README.md)**", ""]
     for task, planned in sorted(plot_asac.PLANNED_SEEDS.items()):
         root = os.path.join(directory, task)
         runs = plot_asac.load_runs(root) if os.path.isdir(root) else []
-        decision, table = plot_asac.verdict(runs, planned)
-        decisions[task] = decision
-        lines += [f"**{task}**: {decision}", ""] + table + [""]
-    verdicts["asac"] = decisions["half-cheetah"]
+        old, table = plot_asac.verdict(runs, planned)
+        verdicts[f"asac/3-seed/{task}"] = old
+        lines += [f"*{task}*: {old}", ""] + table + [""]
     tables["asac"] = "\n".join(lines).rstrip("\n")
 
 
@@ -360,7 +367,8 @@ def main():
     if args.record:
         rec = {"note": "expected values of scripts/findings.sh; tolerances: TOLERANCES in scripts/findings.py",
                "values": {k: {"value": v} for k, v in sorted(vals.items())},
-               "verdicts": {k: v for k, v in sorted(verdicts.items()) if k != "asac"}}
+               "verdicts": {k: v for k, v in sorted(verdicts.items())
+                            if k != "asac" or not v.startswith("pending")}}
         tmp = args.expected + ".tmp"
         with open(tmp, "w") as f:
             json.dump(rec, f, indent=1)
