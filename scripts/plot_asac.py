@@ -5,8 +5,9 @@
     /usr/bin/python3 scripts/plot_asac.py --results docs/results/asac
 
 Every RUNS_DIR/*/ holding run.json and log.csv is one run; runs that differ
-only in their seed are one method, drawn as mean +- std over seeds (at the
-steps all of them reached). A run without summary.json is still in progress:
+only in their seed are one method, drawn as the mean over seeds with a band
+of its 95% t-interval (at the steps all of them reached; no band for one
+seed). alpha is drawn on a log axis ticked from 0.001 to 0.5. A run without summary.json is still in progress:
 the figure's title then says "partial" and how many runs are complete.
 
 With --results, every RESULTS/<task>/ is such a RUNS_DIR (the committed
@@ -17,7 +18,7 @@ the mean return over training), each as the mean and a 95% t-interval over
 seeds.
 
   fig2_methods.png  eval return and alpha vs steps: MEW, SAC-auto, constant 0.05 and 0.2
-  fig3_speed.png    MEW at each speed eta: alpha vs steps on log-log axes, and eval return
+  fig3_speed.png    MEW at each speed eta: alpha vs steps (log-log), and eval return
   fig4_recency.png  MEW at each recency N: alpha vs steps on log-log axes, and eval return
 
 A figure whose runs are absent is skipped with a message, never drawn empty.
@@ -72,23 +73,40 @@ def group(runs, key):
     return groups
 
 
-def mean_std(runs, column):
-    """Mean and std over seeds of one column at the steps every run logged."""
+def mean_interval(runs, column):
+    """Mean over seeds of one column at the steps every run logged, and the
+    half-width of its 95% t-interval (0 for a single seed)."""
     n = min(len(r["log"]) for r in runs)
     steps = runs[0]["log"]["step"][:n]
     values = np.array([r["log"][column][:n] for r in runs])
     keep = ~np.isnan(values).any(axis=0)
-    return steps[keep], values[:, keep].mean(axis=0), values[:, keep].std(axis=0), len(runs)
+    values = values[:, keep]
+    half = np.zeros(values.shape[1])
+    if len(runs) > 1:
+        half = T95.get(len(runs) - 1, 1.96) * values.std(axis=0, ddof=1) / np.sqrt(len(runs))
+    return steps[keep], values.mean(axis=0), half, len(runs)
 
 
 def band(ax, runs, column, name, log_x=False):
-    steps, mean, std, seeds = mean_std(runs, column)
+    steps, mean, half, seeds = mean_interval(runs, column)
     if len(steps) == 0:
         return
     line, = ax.plot(steps, mean, label="%s (%d seed%s)" % (name, seeds, "" if seeds == 1 else "s"))
-    ax.fill_between(steps, mean - std, mean + std, color=line.get_color(), alpha=0.2)
+    if seeds > 1:
+        ax.fill_between(steps, mean - half, mean + half, color=line.get_color(), alpha=0.2)
     if log_x:
         ax.set_xscale("log")
+
+
+ALPHA_TICKS = [0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5]
+
+
+def alpha_axis(ax):
+    """alpha on a log axis ticked from 0.001 to 0.5, so that 0.0015 and 0.2 are both readable."""
+    ax.set_yscale("log")
+    ax.set_yticks(ALPHA_TICKS)
+    ax.set_yticklabels(["%g" % t for t in ALPHA_TICKS])
+    ax.minorticks_off()
 
 
 def most_common(runs, key):
@@ -111,10 +129,9 @@ def figure(path, title, groups, names, alpha_loglog):
     ax_r.set_ylabel("evaluation return (deterministic)")
     ax_a.set_xlabel("environment steps")
     ax_a.set_ylabel("temperature alpha")
-    if alpha_loglog:
-        ax_a.set_yscale("log")
-    ax_r.legend(fontsize=7)
-    ax_a.legend(fontsize=7)
+    alpha_axis(ax_a)
+    for ax in (ax_r, ax_a):
+        ax.legend(fontsize=7, title="bands: 95% confidence interval of the mean over seeds", title_fontsize=7)
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -262,9 +279,14 @@ def main():
                  "| task | method | complete | steps reached | final return | area / steps |",
                  "|---|---|---|---|---|---|"]
         verdicts = []
+        # Protocol C's runs are analysed by scripts/asac_protocol_c.py alone,
+        # and only when all are done (protocol-c.md: no interim looks).
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        import asac_protocol_c
+        protected = asac_protocol_c.load_protocol(args.results)["runs_dir"]
         for task in sorted(os.listdir(args.results)):
             root = os.path.join(args.results, task)
-            if not os.path.isdir(root):
+            if not os.path.isdir(root) or task == protected:
                 continue
             runs = load_runs(root)
             if not runs:
