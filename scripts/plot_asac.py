@@ -52,8 +52,30 @@ def load_runs(root):
         t = options["temperature"]
         runs.append({"dir": d, "mode": t["mode"], "alpha0": t["alpha0"], "eta": t["eta"],
                      "recency": t["recency"], "seed": options["seed"], "log": data,
-                     "steps": options["steps"], "complete": os.path.isfile(os.path.join(d, "summary.json"))})
+                     "steps": options["steps"], "complete": os.path.isfile(os.path.join(d, "summary.json")),
+                     "build": build_of(d, options)})
     return runs
+
+
+def build_of(run_dir, options):
+    """'commit / BLAS kernel' of the binary that made a run: from its provenance
+    where it has one, else from the COMMIT file and summary.json's BLAS text."""
+    if "provenance" in options:
+        p = options["provenance"]
+        return "%s / %s" % (p["commit"][:7], p["blas_kernel"])
+    commit = "unknown"
+    if os.path.isfile(os.path.join(run_dir, "COMMIT")):
+        with open(os.path.join(run_dir, "COMMIT")) as f:
+            commit = f.read().strip()[:7]
+    kernel = "unknown"
+    summary = os.path.join(run_dir, "summary.json")
+    if os.path.isfile(summary):
+        with open(summary) as f:
+            blas = json.load(f).get("blas", "")
+        config = blas[blas.find("(") + 1:blas.find(")")].split()
+        kernel = next((w for w in config if w not in ("OpenBLAS", "NO_LAPACKE", "DYNAMIC_ARCH", "NO_AFFINITY")
+                       and not w.startswith("MAX_THREADS") and not w[0].isdigit()), "unknown")
+    return "%s / %s" % (commit, kernel)
 
 
 def label(run):
@@ -201,8 +223,10 @@ def summary_rows(task, runs):
         if not final:
             continue
         done = sum(r["complete"] for r in members)
-        rows.append("| %s | %s | %d of %d | %s | %s | %s |" % (
-            task, name, done, len(members), ", ".join(str(s) for s in reached), interval(final), interval(area)))
+        builds = ", ".join(sorted({r["build"] for r in members}))
+        rows.append("| %s | %s | %d of %d | %s | %s | %s | %s |" % (
+            task, name, done, len(members), ", ".join(str(s) for s in reached), interval(final), interval(area),
+            builds))
     return rows
 
 
@@ -276,8 +300,10 @@ def main():
                  "Final = the last evaluation return logged; area = the trapezoid of the evaluation return over",
                  "steps divided by the last step. Mean and 95% t-interval over seeds; runs in progress count",
                  "at the step they reached (listed).", "",
-                 "| task | method | complete | steps reached | final return | area / steps |",
-                 "|---|---|---|---|---|---|"]
+                 "Build = the commit / OpenBLAS kernel of the binaries that made the runs: the runs of this",
+                 "experiment come from two builds and two kernels, which the 3-seed comparison did not notice.", "",
+                 "| task | method | complete | steps reached | final return | area / steps | build |",
+                 "|---|---|---|---|---|---|---|"]
         verdicts = []
         # Protocol C's runs are analysed by scripts/asac_protocol_c.py alone,
         # and only when all are done (protocol-c.md: no interim looks).
