@@ -26,7 +26,9 @@ struct TrainCli {
 
   void Add(CLI::App& app) {
     app.add_option("--env", env,
-                   "humanoid | hopper | half-cheetah | pendulum | cartpole | FILE.xml (a generic locomotion task)")
+                   "humanoid-v5 (Gymnasium's body) | humanoid (MuJoCo's sample body) | hopper | half-cheetah | "
+                   "pendulum | cartpole | "
+                   "FILE.xml (a generic locomotion task)")
         ->capture_default_str();
     app.add_option("--model", o.env.model_path, "humanoid MJCF to use instead of MuJoCo's humanoid.xml");
     app.add_option("--frame-skip", o.env.frame_skip, "physics steps per action (0: the task's default)")

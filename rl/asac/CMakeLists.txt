@@ -15,7 +15,7 @@ endforeach()
 # The project's own models are compiled into the library (loaded through a
 # MuJoCo virtual file system), so an installed binary needs no source tree.
 set(TASKGEO_ASAC_MODELS "")
-foreach(model pendulum cartpole hopper half-cheetah)
+foreach(model pendulum cartpole hopper half-cheetah humanoid-v5)
   set(file ${CMAKE_CURRENT_SOURCE_DIR}/models/${model}.xml)
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${file})
   file(READ ${file} xml)

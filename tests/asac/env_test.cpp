@@ -234,7 +234,8 @@ TEST(CartPoleEnv, AliveRewardAndFallPenalty) {
 }
 
 TEST(Env, SaveAndLoadStateContinueExactly) {
-  for (TaskKind task : {TaskKind::kHumanoid, TaskKind::kCartPole, TaskKind::kHopper, TaskKind::kHalfCheetah}) {
+  for (TaskKind task :
+       {TaskKind::kHumanoid, TaskKind::kHumanoidV5, TaskKind::kCartPole, TaskKind::kHopper, TaskKind::kHalfCheetah}) {
     EnvOptions o;
     o.task = task;
     Env env(o);

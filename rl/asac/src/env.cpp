@@ -20,6 +20,8 @@ std::string ToString(TaskKind kind) {
   switch (kind) {
     case TaskKind::kHumanoid:
       return "humanoid";
+    case TaskKind::kHumanoidV5:
+      return "humanoid-v5";
     case TaskKind::kHopper:
       return "hopper";
     case TaskKind::kHalfCheetah:
@@ -35,10 +37,11 @@ std::string ToString(TaskKind kind) {
 }
 
 TaskKind TaskKindFromString(const std::string& text) {
-  for (TaskKind k : {TaskKind::kHumanoid, TaskKind::kHopper, TaskKind::kHalfCheetah, TaskKind::kPendulum,
-                     TaskKind::kCartPole, TaskKind::kFile})
+  for (TaskKind k : {TaskKind::kHumanoid, TaskKind::kHumanoidV5, TaskKind::kHopper, TaskKind::kHalfCheetah,
+                     TaskKind::kPendulum, TaskKind::kCartPole, TaskKind::kFile})
     if (ToString(k) == text) return k;
-  throw Error("unknown task '" + text + "' (expected humanoid, hopper, half-cheetah, pendulum, cartpole or file)");
+  throw Error("unknown task '" + text +
+              "' (expected humanoid, humanoid-v5, hopper, half-cheetah, pendulum, cartpole or file)");
 }
 
 bool EnvOptions::IsValid(std::string* why) const {
@@ -63,6 +66,7 @@ constexpr double kContactCostWeight = 5e-7;
 constexpr double kContactCostMax = 10.0;
 constexpr double kHealthyZMin = 1.0, kHealthyZMax = 2.0;
 constexpr double kLocomotionControlDt = 0.015;
+constexpr int kHumanoidV5FrameSkip = 5;  // 5 x 0.003 s on models/humanoid-v5.xml
 
 // Gymnasium Hopper-v5 and HalfCheetah-v5 constants.
 constexpr double kHopperCtrlCostWeight = 1e-3, kHopperHealthyReward = 1.0;
@@ -178,6 +182,7 @@ struct Env::Impl {
     };
     switch (options.task) {
       case TaskKind::kHumanoid:
+      case TaskKind::kHumanoidV5:
         // Gymnasium v5: qpos[2:], qvel, cinert[1:], cvel[1:], qfrc_actuator[6:], cfrc_ext[1:].
         put(d->qpos + 2, m->nq - 2);
         put(d->qvel, m->nv);
@@ -213,6 +218,7 @@ struct Env::Impl {
   int ObsDim() const {
     switch (options.task) {
       case TaskKind::kHumanoid:
+      case TaskKind::kHumanoidV5:
         return (m->nq - 2) + m->nv + 22 * (m->nbody - 1) + (m->nv - 6);
       case TaskKind::kHopper:
       case TaskKind::kHalfCheetah:
@@ -274,9 +280,10 @@ Env::Env(const EnvOptions& options) : impl_(std::make_unique<Impl>()) {
   };
   switch (options.task) {
     case TaskKind::kHumanoid:
+    case TaskKind::kHumanoidV5:
       Require(s.free_root, "humanoid model '" + options.model_path + "' has no free root joint");
       Require(s.m->nv > 6, "humanoid model has no joints besides its root");
-      s.frame_skip = skip_for(kLocomotionControlDt);
+      s.frame_skip = options.task == TaskKind::kHumanoidV5 ? kHumanoidV5FrameSkip : skip_for(kLocomotionControlDt);
       s.max_steps = 1000;
       s.noise = 0.01;
       s.term_names = {"forward", "healthy", "-ctrl_cost", "-contact_cost"};
@@ -374,11 +381,35 @@ void Env::Reset(float* obs) {
   s.Observe(obs);
 }
 
+Env::PhysicalState Env::InitialState() const {
+  const Impl& s = *impl_;
+  PhysicalState state;
+  state.qpos.assign(s.m->qpos0, s.m->qpos0 + s.m->nq);
+  state.qvel.assign(static_cast<size_t>(s.m->nv), 0.0);
+  return state;
+}
+
+void Env::SetState(const PhysicalState& state, float* obs) {
+  Impl& s = *impl_;
+  Require(state.qpos.size() == static_cast<size_t>(s.m->nq) && state.qvel.size() == static_cast<size_t>(s.m->nv),
+          "environment state has " + std::to_string(state.qpos.size()) + " qpos and " +
+              std::to_string(state.qvel.size()) + " qvel values, the model " + std::to_string(s.m->nq) + " and " +
+              std::to_string(s.m->nv));
+  mj_resetData(s.m, s.d);
+  std::copy(state.qpos.begin(), state.qpos.end(), s.d->qpos);
+  std::copy(state.qvel.begin(), state.qvel.end(), s.d->qvel);
+  mj_forward(s.m, s.d);
+  s.step = 0;
+  std::fill(s.terms.begin(), s.terms.end(), 0.0);
+  s.Observe(obs);
+}
+
 StepResult Env::Step(const float* action, float* obs) {
   Impl& s = *impl_;
   StepResult r;
   switch (s.options.task) {
-    case TaskKind::kHumanoid: {
+    case TaskKind::kHumanoid:
+    case TaskKind::kHumanoidV5: {
       const double x_before = s.MassCenterX();
       s.Simulate(action);
       const double x_velocity = (s.MassCenterX() - x_before) / s.dt();

@@ -5,8 +5,12 @@
 // callers (the trainer, tests, the CLI) compile without its headers.
 //
 // Tasks:
-//   humanoid  Humanoid-v5 of Gymnasium (definitions §5) on MuJoCo's own humanoid.xml
-//             or any humanoid MJCF given as the model file.
+//   humanoid-v5  Humanoid-v5 of Gymnasium (definitions §5) on the project's
+//             models/humanoid-v5.xml, the body Gymnasium's task uses (17
+//             actuators, observation 348): the task the paper reports.
+//   humanoid  the same task on MuJoCo's sample humanoid.xml (another body: 21
+//             actuators, observation 426), or on any humanoid MJCF given as
+//             the model file.
 //   hopper    Hopper-v5 of Gymnasium on the project's models/hopper.xml:
 //             forward velocity + 1 while healthy - 1e-3 |a|^2; a fall ends it.
 //   half-cheetah  HalfCheetah-v5 on models/half-cheetah.xml: forward
@@ -21,28 +25,29 @@
 
 namespace taskgeo::asac {
 
-enum class TaskKind { kHumanoid, kHopper, kHalfCheetah, kPendulum, kCartPole, kFile };
+enum class TaskKind { kHumanoid, kHumanoidV5, kHopper, kHalfCheetah, kPendulum, kCartPole, kFile };
 std::string ToString(TaskKind kind);
 TaskKind TaskKindFromString(const std::string& text);  // throws Error naming the text
 
 struct EnvOptions {
   TaskKind task = TaskKind::kHumanoid;
   // MJCF file. Empty: the task's own model (humanoid: the libmujoco-samples
-  // file below; pendulum/cartpole: the models built into the library).
+  // file below; the others: the models built into the library).
   // Required for kFile.
   std::string model_path;
   // Physics steps per control step. 0: the task's default; the humanoid's
   // is the one that makes the control step 0.015 s (Gymnasium's 5 x 0.003 s),
-  // i.e. 3 on MuJoCo's humanoid.xml with its 0.005 s timestep; hopper 4 x
+  // i.e. 3 on MuJoCo's humanoid.xml with its 0.005 s timestep; humanoid-v5
+  // 5 (Gymnasium's, on its 0.003 s timestep); hopper 4 x
   // 0.002 s, half-cheetah 5 x 0.01 s (Gymnasium's).
   int frame_skip = 0;
   // Half-width of the uniform noise added to qpos0 and qvel = 0 at reset.
-  // Negative: the task's default (humanoid 0.01, hopper 0.005, half-cheetah
+  // Negative: the task's default (humanoid and humanoid-v5 0.01, hopper 0.005, half-cheetah
   // 0.1 as Gymnasium; cartpole 0.05; file 0.01; pendulum 1, where the angle's half-width is pi times it, so
   // by default every start angle is equally likely, as in Gym).
   double reset_noise = -1;
   // Control steps before an episode is truncated. 0: the task's default
-  // (humanoid, hopper, half-cheetah and file 1000, pendulum 200, cartpole 1000).
+  // (humanoid, humanoid-v5, hopper, half-cheetah and file 1000, pendulum 200, cartpole 1000).
   int64_t max_episode_steps = 0;
 
   bool IsValid(std::string* why) const;
@@ -80,8 +85,19 @@ class Env {
   // actuators' ctrlrange. Writes the observation after the step.
   StepResult Step(const float* action, float* obs);
 
+  // A physical state: generalised positions (nq) and velocities (nv).
+  struct PhysicalState {
+    std::vector<double> qpos, qvel;
+  };
+  // The state Reset() perturbs: the model's qpos0 at rest.
+  PhysicalState InitialState() const;
+  // Starts an episode at `state` exactly (Gymnasium's set_state: no noise,
+  // zero controls); writes the observation. Throws Error naming the sizes
+  // when they are not the model's.
+  void SetState(const PhysicalState& state, float* obs);
+
   // The named reward terms of the last step, in term_names() order, such that
-  // their sum is the reward (humanoid: forward, healthy, -ctrl_cost,
+  // their sum is the reward (humanoid, humanoid-v5: forward, healthy, -ctrl_cost,
   // -contact_cost; hopper: forward, healthy, -ctrl_cost; half-cheetah:
   // forward, -ctrl_cost).
   const std::vector<std::string>& term_names() const;
