@@ -1,0 +1,27 @@
+#!/bin/bash
+# The merge step of a sweep array (scripts/slurm/submit_sweep.sh submits it
+# to run after every array task has ended): `taskgeo sweep CONFIG` for each
+# config, which finds the finished runs and resumes any a failed task left,
+# then scripts/sweep_report.py draws Figures 2-4 and writes the verdict table
+# into the configs' out directory.
+#   sbatch --dependency=afterany:ARRAY_JOB scripts/slurm/sweep_merge.sbatch CONFIG.json [CONFIG.json...]
+# REPO is the source checkout holding scripts/ (default: the submit directory).
+#SBATCH --job-name=taskgeo-sweep-merge
+#SBATCH --ntasks=1
+#SBATCH --cpus-per-task=1
+#SBATCH --time=24:00:00
+#SBATCH --requeue
+#SBATCH --output=sweep-merge-%j.out
+set -euo pipefail
+TASKGEO=${TASKGEO:-taskgeo}
+REPO=${REPO:-${SLURM_SUBMIT_DIR:-$PWD}}
+PYTHON=${PYTHON:-/usr/bin/python3}
+(($#)) || { echo "usage: sbatch scripts/slurm/sweep_merge.sbatch CONFIG.json [CONFIG.json...]" >&2; exit 2; }
+# A run that fails again here is reported (its train.out) and the figures are
+# still drawn from what finished; the job then exits non-zero.
+status=0
+for config in "$@"; do
+  "$TASKGEO" sweep "$config" || status=1
+done
+"$PYTHON" "$REPO/scripts/sweep_report.py" "$@" || status=1
+exit $status
