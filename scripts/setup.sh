@@ -13,6 +13,7 @@ packages=(
   libgl-dev libopengl-dev libglx-dev libegl-dev
   libopenblas0-pthread zlib1g-dev
   libopenmpi-dev openmpi-bin
+  slurmctld slurmd slurm-client munge    # tests/cli/slurm.sh: a one-node cluster for scripts/slurm
   pybind11-dev python3-dev python3-pytest
   python3 python3-numpy python3-matplotlib python3-torch
 )
