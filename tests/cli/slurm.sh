@@ -6,8 +6,9 @@
 #   (a) a metric field as a job array of 3 shards whose first task submits
 #       the merge step: the field equals the serial one byte for byte, and
 #       the merge computed no chunk;
-#   (b) a small Figure 2 sweep (4 methods, pendulum) through
-#       submit_sweep.sh, one array task per run: task 1 cancelled with
+#   (b) a small Figure 2 sweep (4 methods, pendulum) and a Figure 3 of one
+#       more speed through submit_sweep.sh, one array task per run (and
+#       configs of equal run counts refused): task 1 cancelled with
 #       scancel mid-run and requeued, task 2 requeued while running (what
 #       preemption does); both resume from their checkpoints to the log an
 #       uninterrupted run writes; the merge step draws the figures and the
@@ -197,21 +198,30 @@ if ! "$taskgeo" train --help > /dev/null 2>&1; then
   exit 0
 fi
 mkdir -p "$tmp/b"
+# Figure 2's 4 runs and a Figure 3 of one more speed, into one out directory
+# (Figure 3's eta 1e-5 is Figure 2's MEW run): 5 array tasks.
+train_args='"--env", "pendulum", "--steps", "1000", "--warmup", "100", "--hidden", "16,16", "--batch", "32",
+          "--log-every", "100", "--eval-every", "500", "--eval-episodes", "1", "--checkpoint-every", "100",
+          "--threads", "1", "--no-progress"'
 cat > "$tmp/b/fig2.json" <<JSON
 {"out": "runs", "processes": 1, "seeds": [1], "methods": ["mew", "auto", "const:0.05", "const:0.2"],
- "eta": [1e-5], "recency": [5000],
- "args": ["--env", "pendulum", "--steps", "1000", "--warmup", "100", "--hidden", "16,16", "--batch", "32",
-          "--log-every", "100", "--eval-every", "500", "--eval-episodes", "1", "--checkpoint-every", "100",
-          "--threads", "1", "--no-progress"]}
+ "eta": [1e-5], "recency": [5000], "args": [$train_args]}
 JSON
-(cd "$tmp/b" && REPO="$repo" "$repo/scripts/slurm/submit_sweep.sh" fig2.json > submit.out) \
+cat > "$tmp/b/fig3.json" <<JSON
+{"out": "runs", "processes": 1, "seeds": [1], "methods": ["mew"], "eta": [1e-4], "recency": [5000],
+ "args": [$train_args]}
+JSON
+(cd "$tmp/b" && "$repo/scripts/slurm/submit_sweep.sh" fig2.json fig2.json > refused.out 2>&1) \
+  && fail "(b) submit_sweep.sh took two configs of 4 runs each"
+grep -q "both list 4 runs" "$tmp/b/refused.out" || fail "(b) equal run counts: $(cat "$tmp/b/refused.out")"
+[ -z "$(squeue -h -o %A)" ] || fail "(b) the refused submission queued jobs"
+(cd "$tmp/b" && REPO="$repo" "$repo/scripts/slurm/submit_sweep.sh" fig2.json fig3.json > submit.out) \
   || fail "(b) submit_sweep.sh: $(cat "$tmp/b/submit.out")"
+grep -q "fig3.json: 1 runs (array tasks 4-4)" "$tmp/b/submit.out" || fail "(b) $(cat "$tmp/b/submit.out")"
 read -r array merge < <(sed -n 's/.*array job \([0-9]*\) .*merge job \([0-9]*\) .*/\1 \2/p' "$tmp/b/submit.out")
 [ -n "$merge" ] || fail "(b) submit_sweep.sh printed no job ids: $(cat "$tmp/b/submit.out")"
-# A cancelled task ends the array for the merge's afterany dependency: hold the
-# merge until the requeued tasks are back in the queue.
-scontrol hold "$merge" || fail "(b) scontrol hold $merge"
 mapfile -t names < <(cd "$tmp/b" && "$taskgeo" sweep fig2.json --list | cut -d: -f1)
+names+=("$(cd "$tmp/b" && "$taskgeo" sweep fig3.json --list | cut -d: -f1)")
 # The uninterrupted references of the two runs that will be interrupted.
 for i in 1 2; do
   (cd "$tmp/b" && "$taskgeo" sweep fig2.json --list | sed -n "$((i + 1))p" | cut -d: -f2- \
@@ -228,6 +238,12 @@ wait_checkpoint() {
   [ -f "$dir/checkpoint.bin" ] || fail "(b) run $1 wrote no checkpoint: $(cat "$tmp"/b/sweep-${array}_$1.out)"
   [ ! -f "$dir/summary.json" ] || fail "(b) run $1 finished before it could be interrupted"
 }
+# Task 2 is requeued while it runs (pending again, for the 10 s a requeued
+# job waits, then running), task 1 cancelled and requeued meanwhile: the
+# array never has every task ended, so the merge's afterany dependency
+# waits for both (had it been met, the merge would run what is left itself).
+wait_checkpoint 2
+scontrol requeue "${array}_2" || fail "(b) scontrol requeue ${array}_2 (running)"
 wait_checkpoint 1
 scancel "${array}_1" || fail "(b) scancel ${array}_1"
 for _ in $(seq 1 150); do
@@ -237,16 +253,16 @@ done
 [ "$(job_field "${array}_1" JobState)" = CANCELLED ] || fail "(b) task 1 is $(job_field "${array}_1" JobState)"
 [ ! -f "$tmp/b/runs/${names[1]}/summary.json" ] || fail "(b) the cancelled run finished anyway"
 rows=$(($(wc -l < "$tmp/b/runs/${names[1]}/log.csv") - 1))
-wait_checkpoint 2
-scontrol requeue "${array}_2" || fail "(b) scontrol requeue ${array}_2 (running)"
 scontrol requeue "${array}_1" || fail "(b) scontrol requeue ${array}_1 (cancelled)"
-scontrol release "$merge" || fail "(b) scontrol release $merge"
-echo "ok: (b) task 1 cancelled mid-run (${names[1]}, $rows of 10 log rows) and requeued; task 2 requeued while running [${SECONDS} s]"
+echo "ok: (b) task 2 requeued while running; task 1 cancelled mid-run (${names[1]}, $rows of 10 log rows) and" \
+  "requeued [${SECONDS} s]"
 wait_queue_empty 240
 for i in 1 2; do wait "${refs[$i]}" || fail "(b) the reference run of ${names[$i]} failed"; done
-for i in 0 1 2 3; do
+for i in 0 1 2 3 4; do
   [ -f "$tmp/b/runs/${names[$i]}/summary.json" ] || fail "(b) run ${names[$i]} did not finish"
 done
+grep -q "array task 4 is run 0 of 1 in fig3.json" "$tmp/b/sweep-${array}_4.out" \
+  || fail "(b) task 4 did not take fig3.json's run: $(cat "$tmp/b/sweep-${array}_4.out")"
 for i in 1 2; do
   [ "$(job_field "${array}_$i" Restarts)" = 1 ] || fail "(b) task $i restarted $(job_field "${array}_$i" Restarts) times"
   grep -q "1 resumed" "$tmp/b/sweep-${array}_$i.out" || fail "(b) task $i did not resume: $(cat "$tmp/b/sweep-${array}_$i.out")"
@@ -265,10 +281,12 @@ echo "ok: (b) both interrupted runs resumed from their checkpoints to the uninte
   "($(($(wc -l < "$tmp/b/ref.1.csv") - 1)) rows each) [${SECONDS} s]"
 merge_out="$tmp/b/sweep-merge-$merge.out"
 grep -q "sweep of 4 runs: 4 already finished, 0 resumed, 0 started, 0 failed" "$merge_out" \
-  || fail "(b) the merge step did not find the 4 runs finished: $(cat "$merge_out")"
-[ -s "$tmp/b/runs/fig2_methods.png" ] || fail "(b) the merge drew no Figure 2: $(cat "$merge_out")"
+  && grep -q "sweep of 1 runs: 1 already finished, 0 resumed, 0 started, 0 failed" "$merge_out" \
+  || fail "(b) the merge step did not find the 5 runs finished: $(cat "$merge_out")"
+[ -s "$tmp/b/runs/fig2_methods.png" ] && [ -s "$tmp/b/runs/fig3_speed.png" ] \
+  || fail "(b) the merge drew no Figure 2 or 3: $(cat "$merge_out")"
 grep -q "## MEW against SAC-auto: one seed, an observation and not a verdict" "$tmp/b/runs/verdict.md" \
   || fail "(b) verdict.md: $(cat "$tmp/b/runs/verdict.md")"
-[ "$(grep -c '^| pendulum | ' "$tmp/b/runs/verdict.md")" = 4 ] || fail "(b) verdict.md lacks a method: $(cat "$tmp/b/runs/verdict.md")"
-echo "ok: (b) the merge job found the 4 runs finished, drew Figure 2 and wrote the verdict table [${SECONDS} s]"
+[ "$(grep -c '^| pendulum | ' "$tmp/b/runs/verdict.md")" = 5 ] || fail "(b) verdict.md lacks a method: $(cat "$tmp/b/runs/verdict.md")"
+echo "ok: (b) the merge job found the 5 runs finished, drew Figures 2 and 3 and wrote the verdict table [${SECONDS} s]"
 echo "slurm.sh: all passed"
