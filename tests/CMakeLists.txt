@@ -59,6 +59,15 @@ if(TARGET taskgeo_python)
       "PYTHONPATH=$<TARGET_FILE_DIR:taskgeo_python>;TASKGEO_CLI=$<TARGET_FILE:taskgeo>;PYTHONDONTWRITEBYTECODE=1")
   endif()
 endif()
+# The independent reference values the C++ tests compare with (tests/reference/):
+# recomputed in mpmath and compared with the committed header; skipped (77)
+# where mpmath is missing.
+if(Python_EXECUTABLE)
+  add_test(NAME reference.values COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/reference/make_reference.py
+    --check ${CMAKE_CURRENT_SOURCE_DIR}/reference/reference_values.h)
+  set_tests_properties(reference.values PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+    ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+endif()
 # The build without MPI (TASKGEO_WITH_MPI=OFF, or no MPI found): configured only.
 add_test(NAME package.without_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/without_mpi.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(package.without_mpi PROPERTIES TIMEOUT 300)

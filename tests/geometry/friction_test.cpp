@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "../reference/reference_values.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
 #include "taskgeo/geometry/friction.h"
@@ -69,16 +70,32 @@ TEST(Friction, TruncatedConvergesToExact) {
   EXPECT_LT(previous, 1e-10 * exact.cwiseAbs().maxCoeff());
 }
 
-TEST(Friction, TruncationSaturatesOnTheRidge) {
-  // definitions §2: at (0.3, 0.3) the T = 2000 sum saturates near T * Var (~2.2e3)
-  // while the exact friction is 2.6e9.
+TEST(Friction, TruncatedAtTwoThousandMatchesTheIndependentSum) {
+  // definitions §2: on the ridge the T = 2000 sum saturates near T * Var (~2.2e3 at
+  // (0.3, 0.3)) while the exact friction is 2.6e9. Reference: the explicit sum of
+  // lags 0..2000 in 60-digit arithmetic with the exact stationary law
+  // (tests/reference/make_reference.py). The paper's power-iteration law (the
+  // default) is symmetric at these points, as the exact one is. 1e-9 relative:
+  // measured worst 1.4e-10 (exact mu at (0.3, 0.3): the double-precision law of a
+  // chain that mixes in ~1e9 steps), 1.1e-11 with the power-iteration law.
   const mdp::Mdp m = mdp::GridWorld();
-  const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, Eigen::Vector2d(0.3, 0.3), {});
-  geometry::FrictionOptions fo;
-  fo.method = FrictionMethod::kTruncated;
-  const geometry::FrictionTensor z = geometry::ComputeFriction(m, sol, fo);
-  EXPECT_GT(z.zeta(0, 0), 1.5e3);
-  EXPECT_LT(z.zeta(0, 0), 3e3);
+  for (const taskgeo_reference::FrictionPoint& r : taskgeo_reference::kTruncated) {
+    SCOPED_TRACE(testing::Message() << "lambda = (" << r.lambda1 << ", " << r.lambda2 << ")");
+    const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, Eigen::Vector2d(r.lambda1, r.lambda2), {});
+    geometry::FrictionOptions fo;
+    fo.method = FrictionMethod::kTruncated;
+    fo.horizon = taskgeo_reference::kTruncatedHorizon;
+    for (const bool power : {false, true}) {
+      fo.power_iteration_stationary = power;
+      const geometry::FrictionTensor z = geometry::ComputeFriction(m, sol, fo);
+      for (int e = 0; e < 4; ++e) {
+        const double got = z.zeta(e / 2, e % 2), want = r.zeta[static_cast<size_t>(e)];
+        std::printf("T = 2000 %s mu: zeta(%d,%d) = %.17g, reference %.17g, rel %.1e\n", power ? "power" : "exact",
+                    e / 2, e % 2, got, want, got / want - 1);
+        EXPECT_NEAR(got / want, 1.0, 1e-9) << "zeta(" << e / 2 << ", " << e % 2 << ")";
+      }
+    }
+  }
 }
 
 TEST(Friction, SampledEstimatorWithinErrorBarsOfExact) {

@@ -1,6 +1,10 @@
-// definitions §2's reference table (60-digit arithmetic), 7x7 grid world, alpha 0.2.
+// definitions §2's reference table, 7x7 grid world, alpha 0.2, every entry against
+// tests/reference/make_reference.py (mpmath, 60 digits).
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
+#include "../reference/reference_values.h"
 #include "taskgeo/geometry/friction.h"
 #include "taskgeo/mdp/builders.h"
 
@@ -8,23 +12,15 @@ namespace {
 
 using namespace taskgeo;
 
-struct Reference {
-  double l1, l2, gain, z11, z12, z22;
-};
+namespace ref = taskgeo_reference;
 
-// zeta entries given as "~x" in docs/definitions.md are numerically zero relative to the
-// largest entry; they are checked only to be negligible.
-const Reference kTable[] = {
-    {-0.5, -0.5, 0.320114402028763, 4.71873357882e-4, -1.26797100963e-6, 4.71873357882e-4},
-    {0.0, 0.8, 1.02054155236168, 0, 0, 2.06955377931e-2},
-    {0.3, 0.3, 0.530574390369217, 2.59547836626e9, -2.59547836609e9, 2.59547836626e9},
-    {0.41, 0.39, 0.635725164773875, 0.164591061906, 0, 0},
-};
-
-void ExpectRelative(double value, double reference, double tol, const char* what) {
-  if (reference == 0) return;
-  EXPECT_NEAR(value / reference, 1.0, tol) << what << ": " << value << " vs " << reference;
-}
+// The library states its accuracy relative to the largest entry (FrictionTensor::accuracy).
+// Entries the table gives to 12 digits: relative 1e-10 (measured worst 4.2e-12, at (0.3, 0.3)
+// by policy iteration). Entries the table writes as ~0 (1e-45 .. 1e-21): absolute
+// 1e-14 max|zeta|, the rounding of the largest entry, so that any floor or leak above
+// it fails (measured 1e-35 max|zeta| or less: they come out to 1e-11 of themselves).
+constexpr double kRelative = 1e-10, kZeroFloor = 1e-14;
+constexpr double kNegligible = 1e-12;  // |reference| / max|zeta| below this: a ~0 entry
 
 class ReferenceTable : public ::testing::TestWithParam<mdp::MaxEntMethod> {};
 
@@ -32,20 +28,19 @@ TEST_P(ReferenceTable, GainAndExactFriction) {
   const mdp::Mdp m = mdp::GridWorld();
   mdp::MaxEntOptions o;
   o.method = GetParam();
-  for (const Reference& r : kTable) {
-    SCOPED_TRACE(testing::Message() << "lambda = (" << r.l1 << ", " << r.l2 << ")");
-    const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, Eigen::Vector2d(r.l1, r.l2), o);
+  for (const ref::FrictionPoint& r : ref::kExactTable) {
+    SCOPED_TRACE(testing::Message() << "lambda = (" << r.lambda1 << ", " << r.lambda2 << ")");
+    const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, Eigen::Vector2d(r.lambda1, r.lambda2), o);
     EXPECT_NEAR(sol.gain, r.gain, 1e-12);
     EXPECT_LE(sol.residual, 1e-12);
     const geometry::FrictionTensor z = geometry::ComputeFriction(m, sol);
-    // Values of the table are given to 12 significant digits: 1e-8 relative
-    // is the bar, well above the table's rounding.
-    ExpectRelative(z.zeta(0, 0), r.z11, 1e-8, "zeta_11");
-    ExpectRelative(z.zeta(0, 1), r.z12, 1e-8, "zeta_12");
-    ExpectRelative(z.zeta(1, 1), r.z22, 1e-8, "zeta_22");
-    const double scale = z.zeta.cwiseAbs().maxCoeff();
-    if (r.z12 == 0) {
-      EXPECT_LT(std::abs(z.zeta(0, 1)), 1e-15 * std::max(1.0, scale));
+    const double scale = std::max(std::abs(r.zeta[0]), std::abs(r.zeta[3]));
+    for (int e = 0; e < 4; ++e) {
+      const double got = z.zeta(e / 2, e % 2), want = r.zeta[static_cast<size_t>(e)];
+      const double bound = std::abs(want) < kNegligible * scale ? kZeroFloor * scale : kRelative * std::abs(want);
+      EXPECT_LE(std::abs(got - want), bound) << "zeta(" << e / 2 << ", " << e % 2 << ") = " << got << " vs " << want;
+      std::printf("zeta(%d,%d) = %.17g, reference %.17g, |d| / max|zeta| = %.1e\n", e / 2, e % 2, got, want,
+                  std::abs(got - want) / scale);
     }
     EXPECT_LT(z.accuracy, 1e-9);
   }

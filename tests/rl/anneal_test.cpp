@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
+#include "../reference/reference_values.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/mdp/builders.h"
 #include "taskgeo/rl/anneal.h"
@@ -194,13 +196,18 @@ TEST(Annealing, SchedulerDrivenByTheEstimatorTracksTheExactOne) {
 }
 
 TEST(Annealing, OneStepOptimumIsTheDirectJump) {
+  // With one stage the schedule has no freedom: its regret is the lag regret
+  // of the direct jump, theta*(1/50) - theta^{pi*(1/5)}(1/50), computed by
+  // tests/reference/make_reference.py (mpmath, 60 digits). Measured agreement
+  // 9e-14 relative (1.2e-16 absolute on 1.3e-3); the bound is 1e-12.
+  namespace ref = taskgeo_reference;
   const mdp::Mdp m = SmallGrid();
   const Eigen::VectorXd r = GridReward(m);
-  const OptimalLagScheduleResult o = OptimalLagSchedule(m, r, 5.0, 50.0, 1, {});
+  const OptimalLagScheduleResult o =
+      OptimalLagSchedule(m, r, ref::kTemperatureStepBeta0, ref::kTemperatureStepBeta1, 1, {});
   ASSERT_EQ(o.betas.size(), 2u);
-  const double direct =
-      LagStepRegret(ExactTemperaturePoint(m, r, 5.0, {}, false), ExactTemperaturePoint(m, r, 50.0, {}, false));
-  EXPECT_NEAR(o.regret, direct, 1e-15);
+  std::printf("one-step regret %.17g, reference %.17g\n", o.regret, ref::kTemperatureStepRegret);
+  EXPECT_NEAR(o.regret / ref::kTemperatureStepRegret, 1.0, 1e-12);
 }
 
 TEST(Annealing, RejectsBadOptionsByName) {
