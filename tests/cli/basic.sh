@@ -19,7 +19,9 @@ assert abs(d["zeta"][0][0]/2.59547836626e9-1)<1e-8, d["zeta"]
 ' "$json" || fail "friction json"
 
 json=$("$taskgeo" friction --lambda 0.3,0.3 --method truncated --T 2000 --json) || fail "truncated exited $?"
-/usr/bin/python3 -c 'import json,sys; d=json.loads(sys.argv[1]); assert d["method"]=="truncated" and 1.5e3<d["zeta"][0][0]<3e3' "$json" || fail "truncated"
+# 2209.9034798707617: the sum of lags 0..2000 in 60-digit arithmetic (tests/reference/make_reference.py);
+# the CLI's power-iteration law gives it to 1.1e-11 (tests/geometry/friction_test.cpp), bound 1e-9.
+/usr/bin/python3 -c 'import json,sys; d=json.loads(sys.argv[1]); assert d["method"]=="truncated" and abs(d["zeta"][0][0]/2209.9034798707617-1)<1e-9, d["zeta"]' "$json" || fail "truncated"
 
 "$taskgeo" metric-field --size 5 --range -1:1 --resolution 7 --out "$tmp/f.npy" > /dev/null || fail "metric-field"
 /usr/bin/python3 -c '

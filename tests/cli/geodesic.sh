@@ -17,7 +17,8 @@ assert j["converged"] is True, j
 assert j["solver"] == "relax", j
 for key in ("length", "energy", "iterations", "wall_ms", "residual", "tolerance"):
     assert key in j, key
-assert abs(j["length"] / exact - 1) < 1e-6, (j["length"], exact)
+# relax reaches 3.5e-10 here (tests/solvers/closed_form_test.cpp); 4e-9 is 10x.
+assert abs(j["length"] / exact - 1) < 4e-9, (j["length"], exact)
 rows = open(sys.argv[2]).read().split("\n")
 assert rows[0] == "t,lambda_1,lambda_2,s", rows[0]
 assert len([r for r in rows[1:] if r]) == 129
@@ -37,18 +38,35 @@ assert j["points"] > 17 and len(j["stages"]) >= 2, j
 PY
 
 # The lattice and the sphere through the same command.
-"$taskgeo" geodesic --metric sphere --from 0.6,-0.4 --to 2.3,1.9 --solver lattice --stencil 32 --out "$dir/s.csv" > /dev/null \
-  || fail "lattice on the sphere exited non-zero"
+"$taskgeo" geodesic --metric sphere --from 0.6,-0.4 --to 2.3,1.9 --solver lattice --stencil 32 --out "$dir/s.csv" \
+  --json > "$dir/s.json" || fail "lattice on the sphere exited non-zero"
+python3 - "$dir/s.json" <<'PY' || fail "lattice on the sphere: length"
+import json, math, sys
+j = json.load(open(sys.argv[1]))
+# The great-circle distance; a lattice route is never shorter, and the
+# 32-neighbour stencil's metrication error (measured 2.1e-3: a bias of the
+# lattice, not noise) stays below 4e-3.
+a, b = (0.6, -0.4), (2.3, 1.9)
+c = math.cos(a[0]) * math.cos(b[0]) + math.sin(a[0]) * math.sin(b[0]) * math.cos(b[1] - a[1])
+exact = math.acos(c)
+assert j["converged"] is True, j
+assert exact * (1 - 1e-12) <= j["length"] <= exact * (1 + 4e-3), (j["length"], exact)
+PY
 
 # The exact metric of any MDP on the fly, with the environment options of
 # solve/friction/metric-field; --json alone (no --out) prints the answer.
 "$taskgeo" geodesic --metric exact --env two-state --alpha 0.5 --range=-1:1 --from -0.5 --to 0.6 --solver relax \
   --points 33 --json > "$dir/e.json" || fail "relax on the two-state chain's exact metric exited non-zero"
-python3 - "$dir/e.json" <<'PY' || fail "exact metric summary"
+python3 - "$dir/e.json" "$(dirname "$0")/../reference/reference_values.h" <<'PY' || fail "exact metric summary"
 import json, sys
 j = json.load(open(sys.argv[1]))
 assert j["converged"] is True and j["metric"] == "exact-two-state" and "out" not in j, j
-assert j["length"] > 0, j
+# In one dimension the geodesic is the segment: L = int_{-0.5}^{0.6} sqrt(g) d lambda, computed
+# in mpmath from the definitions (tests/reference/make_reference.py, kTwoStateLength); measured
+# 9e-14, bound 1e-12.
+ref = open(sys.argv[2]).read()
+exact = float(ref.split("kTwoStateLength = ")[1].split(";")[0])
+assert abs(j["length"] / exact - 1) < 1e-12, (j["length"], exact)
 PY
 # --points 2 is a lattice path's business only: no word of shooting.
 "$taskgeo" geodesic --metric sphere --from 0.6,-0.4 --to 2.3,1.9 --solver lattice --points 2 --json > /dev/null \

@@ -3,12 +3,14 @@
 // grid world's numbers say about straight lines and geodesics.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <random>
 
 #include "taskgeo/core/error.h"
 #include "taskgeo/curricula/optimal_schedule.h"
 #include "taskgeo/curricula/regret.h"
+#include "taskgeo/geometry/metric.h"
 #include "taskgeo/geometry/metric_field.h"
 #include "taskgeo/mdp/builders.h"
 
@@ -45,6 +47,8 @@ TEST(Curriculum, RegretAndPredictionAreNonNegativeForEveryModel) {
         EXPECT_GE(st.predicted, 0.0) << agent;
       }
       EXPECT_GT(ev.cumulative_regret, 0.0) << agent;
+      // Consistency checks of the bookkeeping (the values themselves are
+      // compared with independent ones in reference_values_test.cpp).
       EXPECT_NEAR(ev.stages.back().cumulative_regret, ev.cumulative_regret, 1e-15);
       EXPECT_NEAR(ev.ratio, ev.cumulative_regret / ev.predicted_excess_work, 1e-15);
     }
@@ -87,17 +91,20 @@ TEST(Curriculum, SlowDrivingIsLinearResponse) {
   EXPECT_LT(std::abs(ratio.back() / ratio[ratio.size() - 2] - 1), 0.02);
 }
 
-TEST(Curriculum, ConstantMetricSpeedSpacesStagesEquallyInLength) {
-  const auto metric = geometry::WarpedFlat(0.5);
-  const Schedule s = LinearMetricSpeedSchedule(*metric, Eigen::Vector2d(-1, 0.2), Eigen::Vector2d(1, -0.3), 10);
+TEST(Curriculum, ConstantMetricSpeedMatchesTheClosedFormOnTheHalfPlane) {
+  // On the Poincare half-plane the vertical line is a geodesic with length
+  // log(y / y0), so constant metric speed from (0, 0.5) to (0, 2) puts stage k
+  // at y_k = 0.5 * 4^(k / K): a closed form, not the Length the schedule uses.
+  const Schedule s = LinearMetricSpeedSchedule(*geometry::PoincareHalfPlane(), Eigen::Vector2d(0.0, 0.5),
+                                               Eigen::Vector2d(0.0, 2.0), 10);
   ASSERT_EQ(s.stages(), 10);
-  std::vector<double> d;
-  for (int k = 1; k <= 10; ++k) {
-    const Eigen::Vector2d a = s.points.row(k - 1).transpose(), b = s.points.row(k).transpose();
-    d.push_back(geometry::Length(*metric, geometry::StraightPath(a, b, 64, geometry::PathInterpolation::kLinear)));
+  double worst = 0;
+  for (int k = 0; k <= 10; ++k) {
+    EXPECT_EQ(s.points(k, 0), 0.0);
+    worst = std::max(worst, std::abs(s.points(k, 1) / (0.5 * std::pow(4.0, k / 10.0)) - 1));
   }
-  for (double x : d) EXPECT_NEAR(x, d[0], 1e-6 * d[0]);
-  EXPECT_NEAR((s.points.row(5) - s.points.row(0)).norm() / (s.points.row(10) - s.points.row(0)).norm(), 0.5, 0.2);
+  std::printf("constant metric speed on the half-plane: worst stage |y_k / closed form - 1| = %.1e\n", worst);
+  EXPECT_LT(worst, 5e-14);  // measured 4.9e-15
 }
 
 TEST(Curriculum, ScheduleCsvRoundTripsAndNamesBadValues) {

@@ -209,7 +209,9 @@ def test_every_solver_finds_the_half_plane_distance(solver):
     assert r.summary.solver == solver and r.summary.termination == "converged" and r.summary.tolerance_met
     assert r.points.shape == (r.summary.path_points, 2) and r.times.shape == (r.summary.path_points,)
     np.testing.assert_allclose(r.points[[0, -1]], [a, b], atol=1e-12)
-    tolerance = 0.03 if solver == "lattice" else 1e-6
+    # Measured: 1.3e-10 for the precise solvers (relax, spectral, auto; the shooting path's own
+    # quadrature), 5.2e-3 for the 4-neighbour lattice's metrication error; bounds about 10x.
+    tolerance = 0.03 if solver == "lattice" else 1.5e-9
     assert r.summary.length == pytest.approx(exact, rel=tolerance)
     assert taskgeo.length(taskgeo.poincare_half_plane(), r.path) == pytest.approx(exact, rel=tolerance)
 
@@ -236,7 +238,7 @@ def test_closed_forms_and_paths():
     assert r.summary.length == pytest.approx(taskgeo.warped_flat_distance(p, q, 0.5), rel=1e-10)
     line = taskgeo.straight_path(p, q, n=33, interpolation="linear")
     assert taskgeo.length(flat, line) >= r.summary.length
-    assert taskgeo.energy(flat, r.path) == pytest.approx(r.summary.length ** 2, rel=1e-6)
+    assert taskgeo.energy(flat, r.path) == pytest.approx(r.summary.length ** 2, rel=1e-13)  # measured 1.3e-14
     s = taskgeo.cumulative_length(flat, r.path)
     assert s.shape == (len(r.path),) and s[-1] == pytest.approx(r.summary.length, rel=1e-9)
     sphere = taskgeo.unit_sphere()

@@ -46,6 +46,11 @@ TRUNCATED = [("0.3", "0.3"), ("0.6", "0.6")]
 # beta 5 -> 50; regret = theta*(alpha 1/50) - theta^{pi*(alpha 1/5)}(alpha 1/50).
 TEMPERATURE_STEP = (5, ["1.0", "0.5"], "5", "50")
 
+# The length of the segment lambda in [-0.5, 0.6] under the exact metric of the two-state chain
+# (switch cost 1, alpha 0.5: the CLI's --env two-state), int sqrt(g) d lambda: in one dimension
+# the geodesic is the segment.
+TWO_STATE_LENGTH = ("1", "0.5", "-0.5", "0.6")
+
 
 def fmt(x):
     return mp.nstr(x, 17, min_fixed=1, max_fixed=0, strip_zeros=False) if x != 0 else "0.0"
@@ -144,6 +149,16 @@ def header():
     w("// theta*(1 / beta_1) - theta^{pi*(1 / beta_0)}(1 / beta_1).")
     w("constexpr double kTemperatureStepBeta0 = %s, kTemperatureStepBeta1 = %s;" % (b0, b1))
     w("constexpr double kTemperatureStepRegret = %s;" % fmt(regret))
+    w("")
+    cost, alpha, a, b = TWO_STATE_LENGTH
+    chain = R.two_state_chain(mp.mpf(cost))
+
+    def speed(x):
+        return mp.sqrt(R.friction(chain, R.solve_maxent(chain, chain.reward([x]), mp.mpf(alpha)).policy,
+                                  mp.mpf(alpha))[0][0])
+
+    w("// Two-state chain (switch cost %s), alpha %s: int_{%s}^{%s} sqrt(g(lambda)) d lambda." % TWO_STATE_LENGTH)
+    w("constexpr double kTwoStateLength = %s;" % fmt(mp.quad(speed, [mp.mpf(a), mp.mpf(b)])))
     w("")
     w("}  // namespace taskgeo_reference")
     w("// clang-format on")

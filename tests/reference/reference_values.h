@@ -85,5 +85,8 @@ constexpr FrictionPoint kTruncated[] = {
 constexpr double kTemperatureStepBeta0 = 5, kTemperatureStepBeta1 = 50;
 constexpr double kTemperatureStepRegret = 1.3236930502408693e-3;
 
+// Two-state chain (switch cost 1), alpha 0.5: int_{-0.5}^{0.6} sqrt(g(lambda)) d lambda.
+constexpr double kTwoStateLength = 6.6797861151647486e-1;
+
 }  // namespace taskgeo_reference
 // clang-format on

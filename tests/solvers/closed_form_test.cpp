@@ -35,15 +35,18 @@ TEST_P(PreciseSolvers, LengthMatchesTheClosedFormDistance) {
     SCOPED_TRACE(c.name);
     const auto solver = solvers::MakeSolver(GetParam());
     const solvers::GeodesicResult r = solver->Solve(*c.metric, c.from, c.to);
-    std::printf("%-9s %-12s length %.12f exact %.12f rel %.2e  %d it %lld evals %.1f ms\n", GetParam().c_str(), c.name,
-                r.summary.length, c.distance, r.summary.length / c.distance - 1, r.summary.iterations,
+    std::printf("%-9s %-12s length %.12f exact %.12f rel %.2e E/L^2-1 %.1e  %d it %lld evals %.1f ms\n",
+                GetParam().c_str(), c.name, r.summary.length, c.distance, r.summary.length / c.distance - 1,
+                r.summary.energy / (r.summary.length * r.summary.length) - 1, r.summary.iterations,
                 static_cast<long long>(r.summary.metric_evaluations), r.summary.wall_ms);
-    EXPECT_NEAR(r.summary.length / c.distance, 1.0, 1e-6);
+    // Measured worst 1.1e-9 (relax on the sphere, the O(h^4) floor of its
+    // quadrature; docs/solvers.md); 1e-8 is 10x that.
+    EXPECT_NEAR(r.summary.length / c.distance, 1.0, 1e-8);
     EXPECT_EQ(r.summary.termination, solvers::TerminationType::kConverged);
     EXPECT_TRUE(r.summary.tolerance_met);
     EXPECT_GT(r.summary.metric_evaluations, 0);
-    // At constant speed E = L^2.
-    EXPECT_NEAR(r.summary.energy / (r.summary.length * r.summary.length), 1.0, 1e-5);
+    // At constant speed E = L^2: measured worst 3.3e-9 (relax, sphere).
+    EXPECT_NEAR(r.summary.energy / (r.summary.length * r.summary.length), 1.0, 3e-8);
     EXPECT_NEAR((r.path.points.row(0).transpose() - c.from).norm(), 0.0, 1e-12);
     EXPECT_NEAR((r.path.points.row(r.path.size() - 1).transpose() - c.to).norm(), 0.0, 1e-9);
   }

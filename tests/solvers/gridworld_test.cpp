@@ -205,7 +205,13 @@ TEST(GridWorldField, AutoSkipsTheShootingPolishWhereTheMetricIsDegenerate) {
   EXPECT_TRUE(r.summary.tolerance_met);
   EXPECT_NE(r.summary.message.find("polish skipped"), std::string::npos) << r.summary.message;
   ASSERT_EQ(r.summary.stages.size(), 2u);
+  // Consistency check: auto reports the length of its last stage.
   EXPECT_EQ(r.summary.length, r.summary.stages[1].length);
+  // Independently: the returned path's length by a dense midpoint sum.
+  const double dense = DenseLength(r.path);
+  std::printf("auto on the grid-world field: length %.12f, dense sum %.12f, rel %.1e\n", r.summary.length, dense,
+              dense / r.summary.length - 1);
+  EXPECT_NEAR(dense / r.summary.length, 1.0, 4e-7);  // measured 3.6e-8
 }
 
 TEST(GridWorldField, UnconvergedSolvesAreReportedNotReturned) {

@@ -28,13 +28,16 @@ TEST_P(PreciseSolvers3d, LengthMatchesTheHyperbolicDistance) {
   const auto metric = geometry::HyperbolicHalfSpace(3);
   const double exact = geometry::PoincareDistance(kFrom, kTo);
   const solvers::GeodesicResult r = solvers::MakeSolver(GetParam())->Solve(*metric, kFrom, kTo);
-  std::printf("%-9s hyperbolic-3 length %.12f exact %.12f rel %.2e  %d it %lld evals %.1f ms\n", GetParam().c_str(),
-              r.summary.length, exact, r.summary.length / exact - 1, r.summary.iterations,
+  std::printf("%-9s hyperbolic-3 length %.12f exact %.12f rel %.2e E/L^2-1 %.1e  %d it %lld evals %.1f ms\n",
+              GetParam().c_str(), r.summary.length, exact, r.summary.length / exact - 1,
+              r.summary.energy / (r.summary.length * r.summary.length) - 1, r.summary.iterations,
               static_cast<long long>(r.summary.metric_evaluations), r.summary.wall_ms);
-  EXPECT_NEAR(r.summary.length / exact, 1.0, 1e-6);
+  // Measured worst 3.9e-10 (relax, spectral, auto) in length and 1.0e-9 in
+  // E / L^2 - 1; the bounds are 10x that.
+  EXPECT_NEAR(r.summary.length / exact, 1.0, 4e-9);
   EXPECT_EQ(r.summary.termination, solvers::TerminationType::kConverged);
   EXPECT_TRUE(r.summary.tolerance_met);
-  EXPECT_NEAR(r.summary.energy / (r.summary.length * r.summary.length), 1.0, 1e-5);
+  EXPECT_NEAR(r.summary.energy / (r.summary.length * r.summary.length), 1.0, 1e-8);
   ASSERT_EQ(r.path.points.cols(), 3);
   EXPECT_NEAR((r.path.points.row(0).transpose() - kFrom).norm(), 0.0, 1e-12);
   EXPECT_NEAR((r.path.points.row(r.path.size() - 1).transpose() - kTo).norm(), 0.0, 1e-9);
