@@ -14,7 +14,7 @@ packages=(
   libopenblas0-pthread zlib1g-dev
   libopenmpi-dev openmpi-bin
   pybind11-dev python3-dev python3-pytest
-  python3 python3-numpy python3-matplotlib python3-torch
+  python3 python3-numpy python3-matplotlib python3-torch python3-mpmath
 )
 
 missing=()

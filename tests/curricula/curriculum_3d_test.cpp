@@ -4,6 +4,7 @@
 // 3-space.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "taskgeo/curricula/agent.h"
@@ -65,22 +66,22 @@ TEST(Curriculum3d, SlowDrivingIsLinearResponse) {
   EXPECT_LT(std::abs(regret.back() / regret[regret.size() - 2] - 1), 0.02);
 }
 
-TEST(Curriculum3d, ConstantMetricSpeedSpacesStagesEquallyInLength) {
-  const auto metric = geometry::HyperbolicHalfSpace(3);
-  const Schedule s =
-      LinearMetricSpeedSchedule(*metric, Eigen::Vector3d(-1, 0.2, 0.3), Eigen::Vector3d(1, -0.3, 1.5), 10);
+TEST(Curriculum3d, ConstantMetricSpeedMatchesTheClosedFormOnTheHalfSpace) {
+  // On the straight line from a to b the hyperbolic metric's arc length is
+  // |b - a| / (z_b - z_a) log(z / z_a), so constant metric speed puts stage k at
+  // height z_k = z_a (z_b / z_a)^(k / K), on the line: a closed form, not the
+  // Length the schedule is built from.
+  const Eigen::Vector3d a(-1, 0.2, 0.3), b(1, -0.3, 1.5);
+  const Schedule s = LinearMetricSpeedSchedule(*geometry::HyperbolicHalfSpace(3), a, b, 10);
   ASSERT_EQ(s.stages(), 10);
-  double total = 0;
-  std::vector<double> d;
-  for (int k = 1; k <= 10; ++k) {
-    const Eigen::Vector3d a = s.points.row(k - 1).transpose(), b = s.points.row(k).transpose();
-    d.push_back(geometry::Length(*metric, geometry::StraightPath(a, b, 64, geometry::PathInterpolation::kLinear)));
-    total += d.back();
+  double worst = 0;
+  for (int k = 0; k <= 10; ++k) {
+    const double z = 0.3 * std::pow(5.0, k / 10.0);
+    const Eigen::Vector3d expected = a + (b - a) * (z - a[2]) / (b[2] - a[2]);
+    worst = std::max(worst, (s.points.row(k).transpose() - expected).norm());
   }
-  for (double x : d) EXPECT_NEAR(x, d[0], 1e-6 * d[0]);
-  // The stages lie on the straight line: their total is its length, which
-  // exceeds the geodesic distance.
-  EXPECT_GT(total, geometry::PoincareDistance(Eigen::Vector3d(-1, 0.2, 0.3), Eigen::Vector3d(1, -0.3, 1.5)));
+  std::printf("constant metric speed on the half-space: worst stage distance from the closed form %.1e\n", worst);
+  EXPECT_LT(worst, 3e-14);  // measured 3.3e-15
 }
 
 // The regret-optimal lag schedule over a 3-D field (the layered DP over
