@@ -55,8 +55,12 @@ if(TARGET taskgeo_python)
     # pytest exits 5 when it collects no test, which fails here like any non-zero code.
     add_test(NAME python.pytest
       COMMAND ${Python_EXECUTABLE} -m pytest -p no:cacheprovider -q ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    # What test_packaging.py checks __version__ and build_info() against.
+    set(configured "TASKGEO_VERSION=${PROJECT_VERSION}"
+      "TASKGEO_COMPILER=${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+      "TASKGEO_BUILD_RL=$<BOOL:${TASKGEO_BUILD_RL}>" "TASKGEO_WITH_MPI=$<BOOL:${TASKGEO_WITH_MPI}>")
     set_tests_properties(python.pytest PROPERTIES TIMEOUT 600 ENVIRONMENT
-      "PYTHONPATH=$<TARGET_FILE_DIR:taskgeo_python>;TASKGEO_CLI=$<TARGET_FILE:taskgeo>;PYTHONDONTWRITEBYTECODE=1")
+      "PYTHONPATH=$<TARGET_FILE_DIR:taskgeo_python>;TASKGEO_CLI=$<TARGET_FILE:taskgeo>;PYTHONDONTWRITEBYTECODE=1;${configured}")
   endif()
 endif()
 # The build without MPI (TASKGEO_WITH_MPI=OFF, or no MPI found): configured only.

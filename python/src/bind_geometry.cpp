@@ -22,22 +22,64 @@ using geometry::Metric;
 struct Field {
   geometry::MetricField field;
   std::optional<geometry::MetricFieldSummary> summary;  // absent for a field read from files
+  // (zeta + zeta^T) / 2 in zeta's layout, made on the first read of
+  // MetricField.metric and viewed by every read after it.
+  mutable std::optional<Eigen::MatrixXd> metric;
 };
 
-std::vector<py::ssize_t> GridShape(const geometry::GridAxes& grid, std::vector<py::ssize_t> tail = {}) {
+std::vector<py::ssize_t> GridShape(const geometry::GridAxes& grid) {
   const std::vector<int64_t> grid_shape = grid.shape();
-  std::vector<py::ssize_t> shape(grid_shape.begin(), grid_shape.end());
-  shape.insert(shape.end(), tail.begin(), tail.end());
-  return shape;
+  return std::vector<py::ssize_t>(grid_shape.begin(), grid_shape.end());
 }
 
-// The N x K per-point matrix (point-major rows) as an array of shape grid + tail.
-py::array_t<double> PerPoint(const geometry::MetricField& f, const Eigen::MatrixXd& rows,
-                             std::vector<py::ssize_t> tail) {
-  py::array_t<double> a(GridShape(f.grid, tail));
-  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(a.mutable_data(), rows.rows(),
-                                                                                     rows.cols()) = rows;
-  return a;
+// A read-only NumPy view, kept alive by `owner`, of an Eigen N x K matrix
+// (column-major) whose rows are the grid's points in C order: shape grid +
+// tail, the tail's entries (K of them) in C order over the columns. No copy:
+// the grid axes step through the rows, the tail axes through the columns
+// (N doubles apart). Read-only because the field's arrays are one job's
+// result (the summary, its files and a SampledMetric made from it describe
+// them); np.array(view) gives a writable copy.
+py::array PointView(const py::object& owner, const double* data, int64_t rows, std::vector<py::ssize_t> grid_shape,
+                    const std::vector<py::ssize_t>& tail) {
+  const size_t grid_axes = grid_shape.size();
+  std::vector<py::ssize_t> shape = std::move(grid_shape);
+  shape.insert(shape.end(), tail.begin(), tail.end());
+  std::vector<py::ssize_t> strides(shape.size());
+  py::ssize_t step = sizeof(double);
+  for (size_t a = grid_axes; a-- > 0;) {
+    strides[a] = step;
+    step *= shape[a];
+  }
+  step = static_cast<py::ssize_t>(sizeof(double)) * rows;
+  for (size_t a = shape.size(); a-- > grid_axes;) {
+    strides[a] = step;
+    step *= shape[a];
+  }
+  py::array view(py::dtype::of<double>(), shape, strides, data, owner);
+  view.attr("setflags")(py::arg("write") = false);
+  return view;
+}
+
+py::array PointView(const py::object& owner, const Eigen::MatrixXd& rows, const std::vector<py::ssize_t>& tail) {
+  const Field& f = owner.cast<const Field&>();
+  return PointView(owner, rows.data(), rows.rows(), GridShape(f.field.grid), tail);
+}
+
+py::array PointView(const py::object& owner, const Eigen::VectorXd& values) {
+  const Field& f = owner.cast<const Field&>();
+  return PointView(owner, values.data(), values.size(), GridShape(f.field.grid), {});
+}
+
+// Field::metric, made on the first call.
+const Eigen::MatrixXd& MetricOf(const Field& f) {
+  if (!f.metric) {
+    const Eigen::MatrixXd& zeta = f.field.zeta;
+    const int L = f.field.grid.dimension();
+    f.metric.emplace(zeta.rows(), zeta.cols());
+    for (int i = 0; i < L; ++i)
+      for (int j = 0; j < L; ++j) f.metric->col(i * L + j) = 0.5 * (zeta.col(i * L + j) + zeta.col(j * L + i));
+  }
+  return *f.metric;
 }
 
 // SampleMetricField over consecutive blocks of the first axis, so that a
@@ -166,42 +208,53 @@ void BindGeometry(py::module_& m) {
                     "The friction tensor over a rectilinear lambda grid: arrays of shape (n_1, ..., n_L, ...)")
       .def_property_readonly(
           "axes",
-          [](const Field& f) {
+          [](const py::object& self) {
+    const Field& f = self.cast<const Field&>();
     py::list axes;
-    for (const auto& a : f.field.grid.axes)
-      axes.append(py::array_t<double>(static_cast<py::ssize_t>(a.size()), a.data()));
+    for (const auto& a : f.field.grid.axes) {
+      const auto n = static_cast<py::ssize_t>(a.size());
+      axes.append(PointView(self, a.data(), n, {n}, {}));
+    }
     return axes;
-          })
+          },
+          "the grid's axes, read-only views")
       .def_property_readonly("shape", [](const Field& f) { return py::tuple(py::cast(GridShape(f.field.grid))); })
       .def_property_readonly("alpha", [](const Field& f) { return f.field.alpha; })
       .def_property_readonly("method", [](const Field& f) { return geometry::ToString(f.field.method); })
       .def_property_readonly(
           "zeta",
-          [](const Field& f) {
+          [](const py::object& self) {
+    const Field& f = self.cast<const Field&>();
     const py::ssize_t L = f.field.grid.dimension();
-    return PerPoint(f.field, f.field.zeta, {L, L});
+    return PointView(self, f.field.zeta, {L, L});
           },
-          "zeta_ij per point, shape (n_1, ..., n_L, L, L)")
+          "zeta_ij per point, shape (n_1, ..., n_L, L, L): a read-only view of the C++ field (strided, no copy)")
       .def_property_readonly(
           "metric",
-          [](const Field& f) {
+          [](const py::object& self) {
+    const Field& f = self.cast<const Field&>();
     const py::ssize_t L = f.field.grid.dimension();
-    Eigen::MatrixXd g(f.field.num_points(), L * L);
-    for (int64_t p = 0; p < f.field.num_points(); ++p) {
-      const Eigen::MatrixXd gp = f.field.Metric(p);
-      for (py::ssize_t i = 0; i < L; ++i)
-        for (py::ssize_t j = 0; j < L; ++j) g(p, i * L + j) = gp(i, j);
-    }
-    return PerPoint(f.field, g, {L, L});
+    return PointView(self, MetricOf(f), {L, L});
           },
-          "(zeta + zeta^T) / 2 per point, shape (n_1, ..., n_L, L, L)")
-      .def_property_readonly("gain", [](const Field& f) { return PerPoint(f.field, f.field.gain, {}); })
+          "(zeta + zeta^T) / 2 per point, shape (n_1, ..., n_L, L, L): made once, on the first read, then a "
+          "read-only view like zeta")
       .def_property_readonly(
-          "grad", [](const Field& f) { return PerPoint(f.field, f.field.feature_mean, {f.field.grid.dimension()}); },
-          "E[phi] = grad theta*, shape (n_1, ..., n_L, L)")
-      .def_property_readonly("accuracy", [](const Field& f) { return PerPoint(f.field, f.field.accuracy, {}); })
-      .def_property_readonly("condition", [](const Field& f) { return PerPoint(f.field, f.field.condition, {}); })
-      .def_property_readonly("residual", [](const Field& f) { return PerPoint(f.field, f.field.residual, {}); })
+          "gain", [](const py::object& self) { return PointView(self, self.cast<const Field&>().field.gain); },
+          "theta* per point, shape (n_1, ..., n_L), read-only view")
+      .def_property_readonly(
+          "grad",
+          [](const py::object& self) {
+    const Field& f = self.cast<const Field&>();
+    return PointView(self, f.field.feature_mean, {f.field.grid.dimension()});
+          },
+          "E[phi] = grad theta*, shape (n_1, ..., n_L, L), read-only view")
+      .def_property_readonly(
+          "accuracy", [](const py::object& self) { return PointView(self, self.cast<const Field&>().field.accuracy); })
+      .def_property_readonly(
+          "condition",
+          [](const py::object& self) { return PointView(self, self.cast<const Field&>().field.condition); })
+      .def_property_readonly(
+          "residual", [](const py::object& self) { return PointView(self, self.cast<const Field&>().field.residual); })
       .def_readonly("summary", &Field::summary)
       .def(
           "save", [](const Field& f, const std::string& path) { geometry::SaveMetricField(path, f.field); },
@@ -209,7 +262,7 @@ void BindGeometry(py::module_& m) {
       .def_static(
           "load",
           [](const std::string& path) {
-    return Field{geometry::LoadMetricField(path), {}};
+    return Field{geometry::LoadMetricField(path), {}, {}};
           },
           py::arg("path"), "read what `taskgeo metric-field --out F.npy` wrote");
 
