@@ -70,8 +70,12 @@ function(taskgeo_add_pytest name directory modules packages environment)
 endfunction()
 # The Python module through pytest, against the CLI's numbers.
 if(TARGET taskgeo_python)
+  # What test_packaging.py checks __version__ and build_info() against.
+  set(configured "TASKGEO_VERSION=${PROJECT_VERSION}"
+    "TASKGEO_COMPILER=${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+    "TASKGEO_BUILD_RL=$<BOOL:${TASKGEO_BUILD_RL}>" "TASKGEO_WITH_MPI=$<BOOL:${TASKGEO_WITH_MPI}>")
   taskgeo_add_pytest(python.pytest ${CMAKE_CURRENT_SOURCE_DIR}/python "pytest;numpy" "python3-pytest, python3-numpy"
-    "PYTHONPATH=$<TARGET_FILE_DIR:taskgeo_python>;TASKGEO_CLI=$<TARGET_FILE:taskgeo>")
+    "PYTHONPATH=$<TARGET_FILE_DIR:taskgeo_python>;TASKGEO_CLI=$<TARGET_FILE:taskgeo>;${configured}")
 endif()
 # The analysis scripts of docs/results (statistics, the protocol's verdict
 # rule) on synthetic runs.
