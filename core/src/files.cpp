@@ -130,7 +130,43 @@ void RequireWritable(const std::string& path, const std::string& what) {
   Require(::access(dir.c_str(), W_OK) == 0, what + " '" + path + "': directory '" + dir.string() + "' is not writable");
 }
 
+namespace {
+
+bool SameFile(const std::string& a, const std::string& b) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec)) return true;
+  const fs::path ca = fs::weakly_canonical(a, ec);
+  if (ec) return a == b;
+  const fs::path cb = fs::weakly_canonical(b, ec);
+  return ec ? a == b : ca == cb;
+}
+
+}  // namespace
+
+void RequireOutputsAreNotInputs(const std::vector<NamedPath>& outputs, const std::vector<NamedPath>& inputs) {
+  for (const NamedPath& out : outputs)
+    for (const NamedPath& in : inputs)
+      if (!out.path.empty() && !in.path.empty() && SameFile(out.path, in.path))
+        throw Error(out.flag + " '" + out.path + "' is the input " + in.flag + " '" + in.path +
+                    "': it would be overwritten; write elsewhere");
+}
+
+int64_t RegularFileSize(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (!fs::exists(status)) throw Error("cannot read '" + path + "': no such file");
+  if (fs::is_directory(status)) throw Error("cannot read '" + path + "': it is a directory, not a file");
+  if (!fs::is_regular_file(status))
+    throw Error("cannot read '" + path + "': not a regular file (a device or a pipe, which may never end)");
+  const auto size = fs::file_size(path, ec);
+  if (ec) throw Error("cannot read '" + path + "': " + ec.message());
+  return static_cast<int64_t>(size);
+}
+
 std::string ReadFile(const std::string& path) {
+  RegularFileSize(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot read '" + path + "'");
   std::ostringstream s;

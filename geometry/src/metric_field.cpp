@@ -14,6 +14,7 @@
 #include "taskgeo/core/checksum.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
+#include "taskgeo/core/json.h"
 #include "taskgeo/core/npy.h"
 #include "taskgeo/core/parse.h"
 #include "taskgeo/core/progress.h"
@@ -412,9 +413,9 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
     if (FileExists(manifest_path)) {
       nlohmann::json recorded;
       try {
-        recorded = nlohmann::json::parse(ReadFile(manifest_path));
-      } catch (const nlohmann::json::exception&) {
-        throw Error("checkpoint manifest '" + manifest_path + "' is damaged (not valid JSON); use another directory");
+        recorded = ParseStrictJson(ReadFile(manifest_path), "checkpoint manifest '" + manifest_path + "'");
+      } catch (const Error& e) {
+        throw Error(std::string(e.what()) + ": damaged; use another directory");
       }
       Require(recorded == manifest, "checkpoint directory '" + o.checkpoint_dir +
                                         "' holds chunks of a different job (" + Differences(recorded, manifest) +
@@ -639,12 +640,7 @@ void SaveMetricField(const std::string& path, const MetricField& f) {
 MetricField LoadMetricField(const std::string& path) {
   const std::string stem = Stem(path);
   const std::string meta_path = stem + ".json";
-  nlohmann::json meta;
-  try {
-    meta = nlohmann::json::parse(ReadFile(meta_path));
-  } catch (const nlohmann::json::exception&) {
-    throw Error("metric field '" + path + "': " + meta_path + " is damaged (not valid JSON)");
-  }
+  nlohmann::json meta = ParseStrictJson(ReadFile(meta_path), "metric field '" + path + "': " + meta_path);
   Require(
       meta.is_object() && meta.value("format", "") == "taskgeo.metric-field/2" && meta.contains("files") &&
           meta["files"].is_object() && meta.contains("checksum"),

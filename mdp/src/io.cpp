@@ -5,6 +5,8 @@
 
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
+#include "taskgeo/core/json.h"
+#include "taskgeo/core/parse.h"
 #include "taskgeo/core/resources.h"
 
 namespace taskgeo::mdp {
@@ -67,12 +69,7 @@ auto Text(const std::string& text) {
 }  // namespace
 
 Mdp MdpFromJson(const std::string& text, const std::string& source) {
-  Json j;
-  try {
-    j = Json::parse(text);
-  } catch (const Json::exception& e) {
-    throw Error(source + ": not valid JSON (" + std::string(e.what()) + ")");
-  }
+  const Json j = ParseStrictJson(text, source);
   try {
     Require(j.is_object(), source + ": expected a JSON object");
     if (j.contains("format"))
@@ -85,6 +82,14 @@ Mdp MdpFromJson(const std::string& text, const std::string& source) {
     const int64_t pairs = int64_t{S} * A;
     Require(pairs <= max_int, source + ": num_states * num_actions = " + std::to_string(pairs) +
                                   " pairs, more than the " + std::to_string(max_int) + " taskgeo can index");
+    // Every pair needs a transition ("[s,a,n,p]", 9 characters at least)
+    // and a feature row ("[f]", 3): a short text declaring many states is
+    // refused here, before its sizes are allocated.
+    const double least_bytes = 12.0 * double(pairs);
+    Require(double(text.size()) >= least_bytes,
+            source + ": num_states * num_actions = " + std::to_string(pairs) + " pairs need at least " +
+                FormatNumber(least_bytes) + " bytes of JSON (a transition and a feature row each), the text has " +
+                std::to_string(text.size()));
     RequireMemory(double(pairs) * (sizeof(std::vector<Transition>) + 2 * sizeof(double)),
                   source + ": " + std::to_string(S) + " states x " + std::to_string(A) + " actions");
     std::vector<std::vector<Transition>> kernel(static_cast<size_t>(pairs));
@@ -136,6 +141,15 @@ Mdp MdpFromJson(const std::string& text, const std::string& source) {
 
 void SaveMdp(const std::string& path, const Mdp& mdp) { WriteFileAtomically(path, MdpToJson(mdp)); }
 
-Mdp LoadMdp(const std::string& path) { return MdpFromJson(ReadFile(path), path); }
+// A parsed JSON value takes up to ~16 bytes per byte of text (a number of
+// two characters becomes a 16-byte value): checked before the file is read.
+constexpr double kJsonValueBytesPerTextByte = 16;
+
+Mdp LoadMdp(const std::string& path) {
+  const int64_t size = RegularFileSize(path);
+  RequireMemory(kJsonValueBytesPerTextByte * double(size),
+                "'" + path + "' (" + FormatBytes(double(size)) + " of JSON)");
+  return MdpFromJson(ReadFile(path), path);
+}
 
 }  // namespace taskgeo::mdp

@@ -235,7 +235,7 @@ bad_mdp "lie in" "{\"num_states\": 2, \"num_actions\": 1, \"transitions\": [[-1,
 bad_mdp "lie in" "{\"num_states\": 0, \"num_actions\": 1, $T, $F}"
 bad_mdp "lie in" "{\"num_states\": 3000000000, \"num_actions\": 1, $T, $F}"
 bad_mdp "pairs" "{\"num_states\": 2000000000, \"num_actions\": 2, $T, $F}"
-bad_mdp "memory" "{\"num_states\": 2000000000, \"num_actions\": 1, $T, $F}"
+bad_mdp "bytes of JSON" "{\"num_states\": 2000000000, \"num_actions\": 1, $T, $F}"
 bad_mdp "rows" "{\"num_states\": 2, \"num_actions\": 1, $T, \"features\": [[1]]}"
 bad_mdp "entries" "{\"num_states\": 2, \"num_actions\": 1, $T, \"features\": [[1],[0,1]]}"
 bad_mdp "array" "{\"num_states\": 2, \"num_actions\": 1, $T, \"features\": [1, 0]}"
@@ -247,6 +247,18 @@ bad_mdp "num_actions" "{\"num_states\": 2, $T, $F}"
 bad_mdp "not valid JSON" "{\"num_states\": 2, \"num_actions\": 1, $T, $F"
 bad_mdp "not valid JSON" ""
 bad_mdp "expected a JSON object" "[1, 2]"
+# Duplicate keys: nlohmann would keep the last one silently.
+bad_mdp "'transitions' appears twice" "{\"num_states\": 2, \"num_actions\": 1, $T, \"transitions\": [[0,0,0,0.5],[0,0,1,0.5],[1,0,0,1.0]], $F}"
+bad_mdp "'num_states' appears twice" "{\"num_states\": 3, \"num_states\": 2, \"num_actions\": 1, $T, $F}"
+bad_mdp "'features' appears twice" "{\"num_states\": 2, \"num_actions\": 1, $T, $F, \"features\": [[0],[1]]}"
+bad_mdp "'name' appears twice" "{\"num_states\": 2, \"num_actions\": 1, $T, $F, \"name\": \"a\", \"name\": \"b\"}"
+# Sizes a short text cannot hold, refused before they are allocated (under a 2 GB address-space limit).
+printf '{"num_states": 50000000, "num_actions": 1, %s, %s}\n' "$T" "$F" > "$tmp/big.json"
+refused "a 100-byte MDP declaring 50 million states" "bytes of JSON" \
+  bash -c 'ulimit -v 2000000; exec "$@"' _ "$taskgeo" solve --env json --mdp "$tmp/big.json" --lambda 1
+refused "--mdp /dev/zero" "not a regular file" "$taskgeo" solve --env json --mdp /dev/zero --lambda 1
+mkdir -p "$tmp/adir.json"
+refused "--mdp a directory" "is a directory" "$taskgeo" solve --env json --mdp "$tmp/adir.json" --lambda 1
 bad_mdp "unichain" "{\"num_states\": 2, \"num_actions\": 1, \"transitions\": [[0,0,0,1.0],[1,0,1,1.0]], $F}"
 
 # --- Oversize and out-of-range requests -----------------------------------

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/json.h"
 #include "taskgeo/mdp/builders.h"
 #include "taskgeo/mdp/io.h"
 
@@ -38,7 +39,35 @@ TEST(MdpJson, IntegersMustBeIntegersAndProbabilitiesNumbers) {
   EXPECT_EQ(Refusal(TwoStates("2", "[0,0,0,\"0.7\"]")),
             "m.json: transition [0,0,0,\"0.7\"]: p must be a number, got \"0.7\"");
   EXPECT_EQ(Refusal(TwoStates("2", "[0,0,2,0.7]")), "m.json: transition [0,0,2,0.7]: s_next must lie in 0..1, got 2");
-  EXPECT_NE(Refusal(TwoStates("2000000000", "[0,0,0,0.7]")).find("needs about 80 GB of memory"), std::string::npos);
+  // 2e9 pairs cannot be declared by a 96-byte text: refused before the 80 GB row table is allocated.
+  EXPECT_NE(Refusal(TwoStates("2000000000", "[0,0,0,0.7]"))
+                .find("2000000000 pairs need at least 2.4e+10 bytes of JSON (a transition and a feature row each)"),
+            std::string::npos);
+}
+
+TEST(MdpJson, DuplicateKeysAreRefusedNamingTheKey) {
+  const std::string two_blocks =
+      "{\"num_states\": 2, \"num_actions\": 1, \"transitions\": [[0,0,0,0.7],[0,0,1,0.3],[1,0,0,1.0]], "
+      "\"transitions\": [[0,0,0,0.5],[0,0,1,0.5],[1,0,0,1.0]], \"features\": [[1],[0]]}";
+  EXPECT_EQ(Refusal(two_blocks), "m.json: key 'transitions' appears twice in one object");
+  EXPECT_EQ(Refusal("{\"num_states\": 2, \"num_states\": 2}"), "m.json: key 'num_states' appears twice in one object");
+  // Equal keys in different objects are not duplicates; one nested object's are.
+  EXPECT_EQ(ParseStrictJson("{\"a\": {\"k\": 1}, \"b\": {\"k\": 2}}", "x")["b"]["k"], 2);
+  EXPECT_THROW(ParseStrictJson("[{\"k\": 1, \"k\": 2}]", "x"), Error);
+}
+
+TEST(MdpJson, FilesThatAreNotRegularAreRefusedBeforeReading) {
+  auto refusal = [](const std::string& path) {
+    try {
+      mdp::LoadMdp(path);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(refusal("/dev/zero"),
+            "cannot read '/dev/zero': not a regular file (a device or a pipe, which may never end)");
+  EXPECT_EQ(refusal("/tmp"), "cannot read '/tmp': it is a directory, not a file");
 }
 
 TEST(Builders, SizesAreCheckedIn64Bits) {

@@ -2,6 +2,7 @@
 // Atomic file output: every file taskgeo writes goes to "<path>.tmp.<pid>"
 // first and is renamed over <path> only once complete and flushed, so an
 // interrupted run never leaves a half-written output behind.
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <string_view>
@@ -38,7 +39,25 @@ void WriteFileSetAtomically(const std::vector<StreamedFile>& files);
 // For checking an output before a long computation rather than after it.
 void RequireWritable(const std::string& path, const std::string& what);
 
-// Reads a whole file; throws Error naming the path if it cannot be read.
+// A file a command reads or writes, with the flag that named it.
+struct NamedPath {
+  std::string flag;  // "--out", "--field (companion)"
+  std::string path;
+};
+// Throws Error "<output flag> '<o>' is the input <input flag> '<i>': it
+// would be overwritten" when an output names an input: the same path, or the
+// same file under another name (a relative path, a link). Empty paths are
+// skipped. For checking before anything is computed.
+void RequireOutputsAreNotInputs(const std::vector<NamedPath>& outputs, const std::vector<NamedPath>& inputs);
+
+// The size in bytes of a regular file, from its metadata (nothing is read);
+// throws Error naming the path when it does not exist, is a directory or is
+// not a regular file (a device such as /dev/zero, or a pipe, has no size and
+// may never end).
+int64_t RegularFileSize(const std::string& path);
+
+// Reads a whole regular file (refused as RegularFileSize says); throws Error
+// naming the path if it cannot be read.
 std::string ReadFile(const std::string& path);
 
 bool FileExists(const std::string& path);
