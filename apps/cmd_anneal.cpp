@@ -73,6 +73,7 @@ Registration anneal_command(
        app.add_option("--out", o->out, "per-stage CSV (written atomically)");
        app.add_flag("--json", o->json, "machine-readable summary on stdout");
        return [=]() {
+         RequireOutputsAreNotInputs({{"--out", o->out}}, {{"--mdp", env->mdp_file}});
          const mdp::Mdp m = env->Build();
          Eigen::VectorXd lambda;
          if (!o->lambda.empty()) {

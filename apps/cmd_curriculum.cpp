@@ -250,6 +250,13 @@ Registration curriculum_command(
        app.add_flag("--json", c->json, "machine-readable output");
        return
            [=]() {
+    // --out must not name an input: the MDP, a schedule CSV, or the field set read (every companion).
+    std::vector<NamedPath> inputs = {{"--mdp", env->mdp_file}};
+    if (FileExists(c->schedule)) inputs.push_back({"--schedule", c->schedule});
+    if (!c->field.empty())
+      for (const std::string& file : geometry::MetricFieldFiles(c->field, FeatureCount(c->from)))
+        inputs.push_back({"--field (its field set)", file});
+    RequireOutputsAreNotInputs({{"--out", c->out}}, inputs);
     const mdp::Mdp m = env->Build();
     const Eigen::VectorXd from = ParseLambda(c->from, m, "--from"), to = ParseLambda(c->to, m, "--to");
     Require(c->stages >= 1, "--stages must be >= 1, got " + std::to_string(c->stages));

@@ -9,6 +9,7 @@
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
 #include "taskgeo/core/parse.h"
+#include "taskgeo/geometry/metric_field.h"
 #include "taskgeo/geometry/metric_mdp.h"
 #include "taskgeo/geometry/metric_sampled.h"
 #include "taskgeo/geometry/path.h"
@@ -105,6 +106,15 @@ Registration geodesic_command(
        return
            [=]() {
     Require(!out->empty() || *json, "--out is required (or --json, whose summary is then the answer)");
+    // --out must not name an input: the field set read (every companion) or the MDP.
+    {
+      std::vector<NamedPath> inputs = {{"--mdp", env->mdp_file}};
+      const bool npy = metric_name->size() > 4 && metric_name->compare(metric_name->size() - 4, 4, ".npy") == 0;
+      if (npy)
+        for (const std::string& file : geometry::MetricFieldFiles(*metric_name, FeatureCount(*from)))
+          inputs.push_back({"--metric (its field set)", file});
+      RequireOutputsAreNotInputs({{"--out", *out}}, inputs);
+    }
     Require(*resolution == 0 || *resolution >= 2,
             "--resolution: got " + std::to_string(*resolution) + ", expected 0 (the field's grid, else 101) or >= 2");
     Require(*max_evaluations >= 0, "--max-evaluations: got " + std::to_string(*max_evaluations) + ", expected >= 0");

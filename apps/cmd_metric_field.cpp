@@ -166,10 +166,16 @@ Registration metric_field_command(
            }
            const bool writes = shard_text->empty() && ranks.root();
            const mdp::Mdp m = env->Build();
-           // The output is checked before the computation, not after it.
-           if (writes)
-             for (const std::string& file : geometry::MetricFieldFiles(*out, m.num_features()))
+           // The output is checked before the computation, not after it: writable, and no
+           // member of the set the MDP file the field is computed from.
+           if (writes) {
+             std::vector<NamedPath> outputs;
+             for (const std::string& file : geometry::MetricFieldFiles(*out, m.num_features())) {
                RequireWritable(file, "--out");
+               outputs.push_back({"--out (its field set)", file});
+             }
+             RequireOutputsAreNotInputs(outputs, {{"--mdp", env->mdp_file}});
+           }
            const auto [lo, hi] = ParseRange(*range, "--range");
            const geometry::GridAxes grid = geometry::GridAxes::Uniform(m.num_features(), lo, hi, *resolution);
            geometry::MetricFieldOptions o;

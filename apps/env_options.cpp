@@ -1,5 +1,7 @@
 #include "env_options.h"
 
+#include <algorithm>
+
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/parse.h"
 #include "taskgeo/mdp/io.h"
@@ -65,6 +67,10 @@ mdp::MaxEntOptions EnvOptions::MaxEnt() const {
   o.chain.solver = mdp::ChainSolverFromString(chain_solver);
   RequireValid(o, "--alpha/--tolerance");
   return o;
+}
+
+int FeatureCount(const std::string& lambda_text) {
+  return 1 + static_cast<int>(std::count(lambda_text.begin(), lambda_text.end(), ','));
 }
 
 Eigen::VectorXd ParseLambda(const std::string& text, const mdp::Mdp& mdp, const std::string& what) {

@@ -29,6 +29,10 @@ struct EnvOptions {
   mdp::MaxEntOptions MaxEnt() const;
 };
 
+// The number of comma-separated entries of a lambda as typed ("0.1,0.2": 2),
+// for naming files before the MDP or field that fixes L is read.
+int FeatureCount(const std::string& lambda_text);
+
 // Parses "x,y,..." into a vector with one entry per feature of the MDP.
 Eigen::VectorXd ParseLambda(const std::string& text, const mdp::Mdp& mdp, const std::string& what = "--lambda");
 

@@ -214,6 +214,34 @@ refused "F.csv is a directory" "dirout.csv" "$taskgeo" "${field[@]}" --out "$tmp
 refused "--out in a missing directory" "--out" "$taskgeo" "${field[@]}" --out "$tmp/none/f.npy"
 refused "--out without .npy" ".npy" "$taskgeo" "${field[@]}" --out "$tmp/f.txt"
 
+# --- Outputs that name an input --------------------------------------------
+section "outputs naming inputs"
+fresh_set
+cp "$tmp/m1.json" "$tmp/in.json"; cp "$tmp/m1.json" "$tmp/in.csv"
+clash() {  # clash WHAT CMD...: refused naming the clash, before computing, every input left as it was
+  local before; before=$(cat "$tmp"/fs.* "$tmp"/in.* | md5sum)
+  refused "$1" "would be overwritten" "${@:2}"
+  [ "$(cat "$tmp"/fs.* "$tmp"/in.* | md5sum)" = "$before" ] || fail "$1: an input changed"
+}
+geo=("$taskgeo" geodesic --metric "$tmp/fs.npy" --from -0.5,-0.5 --to 0.5,0.25 --solver relax)
+clash "geodesic --out the field's F.npy" "${geo[@]}" --out "$tmp/fs.npy"
+clash "geodesic --out the field's F.json" "${geo[@]}" --out "$tmp/fs.json"
+clash "geodesic --out the field's F.csv, another spelling" "${geo[@]}" --out "$tmp/./fs.csv"
+clash "geodesic --out the field's F.axis1.npy" "${geo[@]}" --out "$tmp/fs.axis1.npy"
+ln -sf "$tmp/fs.gain.npy" "$tmp/link.csv"
+clash "geodesic --out a link to F.gain.npy" "${geo[@]}" --out "$tmp/link.csv"
+rm "$tmp/link.csv"
+clash "geodesic --out the --mdp file" "$taskgeo" geodesic --metric exact --env json --mdp "$tmp/in.json" --from 0 \
+  --to 0.5 --out "$tmp/in.json"
+clash "curriculum --out the field's F.npy" "$taskgeo" curriculum --size 5 --schedule geodesic --field "$tmp/fs.npy" \
+  --out "$tmp/fs.npy"
+clash "curriculum --out the field's F.grad.npy" "$taskgeo" curriculum --size 5 --schedule optimal --field \
+  "$tmp/fs.npy" --out "$tmp/fs.grad.npy"
+clash "curriculum --out the --schedule CSV" "$taskgeo" curriculum --size 5 --schedule "$tmp/in.csv" --out "$tmp/in.csv"
+clash "metric-field --out whose F.csv is the --mdp file" "$taskgeo" metric-field --env json --mdp "$tmp/in.csv" \
+  --resolution 5 --out "$tmp/in.npy"
+clash "anneal --out the --mdp file" "$taskgeo" anneal --env json --mdp "$tmp/in.json" --lambda 1 --out "$tmp/in.json"
+
 # --- Malformed MDP JSON ---------------------------------------------------
 section "malformed MDP JSON"
 bad_mdp() {  # bad_mdp WORD JSON
