@@ -65,7 +65,7 @@ endif()
 if(Python_EXECUTABLE)
   add_test(NAME reference.values COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/reference/make_reference.py
     --check ${CMAKE_CURRENT_SOURCE_DIR}/reference/reference_values.h)
-  set_tests_properties(reference.values PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+  set_tests_properties(reference.values PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
     ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 endif()
 # The build without MPI (TASKGEO_WITH_MPI=OFF, or no MPI found): configured only.

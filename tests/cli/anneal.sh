@@ -19,7 +19,9 @@ run linear-beta linear-beta
 run exp exp
 run entropy-target entropy-target --agent lag
 run vi mew --convention bregman --agent vi:3
-/usr/bin/python3 - "$tmp" <<'PY' || fail "anneal outputs"
+run lb-lag linear-beta --agent lag
+run lb-vi linear-beta --agent vi:3
+/usr/bin/python3 - "$tmp" "$(dirname "$0")/../reference/reference_values.h" <<'PY' || fail "anneal outputs"
 import csv, json, sys
 d = sys.argv[1]
 res = {s: json.load(open(f"{d}/{s}.json")) for s in ("optimal", "linear-beta", "exp", "entropy-target", "mew")}
@@ -31,9 +33,17 @@ for s, j in res.items():
 for s in ("linear-beta", "exp", "entropy-target", "mew"):
     assert res["optimal"]["cumulative_regret"] < res[s]["cumulative_regret"], s
 vi = json.load(open(f"{d}/vi.json"))
-# Three warm-started soft VI sweeps per stage track this small grid world to
-# rounding: regret at the 1e-15 level, never materially negative.
+# Consistency only (the MEW schedule depends on the estimated friction): three warm-started
+# soft VI sweeps per stage track this small grid world to rounding, never materially negative.
 assert vi["agent"] == "vi:3" and vi["convention"] == "bregman" and vi["cumulative_regret"] > -1e-12
+# Values: on the fixed linear-beta schedule the cumulative regret of lag and vi:3 against
+# tests/reference (mpmath, 60 digits): lag agrees to 4e-12 relative (bound 3e-13 + 1.5e-12 relative,
+# as reference_values_test.cpp); vi:3's exact regret is 2.4e-25, below double rounding.
+ref = open(sys.argv[2]).read()
+for name, key in (("lb-lag", "kLinearBetaLagRegret"), ("lb-vi", "kLinearBetaVi3Regret")):
+    want = float(ref.split(key + " = ")[1].split(";")[0])
+    got = json.load(open(f"{d}/{name}.json"))["cumulative_regret"]
+    assert abs(got - want) <= 3e-13 + 1.5e-12 * want, (name, got, want)
 PY
 
 expect_error_naming "alpha_final" anneal --alpha0 0.1 --alpha-final 0.2

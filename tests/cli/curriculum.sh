@@ -29,6 +29,24 @@ check "$json" linear
 [ "$(wc -l < "$tmp/linear.csv")" -eq 12 ] || fail "csv rows"
 ls "$tmp" | grep -q tmp && fail "temporary file left behind"
 
+# Values, not only shapes: the cumulative regret and W of the 3 x 3 case of tests/reference (mpmath,
+# 60 digits; docs/testing.md) through the command line, to the bounds of reference_values_test.cpp.
+for agent in lag vi:1 vi:3 q:0.3; do
+  "$taskgeo" curriculum --env gridworld --size 3 --alpha 0.3 --from 0.0,0.8 --to 0.8,-0.3 --stages 6 --schedule linear \
+    --agent "$agent" --json > "$tmp/ref-$agent.json" || fail "reference case $agent exited"
+done
+/usr/bin/python3 - "$tmp" "$(dirname "$0")/../reference/reference_values.h" <<'PY' || fail "regret and W against tests/reference"
+import json, re, sys
+case = open(sys.argv[2]).read().split('{"grid3", ')[1].split("}}},")[0]
+want_w = float(re.search(r"\}, ([-+0-9.e]+), 4, \{\{", case).group(1))
+agents = re.findall(r'\{"([a-z:0-9.]+)", \{[^{}]*\}, ([-+0-9.e]+)\}', case)
+assert [a for a, _ in agents] == ["lag", "vi:1", "vi:3", "q:0.3"], agents
+for agent, cumulative in agents:
+    j = json.load(open(f"{sys.argv[1]}/ref-{agent}.json"))
+    assert abs(j["cumulative_regret"] - float(cumulative)) <= 3e-13 + 1.5e-12 * float(cumulative), (agent, j["cumulative_regret"], cumulative)
+    assert abs(j["predicted_excess_work"] - want_w) <= 3e-13 + 1.5e-12 * want_w, (agent, j["predicted_excess_work"], want_w)
+PY
+
 "$taskgeo" metric-field --size 5 --alpha 0.3 --range=-1:1 --resolution 21 --threads 1 --out "$tmp/f.npy" > /dev/null || fail "field"
 json=$("$taskgeo" curriculum "${common[@]}" --schedule geodesic --field "$tmp/f.npy" --geodesic-solver lattice --agent vi:3 --json) || fail "geodesic exited"
 check "$json" geodesic

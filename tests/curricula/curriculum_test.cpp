@@ -89,6 +89,19 @@ TEST(Curriculum, SlowDrivingIsLinearResponse) {
   }
   EXPECT_LT(std::abs(regret.back() / regret[regret.size() - 2] - 1), 0.02);
   EXPECT_LT(std::abs(ratio.back() / ratio[ratio.size() - 2] - 1), 0.02);
+  // And to what: sum_k (1/2) Delta^T Hess theta* Delta -> (1/(2K)) int_0^1 Delta^T Hess Delta dt
+  // = (1/(2K)) Delta . (E_1[phi] - E_0[phi]) (the envelope identity), so K x regret tends to
+  // (1/2) Delta . (E_1[phi] - E_0[phi]) with an O(1/K) error: Richardson's 2 R(160) - R(80)
+  // removes it.
+  mdp::MaxEntOptions mo;
+  mo.alpha = 0.5;
+  const Eigen::Vector2d from(-0.6, 0.4), to(0.7, -0.5);
+  const double limit =
+      0.5 * (to - from).dot(mdp::SolveMaxEnt(m, to, mo).feature_mean - mdp::SolveMaxEnt(m, from, mo).feature_mean);
+  const double extrapolated = 2 * regret[4] - regret[3];
+  std::printf("K x regret: %.10f (K = 160), extrapolated %.10f, limit %.10f, rel %.1e\n", regret[4], extrapolated,
+              limit, extrapolated / limit - 1);
+  EXPECT_NEAR(extrapolated / limit, 1.0, 4e-7);  // measured 3.9e-8, the O(1/K^2) remainder
 }
 
 TEST(Curriculum, ConstantMetricSpeedMatchesTheClosedFormOnTheHalfPlane) {

@@ -51,6 +51,10 @@ TEMPERATURE_STEP = (5, ["1.0", "0.5"], "5", "50")
 # the geodesic is the segment.
 TWO_STATE_LENGTH = ("1", "0.5", "-0.5", "0.6")
 
+# Annealing along beta_k = 5 + (k / 20) 45 (`taskgeo anneal --schedule linear-beta`, alpha 0.2 -> 0.02 in
+# 20 steps) on the same 5 x 5 grid world and reward: cumulative regret of the lag and vi:3 agents.
+LINEAR_BETA = (5, ["1.0", "0.5"], "5", "50", 20, ["lag", "vi:3"])
+
 
 def fmt(x):
     return mp.nstr(x, 17, min_fixed=1, max_fixed=0, strip_zeros=False) if x != 0 else "0.0"
@@ -149,6 +153,21 @@ def header():
     w("// theta*(1 / beta_1) - theta^{pi*(1 / beta_0)}(1 / beta_1).")
     w("constexpr double kTemperatureStepBeta0 = %s, kTemperatureStepBeta1 = %s;" % (b0, b1))
     w("constexpr double kTemperatureStepRegret = %s;" % fmt(regret))
+    w("")
+    size, lam, b0, b1, steps, agents = LINEAR_BETA
+    grid = R.grid_world(size)
+    r = grid.reward([mp.mpf(x) for x in lam])
+    # The scheduler's beta_k, rounded to double as the C++ stages are (alpha = 1 / beta in double).
+    alphas = [mp.mpf(1 / (float(b0) + k / steps * (float(b1) - float(b0)))) for k in range(steps + 1)]
+    sols = [R.solve_maxent(grid, r, alphas[0])]
+    for al in alphas[1:]:
+        sols.append(R.solve_maxent(grid, r, al, start=sols[-1]))
+    w("// %d x %d grid world, r = phi . (%s), beta_k = %s + (k / %d)(%s - %s), k = 0..%d (alpha_k = 1 / beta_k in"
+      % (size, size, ", ".join(lam), b0, steps, b1, b0, steps))
+    w("// double): cumulative regret of each agent.")
+    for agent in agents:
+        total = mp.fsum(R.stage_regrets(grid, [r] * len(alphas), alphas, agent, sols))
+        w("constexpr double kLinearBeta%sRegret = %s;" % (agent.replace(":", "").capitalize(), fmt(total)))
     w("")
     cost, alpha, a, b = TWO_STATE_LENGTH
     chain = R.two_state_chain(mp.mpf(cost))

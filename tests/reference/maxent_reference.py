@@ -145,13 +145,19 @@ class Solution:
         self.gain, self.bias, self.policy, self.q, self.residual = gain, bias, policy, q, residual
 
 
-def solve_maxent(mdp, r, alpha, tolerance=None, max_iterations=200):
-    """Soft policy iteration from the uniform policy: evaluate, then pi <- softmax((r + P h) / alpha),
-    until the soft Bellman residual max_s |theta + h(s) - alpha log sum_a exp(Q / alpha)| is below
-    tolerance (default 10^-(dps - 10))."""
+def solve_maxent(mdp, r, alpha, tolerance=None, max_iterations=200, start=None):
+    """Soft policy iteration: evaluate, then pi <- softmax((r + P h) / alpha), until the soft Bellman
+    residual max_s |theta + h(s) - alpha log sum_a exp(Q / alpha)| is below tolerance (default
+    10^-(dps - 10)). It starts from the uniform policy, or from softmax((r + P h) / alpha) with the
+    bias h of a nearby Solution `start` (at low temperature the first improvement of the uniform
+    policy can be a chain that leaves states unreachable to within the working precision)."""
     alpha = mp.mpf(alpha)
     tolerance = tolerance or mp.mpf(10) ** (-(mp.mp.dps - 10))
-    pi = [[mp.mpf(1) / mdp.A] * mdp.A for _ in range(mdp.S)]
+    if start is None:
+        pi = [[mp.mpf(1) / mdp.A] * mdp.A for _ in range(mdp.S)]
+    else:
+        ph = mdp.expect_next(start.bias)
+        pi = softmax_policy(mdp, [[r[s][a] + ph[s][a] for a in range(mdp.A)] for s in range(mdp.S)], alpha)
     for _ in range(max_iterations):
         theta, h = evaluate(mdp, r, pi, alpha)
         ph = mdp.expect_next(h)
@@ -219,13 +225,18 @@ def linear_schedule(start, end, stages):
 def agent_regrets(mdp, lambdas, alpha, agent, solutions):
     """definitions §4: regret_k = theta*(lambda_k) - theta^{pi_k}(lambda_k) for agent 'lag', 'vi:M' or
     'q:ETA'; stage 0 starts from the exact solution. solutions[k] = solve_maxent at lambda_k."""
-    alpha = mp.mpf(alpha)
+    return stage_regrets(mdp, [mdp.reward(l) for l in lambdas], [mp.mpf(alpha)] * len(lambdas), agent, solutions)
+
+
+def stage_regrets(mdp, rewards, alphas, agent, solutions):
+    """The same for stages (reward r_k, temperature alpha_k): lambda curricula and temperature
+    annealing alike. The vi sweep and the policies use the stage's own alpha."""
     kind, _, arg = agent.partition(":")
     h = list(solutions[0].bias)  # vi: the agent's kept bias
     q = [list(row) for row in solutions[0].q]  # q: the agent's Q
     out = [mp.mpf(0)]
-    for k in range(1, len(lambdas)):
-        r = mdp.reward(lambdas[k])
+    for k in range(1, len(rewards)):
+        r, alpha = rewards[k], alphas[k]
         if kind == "lag":
             pi = solutions[k - 1].policy
         elif kind == "vi":

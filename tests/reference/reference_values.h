@@ -85,6 +85,11 @@ constexpr FrictionPoint kTruncated[] = {
 constexpr double kTemperatureStepBeta0 = 5, kTemperatureStepBeta1 = 50;
 constexpr double kTemperatureStepRegret = 1.3236930502408693e-3;
 
+// 5 x 5 grid world, r = phi . (1.0, 0.5), beta_k = 5 + (k / 20)(50 - 5), k = 0..20 (alpha_k = 1 / beta_k in
+// double): cumulative regret of each agent.
+constexpr double kLinearBetaLagRegret = 3.0620996562013477e-4;
+constexpr double kLinearBetaVi3Regret = 2.4180575489882378e-25;
+
 // Two-state chain (switch cost 1), alpha 0.5: int_{-0.5}^{0.6} sqrt(g(lambda)) d lambda.
 constexpr double kTwoStateLength = 6.6797861151647486e-1;
 
