@@ -64,6 +64,16 @@ TEST(Curriculum3d, SlowDrivingIsLinearResponse) {
     EXPECT_LT(std::abs(ratio[i] - ratio[i - 1]), 0.7 * std::abs(ratio[i - 1] - ratio[i - 2]));
   }
   EXPECT_LT(std::abs(regret.back() / regret[regret.size() - 2] - 1), 0.02);
+  // The limit, as in curriculum_test.cpp: (1/2) Delta . (E_1[phi] - E_0[phi]), met by
+  // Richardson's 2 R(80) - R(40) up to its O(1/K^2) remainder.
+  mdp::MaxEntOptions mo;
+  mo.alpha = 0.5;
+  const Eigen::Vector3d from(0.9, 0.1, -0.2), to(1.0, -0.3, 0.4);
+  const double limit =
+      0.5 * (to - from).dot(mdp::SolveMaxEnt(m, to, mo).feature_mean - mdp::SolveMaxEnt(m, from, mo).feature_mean);
+  const double extrapolated = 2 * regret[3] - regret[2];
+  std::printf("K x regret extrapolated %.10f, limit %.10f, rel %.1e\n", extrapolated, limit, extrapolated / limit - 1);
+  EXPECT_NEAR(extrapolated / limit, 1.0, 3e-8);  // measured 2.5e-9
 }
 
 TEST(Curriculum3d, ConstantMetricSpeedMatchesTheClosedFormOnTheHalfSpace) {
