@@ -2,7 +2,8 @@
 # Python_EXECUTABLE (default /usr/bin/python3, the system Python whose NumPy
 # the module is used with). Built into <build>/python, so that
 #   PYTHONPATH=<build>/python python3 -c "import taskgeo"
-# works without installing; installed into TASKGEO_PYTHON_INSTALL_DIR.
+# works without installing; installed into TASKGEO_PYTHON_INSTALL_DIR, and
+# packaged as a wheel by `pip install .` (pyproject.toml, python/pep517_backend.py).
 pybind11_add_module(taskgeo_python NO_EXTRAS
   src/module.cpp src/common.cpp src/bind_mdp.cpp src/bind_geometry.cpp src/bind_solvers.cpp src/bind_curricula.cpp
   src/bind_rl.cpp)
@@ -51,3 +52,5 @@ foreach(flag TASKGEO_BUILD_RL TASKGEO_WITH_MPI)
 endforeach()
 configure_file(build_info.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/taskgeo_build_info.h @ONLY)
 target_include_directories(taskgeo_python PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+# The version alone, for the wheel's metadata (python/pep517_backend.py).
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/VERSION "${PROJECT_VERSION}\n")

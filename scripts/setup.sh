@@ -13,7 +13,7 @@ packages=(
   libgl-dev libopengl-dev libglx-dev libegl-dev
   libopenblas0-pthread zlib1g-dev
   libopenmpi-dev openmpi-bin
-  pybind11-dev python3-dev python3-pytest
+  pybind11-dev python3-dev python3-pytest python3-venv python3-pip
   python3 python3-numpy python3-matplotlib python3-torch
 )
 

@@ -62,6 +62,13 @@ if(TARGET taskgeo_python)
     set_tests_properties(python.pytest PROPERTIES TIMEOUT 600 ENVIRONMENT
       "PYTHONPATH=$<TARGET_FILE_DIR:taskgeo_python>;TASKGEO_CLI=$<TARGET_FILE:taskgeo>;PYTHONDONTWRITEBYTECODE=1;${configured}")
   endif()
+  # `pip install .` into a fresh virtual environment, import, pip show, uninstall. The
+  # backend's build directory is kept beside this build tree, at the same depth, so that
+  # ccache (with CCACHE_BASEDIR) serves it the objects this build compiled; without ccache the
+  # first run builds the module's layers again (minutes).
+  add_test(NAME python.pip_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/pip_install.sh ${Python_EXECUTABLE}
+    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}-pip-test ${PROJECT_VERSION})
+  set_tests_properties(python.pip_install PROPERTIES TIMEOUT 1800)
 endif()
 # The build without MPI (TASKGEO_WITH_MPI=OFF, or no MPI found): configured only.
 add_test(NAME package.without_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/without_mpi.sh ${CMAKE_SOURCE_DIR})
