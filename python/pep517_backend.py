@@ -74,7 +74,12 @@ def _metadata(version):
 
 
 def _settings(config_settings):
-    settings = dict(config_settings or {})
+    # pip gives a key given more than once as a list: cmake-args are joined, others refused.
+    settings = {}
+    for key, value in (config_settings or {}).items():
+        if isinstance(value, list) and key != "cmake-args":
+            _fail("--config-settings %s given %d times" % (key, len(value)))
+        settings[key] = " ".join(value) if isinstance(value, list) else value
     known = {"build-dir", "cmake-args", "jobs"}
     unknown = sorted(set(settings) - known)
     if unknown:

@@ -63,11 +63,16 @@ if(TARGET taskgeo_python)
       "PYTHONPATH=$<TARGET_FILE_DIR:taskgeo_python>;TASKGEO_CLI=$<TARGET_FILE:taskgeo>;PYTHONDONTWRITEBYTECODE=1;${configured}")
   endif()
   # `pip install .` into a fresh virtual environment, import, pip show, uninstall. The
-  # backend's build directory is kept beside this build tree, at the same depth, so that
-  # ccache (with CCACHE_BASEDIR) serves it the objects this build compiled; without ccache the
-  # first run builds the module's layers again (minutes).
+  # backend's build directory is kept beside this build tree, at the same depth, and gets
+  # this build's compiler launcher, so that ccache (also with CCACHE_BASEDIR) serves it the
+  # objects this build compiled; without ccache the first run builds the module's layers
+  # again (minutes).
+  set(pip_cmake_args "")
+  if(CMAKE_CXX_COMPILER_LAUNCHER)
+    set(pip_cmake_args "-DCMAKE_CXX_COMPILER_LAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}")
+  endif()
   add_test(NAME python.pip_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/pip_install.sh ${Python_EXECUTABLE}
-    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}-pip-test ${PROJECT_VERSION})
+    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}-pip-test ${PROJECT_VERSION} "${pip_cmake_args}")
   set_tests_properties(python.pip_install PROPERTIES TIMEOUT 1800)
 endif()
 # The build without MPI (TASKGEO_WITH_MPI=OFF, or no MPI found): configured only.

@@ -5,14 +5,15 @@
 # (so nothing may be fetched), the module imported from outside the source
 # tree with the CMake project's version and `pip show` metadata, then
 # `pip uninstall` leaving no file behind.
-#   pip_install.sh PYTHON SOURCE_DIR BUILD_DIR VERSION
+#   pip_install.sh PYTHON SOURCE_DIR BUILD_DIR VERSION [CMAKE_ARGS]
 # BUILD_DIR is the backend's CMake build directory (kept between runs, so a
-# second run rebuilds nothing).
+# second run rebuilds nothing); CMAKE_ARGS go to its first configuration.
 set -u
 python="$1"
 source_dir="$2"
 build_dir="$3"
 version="$4"
+cmake_args="${5:-}"
 fail() { echo "FAIL: $*"; exit 1; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -21,7 +22,11 @@ export PIP_DISABLE_PIP_VERSION_CHECK=1 PYTHONDONTWRITEBYTECODE=1
 
 "$python" -m venv --system-site-packages "$tmp/venv" || fail "python3 -m venv (python3-venv)"
 pip=("$tmp/venv/bin/python" -m pip)
-"${pip[@]}" install --no-index --config-settings "build-dir=$build_dir" "$source_dir" > "$tmp/install.log" 2>&1 \
+settings=(--config-settings "build-dir=$build_dir")
+if [ -n "$cmake_args" ] && [ ! -f "$build_dir/CMakeCache.txt" ]; then
+  settings+=(--config-settings "cmake-args=$cmake_args")
+fi
+"${pip[@]}" install --no-index "${settings[@]}" "$source_dir" > "$tmp/install.log" 2>&1 \
   || { cat "$tmp/install.log"; fail "pip install $source_dir"; }
 grep -q "Successfully installed taskgeo-$version" "$tmp/install.log" || { cat "$tmp/install.log"; fail "install log"; }
 echo "ok: pip install (taskgeo-$version)"
