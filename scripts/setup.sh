@@ -14,7 +14,7 @@ packages=(
   libopenblas0-pthread zlib1g-dev
   libopenmpi-dev openmpi-bin
   slurmctld slurmd slurm-client munge    # tests/cli/slurm.sh: a one-node cluster for scripts/slurm
-  pybind11-dev python3-dev python3-pytest
+  pybind11-dev python3-dev python3-pytest python3-venv python3-pip
   python3 python3-numpy python3-scipy python3-matplotlib python3-torch python3-mpmath
 )
 
