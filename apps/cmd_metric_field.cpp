@@ -177,7 +177,9 @@ Registration metric_field_command(
              RequireOutputsAreNotInputs(outputs, {{"--mdp", env->mdp_file}});
            }
            const auto [lo, hi] = ParseRange(*range, "--range");
-           const geometry::GridAxes grid = geometry::GridAxes::Uniform(m.num_features(), lo, hi, *resolution);
+           const geometry::GridAxes grid =
+               Led("--range " + *range + " --resolution " + std::to_string(*resolution),
+                   [&] { return geometry::GridAxes::Uniform(m.num_features(), lo, hi, *resolution); });
            geometry::MetricFieldOptions o;
            o.maxent = env->MaxEnt();
            o.friction = fr->Build();
@@ -194,6 +196,7 @@ Registration metric_field_command(
            ranks.Gather(o, summary.chunks, field, summary);
            summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
            if (!ranks.root()) return;
+           field.mdp.parameters = env->Describe();
            if (writes) geometry::SaveMetricField(*out, field);
            if (*json) {
              nlohmann::json j{{"points", summary.points},

@@ -32,29 +32,27 @@ void EnvOptions::Add(CLI::App& app) {
       ->capture_default_str();
 }
 
-mdp::Mdp EnvOptions::Build() const {
-  auto led = [](const std::string& flags, auto build) {
-    try {
-      return build();
-    } catch (const Error& e) {
-      throw Error(flags + ": " + e.what());
-    }
-  };
+std::string EnvOptions::Describe() const {
   if (env == "gridworld")
-    return led("--size " + std::to_string(size) + " --slip " + FormatNumber(slip) + " --features " +
-                   std::to_string(random.num_features),
-               [&] {
-      return mdp::GridWorld({size, slip, random.num_features});
-    });
-  if (env == "two-state") return mdp::TwoStateChain(1.0);
+    return "--env gridworld --size " + std::to_string(size) + " --slip " + FormatNumber(slip) + " --features " +
+           std::to_string(random.num_features);
   if (env == "random")
-    return led("--env random --states " + std::to_string(random.num_states) + " --actions " +
-                   std::to_string(random.num_actions) + " --features " + std::to_string(random.num_features) +
-                   " --branching " + std::to_string(random.branching),
-               [&] { return mdp::RandomErgodicMdp(random); });
+    return "--env random --states " + std::to_string(random.num_states) + " --actions " +
+           std::to_string(random.num_actions) + " --features " + std::to_string(random.num_features) + " --branching " +
+           std::to_string(random.branching) + " --mdp-seed " + std::to_string(random.seed) + " --deterministic " +
+           std::to_string(random.deterministic);
+  if (env == "json") return "--env json --mdp " + mdp_file;
+  return "--env " + env;
+}
+
+mdp::Mdp EnvOptions::Build() const {
+  auto led = [this](auto build) { return Led(Describe(), build); };
+  if (env == "gridworld") return led([&] { return mdp::GridWorld({size, slip, random.num_features}); });
+  if (env == "two-state") return mdp::TwoStateChain(1.0);
+  if (env == "random") return led([&] { return mdp::RandomErgodicMdp(random); });
   if (env == "json") {
     Require(!mdp_file.empty(), "--env json needs --mdp FILE");
-    return led("--mdp " + mdp_file, [&] { return mdp::LoadMdp(mdp_file); });
+    return led([&] { return mdp::LoadMdp(mdp_file); });
   }
   throw Error("unknown --env '" + env + "' (expected gridworld, two-state, random or json)");
 }

@@ -5,11 +5,23 @@
 #include <Eigen/Dense>
 #include <string>
 
+#include "taskgeo/core/error.h"
 #include "taskgeo/mdp/builders.h"
 #include "taskgeo/mdp/maxent.h"
 #include "taskgeo/mdp/mdp.h"
 
 namespace taskgeo::apps {
+
+// build(), its taskgeo::Error's message led by `flags` ("--range 0:1e308: ..."):
+// a library refusal named by the flags and values that caused it.
+template <class Build>
+auto Led(const std::string& flags, Build build) {
+  try {
+    return build();
+  } catch (const Error& e) {
+    throw Error(flags + ": " + e.what());
+  }
+}
 
 struct EnvOptions {
   std::string env = "gridworld";
@@ -26,6 +38,8 @@ struct EnvOptions {
   // Builds the MDP named by --env; throws taskgeo::Error on bad input, its
   // message led by the flags and values that chose the MDP.
   mdp::Mdp Build() const;
+  // The flags and values that choose the MDP ("--env gridworld --size 5 --slip 0.3 --features 2").
+  std::string Describe() const;
   mdp::MaxEntOptions MaxEnt() const;
 };
 

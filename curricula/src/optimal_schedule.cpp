@@ -348,6 +348,8 @@ Schedule RefineOptimalSchedule(const mdp::Mdp& mdp, const Schedule& initial, dou
 Schedule RegretOptimalSchedule(const mdp::Mdp& mdp, const geometry::MetricField& field, const Eigen::VectorXd& from,
                                const Eigen::VectorXd& to, const RegretOptimalScheduleOptions& options,
                                RegretOptimalScheduleSummary* summary) {
+  // The refinement evaluates the regret on mdp: the field must be of the same MDP.
+  geometry::RequireFieldOfMdp(field, mdp, "regret-optimal schedule: the field");
   const Schedule lattice = LatticeOptimalSchedule(field, from, to, options, summary);
   if (!options.refine) return lattice;
   // The refinement is local: it is run from the lattice schedule and from the

@@ -51,7 +51,30 @@ GridAxes GridAxes::Uniform(int L, double lo, double hi, int n) {
   std::vector<double> axis(static_cast<size_t>(n));
   // i * h + lo would put rounding noise on nodes like 0; interpolate instead.
   for (int i = 0; i < n; ++i) axis[static_cast<size_t>(i)] = (lo * (n - 1 - i) + hi * i) / (n - 1);
+  for (const double x : axis)
+    Require(std::isfinite(x), "grid: the nodes of " + FormatNumber(lo) + ":" + FormatNumber(hi) + " at resolution " +
+                                  std::to_string(n) + " overflow a double; use a smaller range");
   return GridAxes{std::vector<std::vector<double>>(static_cast<size_t>(L), axis)};
+}
+
+std::string FieldMdp::ToString() const {
+  if (content_crc32.empty()) return "an unrecorded MDP";
+  std::string text = name + " (" + std::to_string(num_states) + " states x " + std::to_string(num_actions) +
+                     " actions, " + std::to_string(num_features) + " features, content CRC-32 " + content_crc32;
+  return text + (parameters.empty() ? "" : "; " + parameters) + ")";
+}
+
+FieldMdp DescribeMdp(const mdp::Mdp& m, const std::string& parameters) {
+  return {m.name(), m.num_states(), m.num_actions(), m.num_features(), mdp::ContentChecksum(m), parameters};
+}
+
+void RequireFieldOfMdp(const MetricField& field, const mdp::Mdp& m, const std::string& what,
+                       const std::string& parameters) {
+  Require(!field.mdp.content_crc32.empty(),
+          what + " records no MDP (written by an older taskgeo): recompute it with metric-field");
+  const FieldMdp now = DescribeMdp(m, parameters);
+  Require(field.mdp.content_crc32 == now.content_crc32,
+          what + " was computed for " + field.mdp.ToString() + ", not for " + now.ToString());
 }
 
 bool MetricFieldOptions::IsValid(std::string* why) const {
@@ -364,6 +387,29 @@ void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& o, int64_t chun
   }
 }
 
+int RequireMetricFieldFits(const mdp::Mdp& mdp, const GridAxes& grid, const MetricFieldOptions& o) {
+  // Sizes before any allocation: the grid's point count in floating point
+  // (a product of axis lengths can overflow int64), then the memory of the
+  // field, its chunk records and the saved files, and each thread's chain.
+  std::string shape_text;
+  double points = 1;
+  for (const auto& axis : grid.axes) {
+    shape_text += (shape_text.empty() ? "" : " x ") + std::to_string(axis.size());
+    points *= double(axis.size());
+  }
+  Require(points < 1e15, "metric field: a " + shape_text + " grid has " + FormatNumber(points) + " points, too many");
+  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int64_t chunks = NumChunks(grid, o);
+  const Shard& shard = o.shard;
+  const int64_t owned = chunks / shard.count + (shard.index < chunks % shard.count ? 1 : 0);
+  const int threads =
+      static_cast<int>(std::min<int64_t>(o.threads > 0 ? o.threads : hardware, std::max<int64_t>(1, owned)));
+  RequireMemory(MetricFieldBytes(mdp, grid, o, threads), "metric field on a " + shape_text + " grid (" +
+                                                             FormatNumber(points) + " points, " +
+                                                             std::to_string(threads) + " threads)");
+  return threads;
+}
+
 MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const MetricFieldOptions& o,
                               MetricFieldSummary* summary) {
   RequireValid(o, "metric field options");
@@ -376,27 +422,13 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
       Require(std::isfinite(axis[i]) && (i == 0 || axis[i] > axis[i - 1]),
               "metric field: axes must be finite and strictly increasing");
   }
-  // Sizes before any allocation: the grid's point count in floating point
-  // (a product of axis lengths can overflow int64), then the memory of the
-  // field, its chunk records and the saved files, and each thread's chain.
-  std::string shape_text;
-  double points = 1;
-  for (const auto& axis : grid.axes) {
-    shape_text += (shape_text.empty() ? "" : " x ") + std::to_string(axis.size());
-    points *= double(axis.size());
-  }
-  Require(points < 1e15, "metric field: a " + shape_text + " grid has " + FormatNumber(points) + " points, too many");
-  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = RequireMetricFieldFits(mdp, grid, o);
   const int64_t chunks = NumChunks(grid, o), size = ChunkSize(grid, o);
   const Shard& shard = o.shard;
   const int64_t owned = chunks / shard.count + (shard.index < chunks % shard.count ? 1 : 0);
-  const int threads =
-      static_cast<int>(std::min<int64_t>(o.threads > 0 ? o.threads : hardware, std::max<int64_t>(1, owned)));
-  RequireMemory(MetricFieldBytes(mdp, grid, o, threads), "metric field on a " + shape_text + " grid (" +
-                                                             FormatNumber(points) + " points, " +
-                                                             std::to_string(threads) + " threads)");
   const auto start = std::chrono::steady_clock::now();
   MetricField field = EmptyField(grid, o);
+  field.mdp = DescribeMdp(mdp);
   std::vector<char> done(static_cast<size_t>(chunks), 0);
   MetricFieldSummary total;
   const nlohmann::json manifest = Manifest(mdp, grid, o);
@@ -629,6 +661,13 @@ void SaveMetricField(const std::string& path, const MetricField& f) {
                                             {"shape", shape},
                                             {"dimension", L},
                                             {"files", files_crc}};
+                     if (!f.mdp.content_crc32.empty())
+                       meta["mdp"] = {{"name", f.mdp.name},
+                                      {"num_states", f.mdp.num_states},
+                                      {"num_actions", f.mdp.num_actions},
+                                      {"num_features", f.mdp.num_features},
+                                      {"content_crc32", f.mdp.content_crc32},
+                                      {"parameters", f.mdp.parameters}};
                      meta["checksum"] = Crc32Hex(MetaCrc(meta));
                      write(meta.dump(1) + "\n");
                    }});
@@ -649,14 +688,15 @@ MetricField LoadMetricField(const std::string& path) {
   Require(meta["checksum"] == Crc32Hex(MetaCrc(meta)),
           "metric field '" + path + "': " + meta_path + " fails its checksum (damaged or edited)");
   // Reads a member of the set, checking it against the CRC-32 F.json records.
-  auto member = [&](const std::string& file) {
+  auto verified = [&](const std::string& file) {
     const std::string bytes = ReadFile(file);
     const std::string name = MemberKey(stem, file);
     Require(meta["files"].contains(name) && meta["files"][name] == Crc32Hex(Crc32(bytes)),
             "metric field '" + path + "': " + file + " does not match the checksum " + meta_path +
                 " records (damaged, or left from another run)");
-    return DecodeNpy(bytes, file);
+    return bytes;
   };
+  auto member = [&](const std::string& file) { return DecodeNpy(verified(file), file); };
   const NpyArray zeta = member(path);
   Require(zeta.shape.size() >= 3, path + ": expected a metric field of shape (n_1, ..., n_L, L, L)");
   const int L = static_cast<int>(zeta.shape.back());
@@ -675,9 +715,17 @@ MetricField LoadMetricField(const std::string& path) {
   try {
     f.alpha = meta.at("alpha").get<double>();
     f.method = FrictionMethodFromString(meta.at("method").get<std::string>());
+    if (meta.contains("mdp")) {
+      const nlohmann::json& m = meta["mdp"];
+      f.mdp = {m.at("name").get<std::string>(),          m.at("num_states").get<int>(),
+               m.at("num_actions").get<int>(),           m.at("num_features").get<int>(),
+               m.at("content_crc32").get<std::string>(), m.at("parameters").get<std::string>()};
+    }
   } catch (const nlohmann::json::exception& e) {
-    throw Error("metric field '" + path + "': " + meta_path + " lacks alpha or method (" + e.what() + ")");
+    throw Error("metric field '" + path + "': " + meta_path + " lacks alpha, method or its MDP (" + e.what() + ")");
   }
+  // F.csv repeats the arrays as text; it is verified like the others (a reader may use it alone).
+  verified(stem + ".csv");
   const NpyArray gain = member(stem + ".gain.npy"), grad = member(stem + ".grad.npy"),
                  accuracy = member(stem + ".accuracy.npy");
   Require(int64_t(gain.data.size()) == n && int64_t(grad.data.size()) == n * L && int64_t(accuracy.data.size()) == n,

@@ -50,11 +50,24 @@ struct MetricFieldOptions {
   bool IsValid(std::string* why) const;
 };
 
+// The MDP a field was computed for, as F.json records it: a consumer with an
+// MDP of its own compares it (RequireFieldOfMdp). An empty content_crc32
+// means unknown (a field set written before taskgeo recorded it).
+struct FieldMdp {
+  std::string name;
+  int num_states = 0, num_actions = 0, num_features = 0;
+  std::string content_crc32;  // mdp::ContentChecksum: P, phi and r0
+  std::string parameters;     // how it was made (the CLI's "--env gridworld --size 5 --slip 0.3"); may be empty
+  std::string ToString() const;
+};
+FieldMdp DescribeMdp(const mdp::Mdp& mdp, const std::string& parameters = "");
+
 // Everything the field holds per point, in flat C order.
 struct MetricField {
   GridAxes grid;
   double alpha = 0;
   FrictionMethod method = FrictionMethod::kExact;
+  FieldMdp mdp;
   Eigen::VectorXd gain;          // theta*(lambda)
   Eigen::MatrixXd feature_mean;  // N x L: E[phi] = grad theta*
   Eigen::MatrixXd zeta;          // N x L*L, row-major per point: zeta_ij at i*L + j
@@ -105,6 +118,12 @@ void RestoreChunkData(std::vector<double> data, const MetricFieldOptions& option
 // the 1 MiB pieces the files are streamed in.
 double MetricFieldBytes(const mdp::Mdp& mdp, const GridAxes& grid, const MetricFieldOptions& options, int threads);
 
+// The memory estimate SampleMetricField makes before allocating (the
+// grid's points, MetricFieldBytes against the machine's memory); throws
+// Error naming the grid's shape. Returns the threads it would start. For a
+// caller that allocates the whole field itself (Python's blocks).
+int RequireMetricFieldFits(const mdp::Mdp& mdp, const GridAxes& grid, const MetricFieldOptions& options);
+
 // Computes one chunk's points into `field` (which must be sized for the
 // grid); the building block of SampleMetricField and of distributed runs.
 void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& options, int64_t chunk, MetricField& field,
@@ -127,16 +146,21 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
 //   F.grad.npy       E[phi], shape (n_1, ..., n_L, L)
 //   F.accuracy.npy   per-point accuracy, shape (n_1, ..., n_L)
 //   F.csv            one row per point: lambda_k, gain, grad_k, zeta_ij, accuracy, condition, residual
-//   F.json           alpha, method, shape, and the CRC-32 of every other file
+//   F.json           alpha, method, shape, the MDP (FieldMdp), and the CRC-32 of every other file
 // All are written under temporary names first and renamed with F.npy last
 // (an old F.npy is removed before the others are renamed), so an F.npy
 // always sits beside the files of its own run. Each file is streamed from
 // the field in 1 MiB pieces: saving needs no second copy of the grid.
 void SaveMetricField(const std::string& npy_path, const MetricField& field);
-// Verifies every file against F.json's checksums and the metric's positive
+// Verifies every file (F.csv included) against F.json's checksums and the metric's positive
 // semi-definiteness (within the stored accuracy); throws Error naming the
 // file or the point otherwise.
 MetricField LoadMetricField(const std::string& npy_path);
+// Throws Error "<what> was computed for <field.mdp>, not for <mdp>" unless
+// the field records this MDP's content (or records none: "<what> records no
+// MDP ... recompute it"). `parameters` describes mdp in the message.
+void RequireFieldOfMdp(const MetricField& field, const mdp::Mdp& mdp, const std::string& what,
+                       const std::string& parameters = "");
 // The files SaveMetricField writes for npy_path, F.npy last (throws unless
 // the path ends in .npy): for checking an output before computing.
 std::vector<std::string> MetricFieldFiles(const std::string& npy_path, int dimension);
