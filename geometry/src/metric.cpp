@@ -226,12 +226,37 @@ CallbackMetric::CallbackMetric(std::string name, Domain domain, MetricFn g_fn, D
   Require(fd_step_ > 0, "callback metric " + name_ + ": fd_step must be positive");
 }
 
+namespace {
+
+// A user's g must be a metric: finite, symmetric (to 1e-10 of its largest
+// entry) and positive semi-definite (lambda_min >= -1e-6 max |lambda|, the
+// bound SampledMetric's nodes meet). Without this, an indefinite g gives
+// "converged" lengths of an energy that is not one, or a lattice length 0.
+void RequireMetricValues(const Eigen::MatrixXd& g, const Eigen::VectorXd& lambda, const std::string& name) {
+  auto where = [&] { return "callback metric " + name + ": g at lambda = " + Format(lambda); };
+  if (!g.allFinite()) throw Error(where() + " is not finite");
+  const double scale = g.cwiseAbs().maxCoeff(), asymmetry = (g - g.transpose()).cwiseAbs().maxCoeff();
+  if (asymmetry > 1e-10 * scale)
+    throw Error(where() + " is not symmetric (max |g - g^T| = " + FormatNumber(asymmetry) +
+                ", max |g| = " + FormatNumber(scale) + ")");
+  if (g.rows() == 0) return;
+  const Eigen::VectorXd eig =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(0.5 * (g + g.transpose()), Eigen::EigenvaluesOnly).eigenvalues();
+  const double largest = eig.cwiseAbs().maxCoeff();
+  if (eig.minCoeff() < -1e-6 * largest)
+    throw Error(where() + " is not positive semi-definite (eigenvalue " + FormatNumber(eig.minCoeff()) + " against " +
+                FormatNumber(largest) + ")");
+}
+
+}  // namespace
+
 void CallbackMetric::DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g,
                                 std::vector<Eigen::MatrixXd>* dg) const {
   const int L = dimension();
   *g = g_fn_(lambda);
   Require(g->rows() == L && g->cols() == L,
           "callback metric " + name_ + ": g must be " + std::to_string(L) + " x " + std::to_string(L));
+  RequireMetricValues(*g, lambda, name_);
   if (!dg) return;
   if (dg_fn_) {
     *dg = dg_fn_(lambda);
@@ -278,6 +303,10 @@ void BudgetedMetric::Spend() const {
 }
 
 std::string BudgetedMetric::Exhausted() const {
+  // Below ~1e4 evaluations no solve of any metric can finish: the budget itself is the problem.
+  if (budget_ < 10000)
+    return "metric " + name() + ": " + flag_ + " " + std::to_string(budget_) +
+           " is too small for a solve (a few thousand evaluations at the least; 0 means the default)";
   return "metric " + name() + ": " + std::to_string(budget_) + " evaluations spent (" + flag_ +
          ") without an answer: the solve or a path integral is stuck, most often because an endpoint lies "
          "on, or the path runs along, a wall of the field (g jumps by orders of magnitude there and the "

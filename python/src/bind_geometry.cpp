@@ -48,6 +48,7 @@ py::array_t<double> PerPoint(const geometry::MetricField& f, const Eigen::Matrix
 geometry::MetricField SampleInterruptibly(const mdp::Mdp& x, const geometry::GridAxes& grid,
                                           geometry::MetricFieldOptions o, geometry::MetricFieldSummary* summary) {
   const bool blocks = o.checkpoint_dir.empty() && o.chunk_size == 0 && grid.dimension() >= 2;
+  geometry::RequireMetricFieldFits(x, grid, o);  // the whole field, before the first block is allocated
   if (!blocks) {
     py::gil_scoped_release release;
     return geometry::SampleMetricField(x, grid, o, summary);
@@ -345,6 +346,8 @@ void BindGeometry(py::module_& m) {
              const int L = dimension;
              geometry::CallbackMetric::MetricFn metric = [g_fn, L](const Eigen::VectorXd& lam) {
                py::gil_scoped_acquire acquire;
+               // Ctrl-C during a solve on a Python metric: KeyboardInterrupt at its next evaluation.
+               if (PyErr_CheckSignals() != 0) throw py::error_already_set();
                return ToMatrix((*g_fn)(FromVector(lam)), "metric callback result", L, L);
              };
              geometry::CallbackMetric::DerivativeFn derivative;

@@ -24,6 +24,9 @@ std::string ShapeText(const std::vector<py::ssize_t>& shape) {
 
 CArray CheckedArray(const py::handle& object, const std::string& what, const std::vector<py::ssize_t>& expected_shape,
                     bool finite) {
+  // NumPy would cast complex numbers to their real part with only a warning.
+  if (py::module_::import("numpy").attr("iscomplexobj")(object).cast<bool>())
+    throw py::value_error(what + ": complex numbers are not accepted");
   CArray a;
   try {
     a = CArray::ensure(object);
