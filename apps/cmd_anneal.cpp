@@ -7,6 +7,7 @@
 #include "json_output.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
+#include "taskgeo/core/resources.h"
 #include "taskgeo/rl/anneal.h"
 
 namespace taskgeo::apps {
@@ -72,76 +73,82 @@ Registration anneal_command(
        app.add_option("--grid-points", o->grid_points, "optimal: DP grid nodes")->capture_default_str();
        app.add_option("--out", o->out, "per-stage CSV (written atomically)");
        app.add_flag("--json", o->json, "machine-readable summary on stdout");
-       return [=]() {
-         RequireOutputsAreNotInputs({{"--out", o->out}}, {{"--mdp", env->mdp_file}});
-         const mdp::Mdp m = env->Build();
-         Eigen::VectorXd lambda;
-         if (!o->lambda.empty()) {
-           lambda = ParseLambda(o->lambda, m);
-         } else if (m.num_features() == 2) {
-           lambda = Eigen::Vector2d(1.0, 0.5);
-         } else {
-           lambda = Eigen::VectorXd::Ones(m.num_features());
-         }
-         rl::AnnealOptions a;
-         a.alpha0 = o->alpha0;
-         a.alpha_final = o->alpha_final;
-         a.steps = o->steps;
-         a.schedule = rl::TemperatureScheduleFromString(o->schedule);
-         a.convention = rl::MewConventionFromString(o->convention);
-         a.friction = rl::FrictionSourceFromString(o->friction);
-         a.samples = o->samples;
-         a.window = rl::FrictionWindowFromString(o->window);
-         a.seed = o->seed;
-         a.sokal_c = o->sokal_c;
-         a.eps = o->eps;
-         a.optimal.grid_points = o->grid_points;
-         a.agent = curricula::AgentModelFromString(o->agent);
-         a.solver = env->MaxEnt();
-         const rl::AnnealResult r = rl::RunAnnealing(m, m.Reward(lambda), a);
-         if (!o->out.empty()) WriteFileAtomically(o->out, Csv(r));
-         if (o->json) {
-           std::vector<double> regret;
-           for (const auto& s : r.run.stages) regret.push_back(s.regret);
-           nlohmann::json j = {{"schedule", rl::ToString(a.schedule)},
-                               {"agent", curricula::ToString(a.agent)},
-                               {"steps", a.steps},
-                               {"alpha0", a.alpha0},
-                               {"alpha_final", a.alpha_final},
-                               {"final_alpha", r.final_alpha},
-                               {"cumulative_regret", r.cumulative_regret},
-                               {"lambda", ToJson(lambda)},
-                               {"mdp", m.name()},
-                               {"alphas", r.alphas},
-                               {"regret", regret},
-                               {"max_residual", r.run.max_residual},
-                               {"wall_seconds", r.wall_seconds}};
-           if (a.schedule == rl::TemperatureSchedule::kMew) {
-             j["convention"] = rl::ToString(a.convention);
-             j["friction"] = rl::ToString(a.friction);
-             j["eta"] = r.speed;
-             j["calibration_trials"] = r.calibration_trials;
-             j["calibration_mismatch"] = r.calibration_mismatch;
-           }
-           if (a.schedule == rl::TemperatureSchedule::kEntropyTarget) {
-             j["target_entropy"] = r.target_entropy;
-             j["learning_rate"] = r.speed;
-             j["calibration_trials"] = r.calibration_trials;
-             j["calibration_mismatch"] = r.calibration_mismatch;
-           }
-           if (a.schedule == rl::TemperatureSchedule::kOptimal)
-             j["optimal"] = {{"grid_points", r.optimal.grid_points},
-                             {"grid_regret", r.optimal.grid_regret},
-                             {"lag_regret", r.optimal.regret},
-                             {"newton_iterations", r.optimal.newton_iterations},
-                             {"newton_decrement", r.optimal.newton_decrement},
-                             {"solves", r.optimal.solves}};
-           std::cout << j.dump(2) << "\n";
-         } else {
-           std::printf("%s\n", r.BriefReport().c_str());
-           if (a.schedule == rl::TemperatureSchedule::kOptimal) std::printf("%s\n", r.optimal.BriefReport().c_str());
-         }
-       };
+       return
+           [=]() {
+    RequireOutputsAreNotInputs({{"--out", o->out}}, {{"--mdp", env->mdp_file}});
+    const mdp::Mdp m = env->Build();
+    Eigen::VectorXd lambda;
+    if (!o->lambda.empty()) {
+      lambda = ParseLambda(o->lambda, m);
+    } else if (m.num_features() == 2) {
+      lambda = Eigen::Vector2d(1.0, 0.5);
+    } else {
+      lambda = Eigen::VectorXd::Ones(m.num_features());
+    }
+    // Every stage solves the MDP and keeps its outcome; the optimal schedule's DP spans grid points^2 per stage.
+    const double stages = o->steps, pairs = m.num_pairs();
+    RequireResources(stages * (pairs + 16) * 8.0, stages * pairs * 1000, "--steps " + std::to_string(o->steps));
+    RequireResources(0, stages * double(o->grid_points) * o->grid_points,
+                     "--grid-points " + std::to_string(o->grid_points) + " with --steps " + std::to_string(o->steps));
+    rl::AnnealOptions a;
+    a.alpha0 = o->alpha0;
+    a.alpha_final = o->alpha_final;
+    a.steps = o->steps;
+    a.schedule = rl::TemperatureScheduleFromString(o->schedule);
+    a.convention = rl::MewConventionFromString(o->convention);
+    a.friction = rl::FrictionSourceFromString(o->friction);
+    a.samples = o->samples;
+    a.window = rl::FrictionWindowFromString(o->window);
+    a.seed = o->seed;
+    a.sokal_c = o->sokal_c;
+    a.eps = o->eps;
+    a.optimal.grid_points = o->grid_points;
+    a.agent = curricula::AgentModelFromString(o->agent);
+    a.solver = env->MaxEnt();
+    const rl::AnnealResult r = rl::RunAnnealing(m, m.Reward(lambda), a);
+    if (!o->out.empty()) WriteFileAtomically(o->out, Csv(r));
+    if (o->json) {
+      std::vector<double> regret;
+      for (const auto& s : r.run.stages) regret.push_back(s.regret);
+      nlohmann::json j = {{"schedule", rl::ToString(a.schedule)},
+                          {"agent", curricula::ToString(a.agent)},
+                          {"steps", a.steps},
+                          {"alpha0", a.alpha0},
+                          {"alpha_final", a.alpha_final},
+                          {"final_alpha", r.final_alpha},
+                          {"cumulative_regret", r.cumulative_regret},
+                          {"lambda", ToJson(lambda)},
+                          {"mdp", m.name()},
+                          {"alphas", r.alphas},
+                          {"regret", regret},
+                          {"max_residual", r.run.max_residual},
+                          {"wall_seconds", r.wall_seconds}};
+      if (a.schedule == rl::TemperatureSchedule::kMew) {
+        j["convention"] = rl::ToString(a.convention);
+        j["friction"] = rl::ToString(a.friction);
+        j["eta"] = r.speed;
+        j["calibration_trials"] = r.calibration_trials;
+        j["calibration_mismatch"] = r.calibration_mismatch;
+      }
+      if (a.schedule == rl::TemperatureSchedule::kEntropyTarget) {
+        j["target_entropy"] = r.target_entropy;
+        j["learning_rate"] = r.speed;
+        j["calibration_trials"] = r.calibration_trials;
+        j["calibration_mismatch"] = r.calibration_mismatch;
+      }
+      if (a.schedule == rl::TemperatureSchedule::kOptimal)
+        j["optimal"] = {{"grid_points", r.optimal.grid_points},
+                        {"grid_regret", r.optimal.grid_regret},
+                        {"lag_regret", r.optimal.regret},
+                        {"newton_iterations", r.optimal.newton_iterations},
+                        {"newton_decrement", r.optimal.newton_decrement},
+                        {"solves", r.optimal.solves}};
+      std::cout << j.dump(2) << "\n";
+    } else {
+      std::printf("%s\n", r.BriefReport().c_str());
+      if (a.schedule == rl::TemperatureSchedule::kOptimal) std::printf("%s\n", r.optimal.BriefReport().c_str());
+    }
+           };
      }});
 
 }  // namespace

@@ -9,10 +9,12 @@
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
 #include "taskgeo/core/parse.h"
+#include "taskgeo/core/resources.h"
 #include "taskgeo/curricula/optimal_schedule.h"
 #include "taskgeo/curricula/regret.h"
 #include "taskgeo/geometry/metric_field.h"
 #include "taskgeo/geometry/metric_sampled.h"
+#include "taskgeo/solvers/registry.h"
 
 namespace taskgeo::apps {
 namespace {
@@ -85,6 +87,7 @@ geometry::MetricField FieldFor(const CurriculumCli& c, const mdp::Mdp& m, const 
                                const geometry::FrictionOptions& friction) {
   if (!c.field.empty()) {
     geometry::MetricField field = geometry::LoadMetricField(c.field);
+    geometry::RequireFieldOfMdp(field, m, "--field " + c.field, env.Describe());
     Require(std::abs(field.alpha - env.alpha) <= 1e-12 * env.alpha, "--field " + c.field + " was computed at alpha " +
                                                                         std::to_string(field.alpha) + ", not --alpha " +
                                                                         std::to_string(env.alpha));
@@ -97,7 +100,28 @@ geometry::MetricField FieldFor(const CurriculumCli& c, const mdp::Mdp& m, const 
   fo.maxent = env.MaxEnt();
   fo.friction = friction;
   fo.threads = c.threads;
-  return geometry::SampleMetricField(m, geometry::GridAxes::Uniform(m.num_features(), lo, hi, c.resolution), fo);
+  const geometry::GridAxes grid = Led("--range " + c.range + " --resolution " + std::to_string(c.resolution), [&] {
+    return geometry::GridAxes::Uniform(m.num_features(), lo, hi, c.resolution);
+  });
+  return geometry::SampleMetricField(m, grid, fo);
+}
+
+// The memory and time the stages ask for, before any is allocated: every
+// stage holds its lambda and outcome and solves the MDP (a MaxEnt solve, some
+// hundred sweeps over the pairs); the optimal schedule's DP visits, per stage
+// and lattice node, the (2 radius + 1)^L cells within its radius, and its
+// refinement evaluates every stage per iteration.
+void RequireCurriculumFits(const CurriculumCli& c, const mdp::Mdp& m) {
+  const double K = c.stages, L = m.num_features(), pairs = m.num_pairs();
+  RequireResources(K * (2 * L + 8 + pairs) * 8.0, K * pairs * 1000, "--stages " + std::to_string(c.stages));
+  if (c.schedule != "optimal") return;
+  const double nodes = std::pow(double(c.resolution), L);
+  Require(std::isfinite(c.radius) && c.radius > 0,
+          "--radius must be a finite number > 0, got " + FormatNumber(c.radius));
+  RequireResources(0, K * nodes * std::pow(2 * c.radius + 1, L),
+                   "--radius " + FormatNumber(c.radius) + " with --stages " + std::to_string(c.stages));
+  RequireResources(0, K * pairs * 1000 * c.refine_iterations,
+                   "--refine-iterations " + std::to_string(c.refine_iterations));
 }
 
 // A schedule with what made it: the report line and the JSON schedule_info.
@@ -147,6 +171,8 @@ MadeSchedule RouteOne(const CurriculumCli& c, curricula::ScheduleKind kind, cons
   go.lattice.axes = field.grid.axes;
   go.lattice.stencil = c.stencil;
   RequireValid(go, "geodesic solver options");
+  if (kind == curricula::ScheduleKind::kGeodesic)
+    solvers::RequireSolveFits(c.geodesic_solver, go, field.grid.dimension());
   MadeSchedule made;
   if (kind == curricula::ScheduleKind::kGeodesic) {
     const std::string& solver = c.geodesic_solver;
@@ -260,6 +286,7 @@ Registration curriculum_command(
     const mdp::Mdp m = env->Build();
     const Eigen::VectorXd from = ParseLambda(c->from, m, "--from"), to = ParseLambda(c->to, m, "--to");
     Require(c->stages >= 1, "--stages must be >= 1, got " + std::to_string(c->stages));
+    RequireCurriculumFits(*c, m);
     curricula::CurriculumOptions co;
     co.alpha = env->alpha;
     co.agent.model = curricula::AgentModelFromString(c->agent);

@@ -119,6 +119,7 @@ Registration geodesic_command(
             "--resolution: got " + std::to_string(*resolution) + ", expected 0 (the field's grid, else 101) or >= 2");
     Require(*max_evaluations >= 0, "--max-evaluations: got " + std::to_string(*max_evaluations) + ", expected >= 0");
     smooth->Validate();
+    env->MaxEnt();  // --alpha and --tolerance are checked whichever metric reads them
     const bool smooth_solver = *solver == "shooting" || *solver == "spectral";
     Require(*interpolation == "auto" || *interpolation == "monotone" || *interpolation == "spline",
             "--interpolation: got '" + *interpolation + "', expected monotone, spline or auto");
@@ -161,6 +162,11 @@ Registration geodesic_command(
     const Eigen::VectorXd va = Eigen::Map<const Eigen::VectorXd>(a.data(), static_cast<Eigen::Index>(L));
     const Eigen::VectorXd vb = Eigen::Map<const Eigen::VectorXd>(b.data(), static_cast<Eigen::Index>(L));
 
+    // The endpoints as typed: a metric's own message would print them rounded.
+    Require(metric->domain().Contains(va),
+            "--from " + *from + " lies outside the domain " + metric->domain().ToString() + " of " + metric->name());
+    Require(metric->domain().Contains(vb),
+            "--to " + *to + " lies outside the domain " + metric->domain().ToString() + " of " + metric->name());
     solvers::GeodesicOptions o;
     o.SetRegularization(*eps);
     o.lattice.stencil = *stencil;
@@ -185,6 +191,7 @@ Registration geodesic_command(
     const int64_t budget = *max_evaluations > 0 ? *max_evaluations : 20000000;
     const geometry::BudgetedMetric budgeted(metric, budget, "--max-evaluations");
     o.shooting.max_evaluations = budget;
+    solvers::RequireSolveFits(*solver, o, static_cast<int>(L));
     const auto run = solvers::MakeSolver(*solver, o);
     solvers::GeodesicResult r;
     try {

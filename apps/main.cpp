@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <new>
 #include <string>
 
 #include "command.h"
@@ -86,6 +87,10 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
+  } catch (const CLI::ConversionError& e) {
+    // "Could not convert: --T = 2147483648": say why.
+    std::fprintf(stderr, "taskgeo: %s (not a number of the option's type, or outside its range)\n", e.what());
+    return 2;
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "taskgeo: %s\n", e.what());
     return 2;
@@ -93,6 +98,11 @@ int main(int argc, char** argv) {
   try {
     for (size_t i = 0; i < subs.size(); ++i)
       if (subs[i]->parsed()) actions[i]();
+  } catch (const std::bad_alloc&) {
+    // Every size is estimated before allocation; this is the last line, should one be missed.
+    std::fprintf(stderr,
+                 "taskgeo: out of memory: a size given on the command line asks for more than this machine has\n");
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "taskgeo: %s\n", e.what());
     return 1;

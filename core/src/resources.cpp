@@ -31,4 +31,12 @@ void RequireMemory(double bytes, const std::string& what) {
           what + " needs about " + FormatBytes(bytes) + " of memory, more than this machine's " + FormatBytes(have));
 }
 
+void RequireResources(double bytes, double operations, const std::string& what) {
+  RequireMemory(bytes, what);
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", operations);
+  Require(!(operations > kMaxOperations),
+          what + " needs about " + text + " operations, more than the 1e+12 one request may plan");
+}
+
 }  // namespace taskgeo

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/parse.h"
 
 namespace taskgeo::geometry {
 
@@ -17,6 +18,51 @@ bool MetricSmoothingOptions::IsValid(std::string* why) const {
   }
   return true;
 }
+
+namespace {
+
+// The normalised kernel of s cells on an axis of m nodes. Its radius,
+// floor(truncate s + 0.5), is kept in floating point (an int overflows for a
+// sigma of 1e9 lambda units). A kernel wider than the mirror's period 2m is
+// folded onto it: entry r sums the weights of every offset d = r (mod 2m),
+// which the mirror sends to the same node, so a node's sum has at most 2m
+// terms (returned as 2m entries, offsets -m .. m-1). Folding costs one
+// exponential per offset; above kExactFoldOffsets offsets with s >= 1e4 m
+// the folded weights are uniform, 1 / 2m, to better than 1e-7 relative (the
+// Gaussian's Riemann sums over the residues agree to exp(-pi^2 s^2 / 2m^2);
+// the truncation's step of exp(-truncate^2 / 2) changes them by at most
+// 2 exp(-truncate^2 / 2) 2m / (s sqrt(2 pi)) of their mean).
+constexpr double kExactFoldOffsets = 1e8;
+
+std::vector<double> FoldedKernel(double s, double truncate, int64_t m) {
+  const double radius = std::floor(truncate * s + 0.5);
+  const int64_t period = 2 * m;
+  std::vector<double> w;
+  if (2 * radius + 1 <= double(period)) {
+    const int64_t r = static_cast<int64_t>(radius);
+    for (int64_t d = -r; d <= r; ++d) w.push_back(std::exp(-0.5 * double(d) * double(d) / (s * s)));
+  } else if (2 * radius + 1 > kExactFoldOffsets && s >= 1e4 * double(m)) {
+    w.assign(static_cast<size_t>(period), 1.0);
+  } else {
+    Require(2 * radius + 1 <= 1e9, "SmoothMetric: a kernel of " + FormatNumber(2 * radius + 1) + " offsets (sigma " +
+                                       FormatNumber(s) + " cells on an axis of " + std::to_string(m) +
+                                       " nodes) is too wide to fold");
+    w.assign(static_cast<size_t>(period), 0.0);
+    const int64_t r = static_cast<int64_t>(radius);
+    // Entry k holds offset k - m (the centre at m, as above); offset d goes to ((d + m) mod 2m).
+    for (int64_t d = -r; d <= r; ++d) {
+      int64_t k = (d + m) % period;
+      if (k < 0) k += period;
+      w[static_cast<size_t>(k)] += std::exp(-0.5 * double(d) * double(d) / (s * s));
+    }
+  }
+  double total = 0;
+  for (double v : w) total += v;
+  for (double& v : w) v /= total;
+  return w;
+}
+
+}  // namespace
 
 std::vector<Eigen::MatrixXd> SmoothMetric(const GridAxes& grid, const std::vector<Eigen::MatrixXd>& node_metrics,
                                           const MetricSmoothingOptions& o) {
@@ -61,24 +107,22 @@ std::vector<Eigen::MatrixXd> SmoothMetric(const GridAxes& grid, const std::vecto
                   1e-9 * std::max(1.0, std::abs(a[static_cast<size_t>(j)])),
               "SmoothMetric: axis " + std::to_string(k) + " is not uniformly spaced");
     const double s = o.sigma / h;
-    const int radius = static_cast<int>(o.truncate * s + 0.5);
-    std::vector<double> w(static_cast<size_t>(2 * radius + 1));
-    for (int d = -radius; d <= radius; ++d) w[static_cast<size_t>(d + radius)] = std::exp(-0.5 * d * d / (s * s));
-    double total = 0;
-    for (double v : w) total += v;
-    for (double& v : w) v /= total;
-    // Mirror index: ... 1 0 | 0 1 ... m-1 | m-1 m-2 ... (repeated for kernels wider than the axis).
+    const std::vector<double> w = FoldedKernel(s, o.truncate, m);
+    // Mirror index: ... 1 0 | 0 1 ... m-1 | m-1 m-2 ... (period 2m).
     auto mirror = [m](int64_t j) {
       const int64_t period = 2 * m;
       j %= period;
       if (j < 0) j += period;
       return j < m ? j : period - 1 - j;
     };
+    // w[d + half] weighs the node d cells away (d in [-half, half]), or,
+    // folded, the residue d mod 2m: either way a node's sum runs over w.
+    const int64_t half = static_cast<int64_t>(w.size() / 2);
     for (int64_t i = 0; i < n; ++i) {
       const int64_t j = (i / stride) % m, base = i - j * stride;
       Eigen::MatrixXd acc = Eigen::MatrixXd::Zero(L, L);
-      for (int d = -radius; d <= radius; ++d)
-        acc += w[static_cast<size_t>(d + radius)] * S[static_cast<size_t>(base + mirror(j + d) * stride)];
+      for (int64_t d = -half; d < static_cast<int64_t>(w.size()) - half; ++d)
+        acc += w[static_cast<size_t>(d + half)] * S[static_cast<size_t>(base + mirror(j + d) * stride)];
       pass[static_cast<size_t>(i)] = acc;
     }
     S.swap(pass);

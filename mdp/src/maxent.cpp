@@ -39,8 +39,11 @@ bool MaxEntOptions::IsValid(std::string* why) const {
   };
   if (!(std::isfinite(alpha) && alpha > 0))
     return fail("alpha must be a positive finite number, got " + FormatNumber(alpha));
-  if (!(std::isfinite(tolerance) && tolerance > 0))
-    return fail("tolerance must be positive, got " + FormatNumber(tolerance));
+  // A Bellman residual is computed in double: below ~1e-15 of the rewards it cannot be met,
+  // and a solve would iterate to its limit at every point.
+  if (!(std::isfinite(tolerance) && tolerance >= 1e-15))
+    return fail("tolerance must be >= 1e-15 (a smaller Bellman residual is below double rounding), got " +
+                FormatNumber(tolerance));
   if (max_iterations < 0) return fail("max_iterations must be >= 0");
   if (!chain.IsValid(why)) return false;
   if (initial_bias.size() > 0 && !initial_bias.allFinite()) return fail("initial_bias contains a non-finite number");

@@ -139,6 +139,9 @@ void BindSolvers(py::module_& m) {
     RequireValid(o, "geodesic options");
     const Eigen::VectorXd from = ToVector(start, "start", metric.dimension());
     const Eigen::VectorXd to = ToVector(end, "end", metric.dimension());
+    solvers::RequireSolveFits(
+        solver, o, metric.dimension(),
+        {"points", "ShootingOptions.segments", "SpectralOptions.terms", "LatticeOptions.resolution"});
     py::gil_scoped_release release;
     return solvers::MakeSolver(solver, o)->Solve(metric, from, to, initial);
       },

@@ -24,4 +24,17 @@ std::string FormatBytes(double bytes);
 // double so that products of large sizes cannot overflow.
 void RequireMemory(double bytes, const std::string& what);
 
+// The most elementary steps (floating-point operations, metric evaluations
+// counted by their cost) one request may plan: 1e12 is an hour or more on one
+// core; a size that asks for more is a typo (--terms 1000000) or needs a
+// cluster, not one call.
+constexpr double kMaxOperations = 1e12;
+
+// The memory-and-time estimate every size a flag or keyword sets passes
+// before anything is allocated: RequireMemory(bytes, what), then Error("<what>
+// needs about <operations> operations, more than the 1e+12 one request may
+// plan") when operations exceeds kMaxOperations. Both are doubles, so a
+// product of large sizes cannot overflow.
+void RequireResources(double bytes, double operations, const std::string& what);
+
 }  // namespace taskgeo

@@ -29,6 +29,25 @@ struct GeodesicOptions {
   bool IsValid(std::string* why) const;
 };
 
+// How a caller spells the sizes a solve's memory and time grow with, for
+// messages: the command line's flags by default (Python passes its option
+// names).
+struct SolveSizeNames {
+  std::string points = "--points";
+  std::string segments = "--segments";
+  std::string terms = "--terms";
+  std::string resolution = "--resolution";
+};
+
+// The memory-and-time estimate of core/resources.h (RequireResources) for
+// solver `name` ("auto": its lattice, relax and shooting stages) with these
+// options in `dimension` dimensions, made before anything is allocated:
+// relax's points (max_points where it refines), shooting's segments (its
+// dense Newton system) and output points, spectral's terms and quadrature
+// nodes, the lattice's nodes. Throws Error naming the size and its value.
+void RequireSolveFits(const std::string& name, const GeodesicOptions& options, int dimension,
+                      const SolveSizeNames& names = {});
+
 using SolverFactory = std::function<std::unique_ptr<GeodesicSolver>(const GeodesicOptions&)>;
 
 // Adds (or replaces) a solver under a name.
