@@ -35,10 +35,19 @@ for mode in serial checkpointed; do
     # An old, complete set of another job first: a kill during the save must
     # never leave its F.npy beside the new companions.
     "$taskgeo" metric-field --size 5 --resolution 25 --chunk 5 --out "$out" > /dev/null || fail "old set"
-    "$taskgeo" "${long[@]}" "${extra[@]}" --out "$out" > /dev/null 2>&1 &
-    pid=$!
-    sleep "$(printf '0.%03d' $((RANDOM % 500)))"
-    kill -9 $pid 2>/dev/null && killed=$((killed + 1)); wait $pid 2>/dev/null
+    # The kill must land while the run is going (wait reports 128 + 9): a run
+    # that finished first is repeated with half the delay until one does.
+    delay=$((RANDOM % 500)) rc=0
+    for attempt in 1 2 3 4 5 6 7 8; do
+      "$taskgeo" "${long[@]}" "${extra[@]}" --out "$out" > /dev/null 2>&1 &
+      pid=$!
+      sleep "$(printf '0.%03d' $delay)"
+      kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null; rc=$?
+      [ $rc -eq 137 ] && break
+      delay=$((delay / 2))
+    done
+    [ $rc -eq 137 ] || fail "kill $mode $i: no kill landed while the run was going (exit $rc)"
+    killed=$((killed + 1))
     # Whatever is on disk now is one whole set (F.json's checksums hold) or
     # has no F.npy.
     if [ -e "$out" ]; then
@@ -55,7 +64,7 @@ PY
     echo "recovered: kill -9 ($mode, run $i)"
   done
 done
-echo "kill -9 landed during the run in $killed of 10 cases"
+echo "kill -9 landed during the run in $killed of 10 cases (asserted for each)"
 
 # --- Checkpoint chunks: flips, truncations, copies ------------------------
 section "checkpoint chunks"
@@ -87,7 +96,7 @@ PY
 refused "NaN written into a chunk, header kept" "checksum" "${resume[@]}"
 fresh_ck
 touch "$tmp/ck/chunk-00000002.npy"
-refused "a chunk without a checksum in its name" "chunk-00000002.npy" "${resume[@]}"
+refused "a chunk without a checksum in its name" "is not named chunk-<index>-<crc32>.npy" "${resume[@]}"
 # A missing chunk is recomputed: the set equals the reference.
 fresh_ck
 rm "$a"
@@ -173,20 +182,22 @@ fresh_set() { for f in "$tmp"/ref.*; do cp "$f" "$tmp/fs.${f#"$tmp"/ref.}"; done
 fresh_set
 "${read_field[@]}" > /dev/null || fail "the reference field does not load"
 "$taskgeo" "${field[@]}" --range -1:1.2 --out "$tmp/other.npy" > /dev/null || fail "other field"
-for ext in npy axis0.npy axis1.npy gain.npy grad.npy accuracy.npy json; do
+# What a damaged member is refused for: its checksum, or F.json's own (its checksum, syntax or format).
+damaged="checksum\|not valid JSON\|not a taskgeo.metric-field/2 description"
+for ext in npy axis0.npy axis1.npy gain.npy grad.npy accuracy.npy csv json; do
   for trial in 1 2 3; do
     fresh_set
     n=$(size_of "$tmp/fs.$ext")
     flip "$tmp/fs.$ext" $(( (trial * 2654435761) % n ))
-    refused "flipped byte in F.$ext ($trial)" "fs" "${read_field[@]}"
+    refused "flipped byte in F.$ext ($trial)" "$damaged" "${read_field[@]}"
   done
   fresh_set
   cut_to "$tmp/fs.$ext" $(( $(size_of "$tmp/fs.$ext") / 2 ))
-  refused "F.$ext truncated to half" "fs" "${read_field[@]}"
+  refused "F.$ext truncated to half" "$damaged" "${read_field[@]}"
   if [ "$ext" != json ]; then
     fresh_set
     cp "$tmp/other.$ext" "$tmp/fs.$ext"
-    refused "F.$ext from another run (a mixed set)" "fs" "${read_field[@]}"
+    refused "F.$ext from another run (a mixed set)" "does not match the checksum" "${read_field[@]}"
   fi
 done
 fresh_set
@@ -204,15 +215,106 @@ json.dump(m, open(stem + ".json", "w"))
 PY
 refused "negated field with consistent checksums" "positive semi-definite" "${read_field[@]}"
 fresh_set; rm "$tmp/fs.gain.npy"
-refused "a companion missing" "fs.gain.npy" "${read_field[@]}"
+refused "a companion missing" "no such file" "${read_field[@]}"
+fresh_set; rm "$tmp/fs.csv"
+refused "F.csv missing" "no such file" "${read_field[@]}"
+
+# --- Fields of another MDP ------------------------------------------------
+section "fields of another MDP"
+"$taskgeo" metric-field --size 3 --resolution 5 --out "$tmp/f3.npy" > /dev/null || fail "size-3 field"
+for schedule in geodesic linear-metric-speed optimal; do
+  refused "curriculum --size 5 --slip 0.3 --schedule $schedule on a --size 3 field" "was computed for gridworld-3" \
+    "$taskgeo" curriculum --size 5 --slip 0.3 --schedule $schedule --field "$tmp/f3.npy" --stages 10
+done
+refused "curriculum --size 3 --slip 0.3 on a --size 3 --slip 0 field (same sizes, other P)" "content CRC-32" \
+  "$taskgeo" curriculum --size 3 --slip 0.3 --schedule geodesic --field "$tmp/f3.npy" --stages 10
+/usr/bin/python3 - "$tmp/f3" "$tmp/f3old" <<'PY'
+# The set as an older taskgeo wrote it: F.json without "mdp", its checksum consistent.
+import json, shutil, sys, zlib
+src, dst = sys.argv[1], sys.argv[2]
+for ext in ["npy", "axis0.npy", "axis1.npy", "gain.npy", "grad.npy", "accuracy.npy", "csv"]:
+    shutil.copy(src + "." + ext, dst + "." + ext)
+m = json.load(open(src + ".json")); del m["mdp"]; del m["checksum"]
+m["checksum"] = "%08x" % zlib.crc32(json.dumps(m, separators=(",", ":"), sort_keys=True).encode())
+json.dump(m, open(dst + ".json", "w"))
+PY
+refused "a field that records no MDP" "records no MDP" "$taskgeo" curriculum --size 3 --schedule optimal \
+  --field "$tmp/f3old.npy" --stages 10
+tried=$((tried + 1))
+"$taskgeo" curriculum --size 3 --schedule geodesic --field "$tmp/f3.npy" --stages 10 > /dev/null \
+  || fail "the field's own MDP was refused"
+recovered=$((recovered + 1)); echo "recovered: the field's own MDP is accepted"
+
+# --- Sizes estimated before allocation, and the smoothing kernel -----------
+section "sizes estimated first"
+geo=("$taskgeo" geodesic --metric "$tmp/f3.npy" --from -0.5,-0.5 --to 0.5,0.25 --out "$tmp/g.csv")
+refused "anneal --steps 2147483647" "--steps 2147483647" "$taskgeo" anneal --size 3 --steps 2147483647
+refused "anneal --grid-points 1000000 (optimal)" "--grid-points 1000000" "$taskgeo" anneal --size 3 \
+  --schedule optimal --grid-points 1000000
+refused "curriculum --stages 300000000" "--stages 300000000" "$taskgeo" curriculum --size 3 --stages 300000000
+refused "curriculum --stages 2000000000" "--stages 2000000000" "$taskgeo" curriculum --size 3 --stages 2000000000
+refused "curriculum --radius 1e6 (optimal)" "--radius 1e+06" "$taskgeo" curriculum --size 3 --schedule optimal \
+  --field "$tmp/f3.npy" --radius 1e6
+refused "geodesic --points 1000000000 (relax)" "--points 1000000000" "${geo[@]}" --solver relax --points 1000000000
+refused "geodesic --terms 1000000 (spectral)" "--terms 1000000" "${geo[@]}" --solver spectral --terms 1000000
+refused "geodesic --segments 1000000 (shooting)" "--segments 1000000" "${geo[@]}" --solver shooting --segments 1000000
+refused "geodesic --resolution 100000 (lattice)" "--resolution 100000" "${geo[@]}" --solver lattice --resolution 100000
+refused "geodesic --resolution 100000 (auto)" "--resolution 100000" "${geo[@]}" --solver auto --resolution 100000
+refused "geodesic --points 1000000000 (shooting's output)" "--points 1000000000" "${geo[@]}" --solver shooting \
+  --points 1000000000
+refused "geodesic --tolerance 1e-30 on the exact metric" "tolerance must be >= 1e-15" "$taskgeo" geodesic \
+  --metric exact --size 3 --from 0,0 --to 0.5,0.5 --solver relax --out "$tmp/g.csv" --tolerance 1e-30
+refused "geodesic --tolerance 0 on a field" "tolerance" "${geo[@]}" --solver relax --tolerance 0
+refused "geodesic --tolerance -1 on a field" "tolerance" "${geo[@]}" --solver relax --tolerance -1
+# A kernel far wider than the field averages it: every such sigma gives the same route and length.
+smooth_length() {  # smooth_length SIGMA FLAGS...: the --json length
+  local sigma="$1"; shift
+  "$taskgeo" geodesic --metric "$tmp/f3.npy" --from -0.5,-0.5 --to 0.5,0.25 --smooth "$sigma" "$@" --json \
+    | json_field length
+}
+for solver in relax lattice; do
+  tried=$((tried + 1))
+  a=$(smooth_length 1e9 --solver $solver) || fail "--smooth 1e9 ($solver) exited $?"
+  b=$(smooth_length 1e300 --solver $solver) || fail "--smooth 1e300 ($solver) exited $?"
+  c=$(smooth_length 1e6 --solver $solver) || fail "--smooth 1e6 ($solver) exited $?"
+  /usr/bin/python3 -c "import sys; a, b, c = map(float, sys.argv[1:]); assert a == b and abs(a - c) <= 1e-6 * a, (a, b, c)" \
+    "$a" "$b" "$c" || fail "--smooth 1e9 / 1e300 / 1e6 ($solver): $a $b $c"
+  recovered=$((recovered + 1)); echo "recovered: --smooth 1e9 = 1e300 = 1e6 ($solver): length $a"
+done
+for extra in "--solver lattice --smooth-of log-trace" "--solver shooting --smooth-of log"; do
+  tried=$((tried + 1))
+  l=$(smooth_length 1e9 $extra) || fail "--smooth 1e9 $extra exited $?"
+  recovered=$((recovered + 1)); echo "recovered: --smooth 1e9 $extra: length $l"
+done
+for case in "geodesic --smooth 1e9" "linear-metric-speed --smooth 1e12"; do
+  set -- $case
+  tried=$((tried + 1))
+  "$taskgeo" curriculum --size 3 --schedule "$1" --field "$tmp/f3.npy" "$2" "$3" --stages 10 > /dev/null \
+    || fail "curriculum --schedule $case exited $?"
+  recovered=$((recovered + 1)); echo "recovered: curriculum --schedule $case"
+done
+
+# --- Messages name the flag and the value as typed --------------------------
+section "messages"
+refused "--from just outside the field" "--from -1.0000000001,0 lies outside" "$taskgeo" geodesic \
+  --metric "$tmp/f3.npy" --from -1.0000000001,0 --to 0.5,0.5 --solver relax --out "$tmp/g.csv"
+refused "--to just outside the field" "--to 0.5,1.0000000001 lies outside" "$taskgeo" geodesic \
+  --metric "$tmp/f3.npy" --from 0,0 --to 0.5,1.0000000001 --solver lattice --out "$tmp/g.csv"
+refused "--range 0:1e308 (nodes overflow)" "--range 0:1e308" "$taskgeo" metric-field --size 3 --range 0:1e308 \
+  --out "$tmp/x.npy"
+refused "--range -1e308:1e308 (curriculum)" "--range -1e308:1e308" "$taskgeo" curriculum --size 3 \
+  --schedule geodesic --range -1e308:1e308 --resolution 5
+refused "--T 2147483648" "--T = 2147483648 (not a number of the option.s type, or outside its range)" "$taskgeo" friction --method truncated --T 2147483648
+refused "--max-evaluations 1 on a flat field" "--max-evaluations 1 is too small" "${geo[@]}" --solver relax \
+  --max-evaluations 1
 
 # --- Outputs checked before computing -------------------------------------
 section "outputs checked first"
 mkdir "$tmp/dirout.csv"
-refused "F.csv is a directory" "dirout.csv" "$taskgeo" "${field[@]}" --out "$tmp/dirout.npy"
+refused "F.csv is a directory" "exists and is not a regular file" "$taskgeo" "${field[@]}" --out "$tmp/dirout.npy"
 [ ! -e "$tmp/dirout.npy" ] || fail "a set was written beside the directory"
 refused "--out in a missing directory" "--out" "$taskgeo" "${field[@]}" --out "$tmp/none/f.npy"
-refused "--out without .npy" ".npy" "$taskgeo" "${field[@]}" --out "$tmp/f.txt"
+refused "--out without .npy" "must end in .npy" "$taskgeo" "${field[@]}" --out "$tmp/f.txt"
 
 # --- Outputs that name an input --------------------------------------------
 section "outputs naming inputs"
@@ -311,6 +413,6 @@ refused "empty --from (curriculum)" "--from" "$taskgeo" curriculum --from ""
 refused "empty --lambda (anneal)" "--lambda" "$taskgeo" anneal --lambda ""
 refused "--alpha 1e-300" "1e-300" "$taskgeo" solve --alpha 1e-300
 refused "--slip 1.5" "1.5" "$taskgeo" solve --slip 1.5
-[ -z "$(ls "$tmp" | grep '\.tmp\.')" ] || fail "a temporary file was left behind: $(ls "$tmp" | grep '\.tmp\.')"
+no_temporaries
 
 fault_totals

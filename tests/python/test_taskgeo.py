@@ -132,7 +132,7 @@ def test_errors_carry_the_cli_message(cli, tmp_path):
     with pytest.raises(taskgeo.Error) as from_python:
         taskgeo.Mdp.load(missing)
     # The CLI names the flag the value came from; the library's message follows it unchanged.
-    assert from_cli.value.args[0] == "taskgeo: --mdp " + missing + ": " + str(from_python.value)
+    assert from_cli.value.args[0] == "taskgeo: --env json --mdp " + missing + ": " + str(from_python.value)
 
 
 def test_field_equals_the_cli_files(cli, tmp_path):
@@ -345,3 +345,64 @@ def test_mdp_files_and_options_repr(tmp_path):
     assert m.features.shape == (8, 3) and m.base_reward.shape == (8,)
     assert repr(taskgeo.RelaxationOptions(points=65)).startswith("RelaxationOptions(points=65, ")
     assert "method='bdf'" in repr(taskgeo.ShootingOptions(method="bdf"))
+
+
+# ---- Hostile input (docs/robustness.md): refused at once, naming the problem ----
+
+
+def test_mdp_json_with_a_duplicate_key_is_refused_naming_it():
+    text = ('{"num_states": 2, "num_actions": 1, "transitions": [[0,0,0,0.7],[0,0,1,0.3],[1,0,0,1.0]], '
+            '"transitions": [[0,0,0,0.5],[0,0,1,0.5],[1,0,0,1.0]], "features": [[1],[0]]}')
+    with pytest.raises(taskgeo.Error, match="key 'transitions' appears twice"):
+        taskgeo.Mdp.from_json(text)
+    with pytest.raises(taskgeo.Error, match="not a regular file"):
+        taskgeo.Mdp.load("/dev/zero")
+
+
+def test_a_complex_transition_law_is_refused_not_taken_by_its_real_part():
+    P = np.array([[[0.7, 0.3]], [[1.0, 0.0]]])
+    phi = np.array([[[1.0]], [[0.0]]])
+    assert taskgeo.Mdp(P, phi).num_states == 2
+    with pytest.raises(ValueError, match="complex"):
+        taskgeo.Mdp(P.astype(complex), phi)
+
+
+@pytest.mark.parametrize("solver", ["relax", "shooting", "spectral", "lattice"])
+@pytest.mark.parametrize("g, problem", [
+    (lambda lam: np.diag([1.0, -1.0]), "not positive semi-definite"),
+    (lambda lam: -np.eye(2), "not positive semi-definite"),
+    (lambda lam: np.array([[1.0, 0.5], [0.0, 1.0]]), "not symmetric"),
+    (lambda lam: np.full((2, 2), np.nan), "not finite"),
+])
+def test_a_callback_that_is_not_a_metric_is_refused_by_every_solver(solver, g, problem):
+    metric = taskgeo.CallbackMetric(g, dimension=2, lower=[-1, -1], upper=[1, 1])
+    # A NaN is refused where the array is converted (ValueError), the others where g is checked.
+    with pytest.raises((taskgeo.Error, ValueError), match=problem):
+        taskgeo.geodesic(metric, [-0.5, -0.5], [0.5, 0.25], solver=solver)
+
+
+def test_sizes_are_estimated_before_anything_is_allocated():
+    m = taskgeo.gridworld(size=3)
+    with pytest.raises(taskgeo.Error, match="100000 x 100000 grid"):
+        taskgeo.metric_field(m, resolution=100000, progress=False)
+    flat = taskgeo.CallbackMetric(lambda lam: np.eye(2), dimension=2, lower=[-1, -1], upper=[1, 1])
+    big = [
+        ("relax", taskgeo.RelaxationOptions(points=10**9), "points 1000000000"),
+        ("shooting", taskgeo.ShootingOptions(segments=10**6), "ShootingOptions.segments 1000000"),
+        ("spectral", taskgeo.SpectralOptions(terms=10**6), "SpectralOptions.terms 1000000"),
+        ("lattice", taskgeo.LatticeOptions(resolution=100000), "LatticeOptions.resolution 100000"),
+    ]
+    for solver, options, name in big:
+        with pytest.raises(taskgeo.Error, match=name):
+            taskgeo.geodesic(flat, [-0.5, -0.5], [0.5, 0.25], solver=solver, options=options)
+    # The same flat metric with the default sizes: the Euclidean length.
+    r = taskgeo.geodesic(flat, [-0.5, -0.5], [0.5, 0.25], solver="relax")
+    assert r.summary.length == pytest.approx(np.hypot(1.0, 0.75), rel=1e-10)
+
+
+def test_a_field_of_another_mdp_is_refused_by_the_optimal_schedule():
+    small = taskgeo.gridworld(size=3)
+    other = taskgeo.gridworld(size=3, slip=0.3)
+    f = taskgeo.metric_field(small, resolution=5, progress=False)
+    with pytest.raises(taskgeo.Error, match="was computed for gridworld-3"):
+        taskgeo.optimal_schedule(other, f, [0.0, 0.5], [0.5, 0.0], stages=10)
