@@ -131,6 +131,38 @@ TEST(SmoothMetric, LinearSpaceSpreadsAWallIntoTheKernel) {
   EXPECT_NEAR((out[static_cast<size_t>(21 * 41 + 20)](0, 0) - 1.0) / centre, std::exp(-0.5 / (s * s)), 1e-12);
 }
 
+// A kernel wider than the axis (radius 25 cells on 4 nodes) folded onto the
+// mirror's period equals the unfolded sum over its 51 offsets, each sent
+// through the mirror (... 1 0 | 0 1 2 3 | 3 2 ...); a kernel of 4e9 cells
+// (an int radius overflowed) averages the axis: the mean of the nodes.
+TEST(SmoothMetric, KernelsWiderThanTheAxisFoldOntoTheMirror) {
+  const geometry::GridAxes grid{{Axis(4, 0, 3)}};
+  const std::vector<double> f = {0.5, -1.0, 2.0, 0.25};
+  std::vector<Eigen::MatrixXd> nodes;
+  for (double v : f) nodes.push_back(Eigen::MatrixXd::Constant(1, 1, v));
+  geometry::MetricSmoothingOptions o;
+  o.space = geometry::SmoothingSpace::kLinear;
+  o.sigma = 6.25;  // cells of width 1: radius floor(4 * 6.25 + 0.5) = 25
+  const auto smoothed = geometry::SmoothMetric(grid, nodes, o);
+  auto mirror = [](int j) {
+    j %= 8;
+    if (j < 0) j += 8;
+    return j < 4 ? j : 7 - j;
+  };
+  for (int j = 0; j < 4; ++j) {
+    double sum = 0, total = 0;
+    for (int d = -25; d <= 25; ++d) {
+      const double w = std::exp(-0.5 * d * d / (6.25 * 6.25));
+      sum += w * f[static_cast<size_t>(mirror(j + d))];
+      total += w;
+    }
+    EXPECT_NEAR(smoothed[static_cast<size_t>(j)](0, 0), sum / total, 1e-15);
+  }
+  o.sigma = 1e9;
+  const double mean = (0.5 - 1.0 + 2.0 + 0.25) / 4;
+  for (const Eigen::MatrixXd& g : geometry::SmoothMetric(grid, nodes, o)) EXPECT_NEAR(g(0, 0), mean, 1e-15);
+}
+
 TEST(SmoothMetric, ZeroSigmaAndBadInput) {
   const geometry::GridAxes grid{{Axis(5, 0, 1), Axis(4, 0, 1)}};
   std::vector<Eigen::MatrixXd> nodes;

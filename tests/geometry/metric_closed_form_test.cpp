@@ -109,4 +109,26 @@ TEST(MetricInterface, RejectsPointsOutsideTheDomainAndNonFiniteMetrics) {
   EXPECT_THROW(bad.G(Eigen::Vector2d(0, 0)), Error);
 }
 
+// A callback's g must be a metric where it is evaluated: symmetric and positive semi-definite.
+TEST(CallbackMetric, RefusesAGThatIsNotAMetric) {
+  auto refusal = [](Eigen::MatrixXd g) {
+    const geometry::CallbackMetric m("user", geometry::Domain::Unbounded(2), [g](const Eigen::VectorXd&) { return g; });
+    try {
+      m.G(Eigen::Vector2d(0.5, 0));
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  Eigen::MatrixXd indefinite(2, 2), skew(2, 2), semidefinite(2, 2);
+  indefinite << 1, 0, 0, -1;
+  skew << 1, 0.5, 0, 1;
+  semidefinite << 1, 1, 1, 1;  // rank one: a metric (definitions: degenerate where a corner is never visited)
+  EXPECT_EQ(refusal(indefinite),
+            "callback metric user: g at lambda = (0.5, 0) is not positive semi-definite (eigenvalue -1 against 1)");
+  EXPECT_EQ(refusal(skew),
+            "callback metric user: g at lambda = (0.5, 0) is not symmetric (max |g - g^T| = 0.5, max |g| = 1)");
+  EXPECT_EQ(refusal(semidefinite), "");
+}
+
 }  // namespace
