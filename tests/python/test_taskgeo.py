@@ -406,3 +406,17 @@ def test_a_field_of_another_mdp_is_refused_by_the_optimal_schedule():
     f = taskgeo.metric_field(small, resolution=5, progress=False)
     with pytest.raises(taskgeo.Error, match="was computed for gridworld-3"):
         taskgeo.optimal_schedule(other, f, [0.0, 0.5], [0.5, 0.0], stages=10)
+
+
+def test_ctrl_c_stops_a_solve_on_a_python_metric():
+    def g(lam):
+        return np.eye(2) * (1 + lam[0] ** 2)
+
+    metric = taskgeo.CallbackMetric(g, dimension=2, lower=[-1, -1], upper=[1, 1])
+    timer = threading.Timer(0.1, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        # 301^2 nodes with 16 edges each: minutes of Python calls unless the interrupt is honoured.
+        taskgeo.geodesic(metric, [-0.5, -0.5], [0.5, 0.25], solver="lattice",
+                         options=taskgeo.LatticeOptions(resolution=301))
+    timer.join()
