@@ -103,8 +103,7 @@ class Ranks {
     summary.friction_seconds = total[4];
     summary.points_computed = int64_t(all_points);
     summary.mean_iterations = all_points > 0 ? total[5] / all_points : 0;
-    summary.max_residual = field.residual.maxCoeff();
-    summary.max_accuracy = field.accuracy.maxCoeff();
+    geometry::CountStatuses(field, summary);
 #else
     (void)o, (void)chunks, (void)field, (void)summary;
 #endif
@@ -115,6 +114,24 @@ class Ranks {
   bool mpi_ = false;
   int local_size_ = 1;
 };
+
+// Each failed point on stderr (the first few), then, under --strict, a
+// non-zero exit: the field is written either way, its failed points marked.
+void ReportFailures(const geometry::MetricField& field, bool strict) {
+  const int64_t failed = field.NumFailed();
+  if (failed == 0) return;
+  int64_t shown = 0;
+  for (int64_t i = 0; i < field.num_points() && shown < 5; ++i)
+    if (field.Failed(i)) {
+      std::fprintf(stderr, "taskgeo: warning: no metric at lambda = (%s): %s\n",
+                   FormatVector(field.grid.Point(i)).c_str(), field.reason[static_cast<size_t>(i)].c_str());
+      ++shown;
+    }
+  std::fprintf(stderr, "taskgeo: warning: %lld of %lld points failed (marked in the field's status)%s\n",
+               static_cast<long long>(failed), static_cast<long long>(field.num_points()),
+               strict ? "" : "; --strict makes that an error");
+  if (strict) throw Error("metric-field --strict: " + std::to_string(failed) + " points failed");
+}
 
 Registration metric_field_command(
     {"metric-field", "Sample the friction tensor over a lambda grid", [](CLI::App& app) -> std::function<void()> {
@@ -128,6 +145,7 @@ Registration metric_field_command(
        auto resume_dir = std::make_shared<std::string>();
        auto shard_text = std::make_shared<std::string>();
        auto json = std::make_shared<bool>(false);
+       auto strict = std::make_shared<bool>(false);
        env->Add(app);
        fr->Add(app);
        app.add_option("--range", *range, "lo:hi on every axis")->capture_default_str();
@@ -145,6 +163,8 @@ Registration metric_field_command(
                       "I/N or 'array' (a Slurm job array's task): compute only chunks c with c mod N = I into "
                       "--checkpoint, write no field; a run without --shard then assembles it (docs/cluster.md)");
        app.add_flag("--json", *json, "print the summary as JSON");
+       app.add_flag("--strict", *strict,
+                    "exit 1 when a point failed (the field is written all the same, failed points marked)");
        return [=]() {
          const Ranks ranks;
          try {
@@ -202,6 +222,9 @@ Registration metric_field_command(
                               {"ranks", summary.ranks},
                               {"shard", shard.ToString()},
                               {"method", geometry::ToString(o.friction.method)}};
+             for (int k = 0; k < geometry::kNumPointStatuses; ++k)
+               j["points_" + geometry::ToString(static_cast<geometry::PointStatus>(k))] =
+                   summary.status_counts[static_cast<size_t>(k)];
              if (writes) j["out"] = *out;
              std::cout << j.dump(2) << "\n";
            } else if (writes) {
@@ -210,6 +233,7 @@ Registration metric_field_command(
              std::printf("shard %s: %s\nthe same options with --checkpoint %s and no --shard assemble the field\n",
                          shard.ToString().c_str(), summary.BriefReport().c_str(), resume_dir->c_str());
            }
+           ReportFailures(field, *strict);
          } catch (const std::exception& e) {
            if (ranks.shard().IsWhole()) throw;
            ranks.Abort(e.what());

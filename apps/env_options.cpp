@@ -28,6 +28,10 @@ void EnvOptions::Add(CLI::App& app) {
                  "chain factorisation: auto (state reduction up to 400 states, sparse LU above), state-reduction "
                  "or sparse-lu")
       ->capture_default_str();
+  app.add_option("--precision", precision,
+                 "MaxEnt arithmetic: auto (double; MPFR where double stalls or fails, as on a metastable ridge), "
+                 "double, or extended (MPFR from the start)")
+      ->capture_default_str();
 }
 
 mdp::Mdp EnvOptions::Build() const {
@@ -63,7 +67,12 @@ mdp::MaxEntOptions EnvOptions::MaxEnt() const {
   o.tolerance = tolerance;
   o.method = mdp::MaxEntMethodFromString(maxent_method);
   o.chain.solver = mdp::ChainSolverFromString(chain_solver);
-  RequireValid(o, "--alpha/--tolerance");
+  try {
+    o.precision = mdp::MaxEntPrecisionFromString(precision);
+  } catch (const Error& e) {
+    throw Error(std::string("--precision: ") + e.what());
+  }
+  RequireValid(o, "--alpha/--tolerance/--maxent-method/--precision");
   return o;
 }
 

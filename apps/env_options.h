@@ -20,6 +20,7 @@ struct EnvOptions {
   double alpha = 0.2;
   std::string maxent_method = "policy-iteration";
   std::string chain_solver = "auto";
+  std::string precision = "auto";
   double tolerance = 1e-12;
 
   void Add(CLI::App& app);

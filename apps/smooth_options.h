@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/parse.h"
 #include "taskgeo/geometry/field_smoothing.h"
 #include "taskgeo/geometry/metric_sampled.h"
 
@@ -39,6 +40,8 @@ struct SmoothCliOptions {
   std::shared_ptr<geometry::SampledMetric> Apply(const geometry::MetricField& field, geometry::SampledMetricOptions so,
                                                  const std::string& name) const {
     if (!(sigma > 0)) return geometry::SampledMetric::FromField(field, so, name);
+    // The kernel reads every node within its radius: a failed one is unknown, not a number.
+    geometry::RequireNoFailedPoints(field, "--smooth " + FormatNumber(sigma) + " of " + name);
     std::vector<Eigen::MatrixXd> nodes(static_cast<size_t>(field.num_points()));
     for (int64_t i = 0; i < field.num_points(); ++i) {
       const Eigen::MatrixXd g = field.Metric(i);

@@ -8,6 +8,12 @@
 // seconds and in process CPU seconds (the latter less disturbed by other
 // load on a shared machine); with a third argument also writes those rows as
 // CSV to that file.
+//
+// usage: bench_geometry_sparse_friction ridge [max_side=50]
+// The ridge lambda = (0.2, 0.2), where double precision stalls or
+// underflows: one point each at sides 7, 10, 15, 20, 30, 50, 70, 100 up to
+// max_side (one run each: they are long), with the precision the extended
+// solve chose, its Newton iterations, zeta_11 and the stated accuracy.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -72,7 +78,27 @@ double Exponent(const std::vector<Row>& rows, const std::string& solver, int s_m
 
 }  // namespace
 
+int Ridge(int max_side) {
+  std::printf("%6s %8s %10s %10s %7s %6s %28s %10s %12s\n", "side", "states", "wall_s", "cpu_s", "digits", "iters",
+              "zeta_11", "accuracy", "precision");
+  for (int side : {7, 10, 15, 20, 30, 50, 70, 100}) {
+    if (side > max_side) break;
+    const mdp::Mdp m = mdp::GridWorld({side, 0.0});
+    const auto start = std::chrono::steady_clock::now();
+    const std::clock_t cpu_start = std::clock();
+    const mdp::MaxEntSolution sol = mdp::SolveMaxEnt(m, Eigen::Vector2d(0.2, 0.2), {});
+    const geometry::FrictionTensor f = geometry::ComputeFriction(m, sol);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double cpu = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+    std::printf("%6d %8d %10.3f %10.3f %7d %6d %28.17g %10.3g %12.3g\n", side, side * side, wall, cpu,
+                sol.extended_digits, sol.extended_iterations, f.zeta(0, 0), f.accuracy, sol.chain->precision_error());
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "ridge") return Ridge(argc > 2 ? std::atoi(argv[2]) : 50);
   const int max_side = argc > 1 ? std::atoi(argv[1]) : 200;
   const int dense_max_side = argc > 2 ? std::atoi(argv[2]) : 30;
   std::vector<Row> rows;

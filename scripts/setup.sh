@@ -7,14 +7,14 @@ set -euo pipefail
 packages=(
   build-essential g++ cmake git pkg-config ninja-build
   libeigen3-dev libsundials-dev libnlopt-cxx-dev libceres-dev
-  libboost-graph-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
+  libboost-graph-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev libmpfr-dev
   nlohmann-json3-dev libfftw3-dev
   libmujoco-dev libmujoco-samples libqhull-dev libtorch-dev
   libgl-dev libopengl-dev libglx-dev libegl-dev
   libopenblas0-pthread zlib1g-dev
   libopenmpi-dev openmpi-bin
   pybind11-dev python3-dev python3-pytest
-  python3 python3-numpy python3-matplotlib python3-torch
+  python3 python3-numpy python3-matplotlib python3-torch python3-mpmath
 )
 
 missing=()

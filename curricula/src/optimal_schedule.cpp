@@ -276,6 +276,8 @@ Schedule LatticeOptimalSchedule(const geometry::MetricField& field, const Eigen:
   Require(N > 0 && field.gain.size() == N && field.feature_mean.rows() == N &&
               field.feature_mean.cols() == grid.dimension(),
           "optimal schedule: the metric field is empty or inconsistent");
+  // The DP's regret weights are read at every node: a failed one is unknown, not a number.
+  geometry::RequireNoFailedPoints(field, "optimal schedule");
   const LatticeGraph graph(field, LatticeOffsets(grid.dimension(), options.radius));
   const std::vector<int64_t> a = NodeOf(grid, from, "from"), b = NodeOf(grid, to, "to");
   RequireWithinReach(a, b, to, options);

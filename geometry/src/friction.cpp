@@ -99,7 +99,8 @@ FrictionTensor Exact(const Mdp& mdp, const MaxEntSolution& sol, const Eigen::Mat
   const Eigen::MatrixXd magnitude = g.cwiseAbs().transpose() * weighted.cwiseAbs();
   const double scale = out.zeta.cwiseAbs().maxCoeff();
   const double eps = std::numeric_limits<double>::epsilon();
-  out.accuracy = scale > 0 ? 4.0 * mdp.num_states() * eps * magnitude.maxCoeff() / scale : 0.0;
+  const double error = 4.0 * mdp.num_states() * eps + chain.precision_error();
+  out.accuracy = scale > 0 ? error * magnitude.maxCoeff() / scale : 0.0;
   const double fmax = f.cwiseAbs().maxCoeff();
   out.condition = fmax > 0 ? g.cwiseAbs().maxCoeff() / fmax : 0.0;
   return out;

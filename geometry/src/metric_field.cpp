@@ -1,10 +1,12 @@
 #include "taskgeo/geometry/metric_field.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <exception>
 #include <filesystem>
+#include <limits>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -70,6 +72,35 @@ bool MetricFieldOptions::IsValid(std::string* why) const {
   return true;
 }
 
+std::string ToString(PointStatus status) {
+  switch (status) {
+    case PointStatus::kFailed:
+      return "failed";
+    case PointStatus::kConverged:
+      return "converged";
+    case PointStatus::kConvergedColdStart:
+      return "converged-cold-start";
+    case PointStatus::kConvergedStateReduction:
+      return "converged-state-reduction";
+    case PointStatus::kConvergedExtended:
+      return "converged-extended";
+  }
+  return "unknown";
+}
+
+int64_t MetricField::NumFailed() const { return std::count(status.begin(), status.end(), PointStatus::kFailed); }
+
+void RequireNoFailedPoints(const MetricField& field, const std::string& what) {
+  const int64_t failed = field.NumFailed();
+  if (failed == 0) return;
+  int64_t first = 0;
+  while (!field.Failed(first)) ++first;
+  throw Error(what + ": the field has " + std::to_string(failed) + " failed point" + (failed > 1 ? "s" : "") +
+              " (the first at lambda = (" + FormatVector(field.grid.Point(first)) + "): " +
+              (field.reason.empty() ? std::string("no reason recorded") : field.reason[static_cast<size_t>(first)]) +
+              "); it needs every node: recompute the field, or use a grid that avoids them");
+}
+
 Eigen::MatrixXd MetricField::Zeta(int64_t i) const {
   const int L = grid.dimension();
   Eigen::MatrixXd z(L, L);
@@ -94,7 +125,9 @@ std::string MetricFieldSummary::BriefReport() const {
     << " resumed";
   if (chunks_missing > 0) s << ", " << chunks_computed << " computed, " << chunks_missing << " other shards'";
   s << "); max residual " << max_residual << ", max accuracy " << max_accuracy << ", mean iterations "
-    << mean_iterations;
+    << mean_iterations << "; points:";
+  for (int k = 0; k < kNumPointStatuses; ++k)
+    s << (k ? ", " : " ") << status_counts[static_cast<size_t>(k)] << " " << ToString(static_cast<PointStatus>(k));
   return s.str();
 }
 
@@ -104,7 +137,7 @@ int64_t ChunkSize(const GridAxes& grid, const MetricFieldOptions& o) {
   return o.chunk_size > 0 ? o.chunk_size : static_cast<int64_t>(grid.axes.back().size());
 }
 
-int RecordLength(int L) { return 1 + L + L * L + 3; }
+int RecordLength(int L) { return 1 + L + L * L + 4; }
 
 // Doubles per piece of a streamed file (1 MiB).
 constexpr size_t kPieceDoubles = 1 << 17;
@@ -120,7 +153,33 @@ MetricField EmptyField(const GridAxes& grid, const MetricFieldOptions& o) {
   f.feature_mean = Eigen::MatrixXd::Zero(n, L);
   f.zeta = Eigen::MatrixXd::Zero(n, L * L);
   f.accuracy = f.condition = f.residual = Eigen::VectorXd::Zero(n);
+  f.status.assign(static_cast<size_t>(n), PointStatus::kConverged);
+  f.reason.assign(static_cast<size_t>(n), std::string());
   return f;
+}
+
+// The retry a status stands for, as a failure's reason names it.
+std::string WayName(PointStatus way) {
+  switch (way) {
+    case PointStatus::kConverged:
+      return "as configured";
+    case PointStatus::kConvergedColdStart:
+      return "cold start";
+    case PointStatus::kConvergedStateReduction:
+      return "dense state reduction";
+    default:
+      return "extended precision";
+  }
+}
+
+// A failed point: NaN numbers, so that no reader can take them for values.
+void MarkFailed(MetricField& f, int64_t i, const std::string& reason) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  f.gain[i] = f.accuracy[i] = f.condition[i] = f.residual[i] = nan;
+  f.feature_mean.row(i).setConstant(nan);
+  f.zeta.row(i).setConstant(nan);
+  f.status[static_cast<size_t>(i)] = PointStatus::kFailed;
+  f.reason[static_cast<size_t>(i)] = reason;
 }
 
 // A chunk's file: "chunk-<index, 8 digits>-<CRC-32, 8 hex digits>.npy".
@@ -151,6 +210,7 @@ NpyArray ChunkRecords(const MetricField& f, int64_t begin, int64_t end) {
     a.data.push_back(f.accuracy[i]);
     a.data.push_back(f.condition[i]);
     a.data.push_back(f.residual[i]);
+    a.data.push_back(static_cast<double>(f.status[static_cast<size_t>(i)]));
   }
   return a;
 }
@@ -159,15 +219,25 @@ void RestoreRecords(const NpyArray& a, MetricField& f, int64_t begin, int64_t en
   const int L = f.grid.dimension(), R = RecordLength(L);
   Require(a.shape.size() == 2 && a.shape[0] == end - begin && a.shape[1] == R,
           "checkpoint chunk '" + path + "' does not match this grid");
-  for (const double x : a.data) Require(std::isfinite(x), "checkpoint chunk '" + path + "' holds a non-finite number");
   const double* d = a.data.data();
-  for (int64_t i = begin; i < end; ++i) {
-    f.gain[i] = *d++;
-    for (int k = 0; k < L; ++k) f.feature_mean(i, k) = *d++;
-    for (int k = 0; k < L * L; ++k) f.zeta(i, k) = *d++;
-    f.accuracy[i] = *d++;
-    f.condition[i] = *d++;
-    f.residual[i] = *d++;
+  for (int64_t i = begin; i < end; ++i, d += R) {
+    const double code = d[R - 1];
+    Require(code == std::floor(code) && code >= 0 && code < kNumPointStatuses,
+            "checkpoint chunk '" + path + "' holds an unknown point status");
+    const PointStatus status = static_cast<PointStatus>(static_cast<int>(code));
+    if (status == PointStatus::kFailed) {
+      MarkFailed(f, i, "failed on another rank (its stderr names the reason)");
+      continue;
+    }
+    for (int k = 0; k + 1 < R; ++k)
+      Require(std::isfinite(d[k]), "checkpoint chunk '" + path + "' holds a non-finite number");
+    f.gain[i] = d[0];
+    for (int k = 0; k < L; ++k) f.feature_mean(i, k) = d[1 + k];
+    for (int k = 0; k < L * L; ++k) f.zeta(i, k) = d[1 + L + k];
+    f.accuracy[i] = d[1 + L + L * L];
+    f.condition[i] = d[2 + L + L * L];
+    f.residual[i] = d[3 + L + L * L];
+    f.status[static_cast<size_t>(i)] = status;
   }
 }
 
@@ -194,7 +264,7 @@ nlohmann::json Manifest(const mdp::Mdp& mdp, const GridAxes& grid, const MetricF
     friction["sokal_c"] = f.lags.sokal_c;
   }
   return {
-      {"format", "taskgeo.metric-field-checkpoint/2"},
+      {"format", "taskgeo.metric-field-checkpoint/3"},
       {"mdp",
        {{"name", mdp.name()},
         {"num_states", mdp.num_states()},
@@ -207,6 +277,7 @@ nlohmann::json Manifest(const mdp::Mdp& mdp, const GridAxes& grid, const MetricF
         {"method", mdp::ToString(m.method)},
         {"max_iterations", m.max_iterations},
         {"extended_precision", m.chain.extended_precision},
+        {"precision", mdp::ToString(m.precision)},
         {"chain",
          {{"solver", mdp::ToString(m.chain.solver)},
           {"dense_state_limit", m.chain.dense_state_limit},
@@ -274,6 +345,18 @@ std::vector<char> ResumeChunks(const std::string& dir, const std::string& job, c
 
 }  // namespace
 
+void CountStatuses(const MetricField& field, MetricFieldSummary& summary) {
+  summary.status_counts.fill(0);
+  summary.max_residual = summary.max_accuracy = 0;
+  for (int64_t i = 0; i < field.num_points(); ++i) {
+    ++summary.status_counts[static_cast<size_t>(field.status.empty() ? PointStatus::kConverged
+                                                                     : field.status[static_cast<size_t>(i)])];
+    if (field.Failed(i)) continue;
+    summary.max_residual = std::max(summary.max_residual, field.residual[i]);
+    summary.max_accuracy = std::max(summary.max_accuracy, field.accuracy[i]);
+  }
+}
+
 int64_t NumChunks(const GridAxes& grid, const MetricFieldOptions& options) {
   const int64_t c = ChunkSize(grid, options), n = grid.num_points();
   return c >= n ? 1 : (n + c - 1) / c;  // (n + c - 1) would overflow for a huge c
@@ -285,8 +368,9 @@ double MetricFieldBytes(const mdp::Mdp& mdp, const GridAxes& grid, const MetricF
   const double record = RecordLength(grid.dimension()) * 8.0;
   // A chunk's records are held twice while written: as numbers and as .npy bytes.
   const double chunk = std::min<double>(points, double(ChunkSize(grid, options))) * record * 2.0;
-  return points * record + threads * (2.0 * mdp::ChainFactorBytes(mdp, options.maxent.chain) + chunk) +
-         3.0 * 8.0 * kPieceDoubles;
+  // Per point also its status and its (usually empty) reason.
+  return points * (record + sizeof(PointStatus) + sizeof(std::string)) +
+         threads * (2.0 * mdp::ChainFactorBytes(mdp, options.maxent.chain) + chunk) + 3.0 * 8.0 * kPieceDoubles;
 }
 
 std::pair<int64_t, int64_t> ChunkRange(const GridAxes& grid, const MetricFieldOptions& options, int64_t chunk) {
@@ -319,34 +403,57 @@ void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& o, int64_t chun
   using Clock = std::chrono::steady_clock;
   for (int64_t i = begin; i < end; ++i) {
     const Eigen::VectorXd lambda = f.grid.Point(i);
-    const auto t0 = Clock::now();
     mdp::MaxEntSolution sol;
     FrictionTensor z;
-    auto t1 = t0;
-    try {
-      try {
-        sol = mdp::SolveMaxEnt(mdp, lambda, maxent);
-      } catch (const Error&) {
-        // The extrapolated warm start can underflow the policy where the
-        // chunk runs along a metastable ridge (lambda_1 = lambda_2 of the
-        // 3-corner grid world): retry from the cold start.
-        if (maxent.initial_bias.size() == 0) throw;
-        mdp::MaxEntOptions cold = maxent;
-        cold.initial_bias.resize(0);
-        sol = mdp::SolveMaxEnt(mdp, lambda, cold);
+    // The ways to the point, each more robust than the one before; each
+    // failure's message is kept for the point's reason.
+    std::string reasons;
+    PointStatus status = PointStatus::kFailed;
+    for (const PointStatus way : {PointStatus::kConverged, PointStatus::kConvergedColdStart,
+                                  PointStatus::kConvergedStateReduction, PointStatus::kConvergedExtended}) {
+      mdp::MaxEntOptions attempt = maxent;
+      if (way != PointStatus::kConverged) attempt.initial_bias.resize(0);
+      // Each rung is skipped where the configured solve was that one already.
+      if (way == PointStatus::kConvergedStateReduction) {
+        if (o.maxent.chain.solver == mdp::ChainSolver::kStateReduction) continue;
+        attempt.chain.solver = mdp::ChainSolver::kStateReduction;
+        attempt.precision = mdp::MaxEntPrecision::kDouble;
       }
-      t1 = Clock::now();
-      z = ComputeFriction(mdp, sol, o.friction);
-    } catch (const Error& e) {
-      throw Error("metric field at lambda = (" + FormatVector(lambda) + "): " + e.what());
+      if (way == PointStatus::kConvergedExtended) {
+        // Precision double asks for no extended arithmetic at all.
+        if (o.maxent.precision != mdp::MaxEntPrecision::kAuto || o.maxent.method != mdp::MaxEntMethod::kPolicyIteration)
+          continue;
+        attempt.precision = mdp::MaxEntPrecision::kExtended;
+      }
+      // The warm start is the configured solve itself when there is none.
+      if (way == PointStatus::kConvergedColdStart && maxent.initial_bias.size() == 0) continue;
+      const auto t0 = Clock::now();
+      try {
+        if (way == PointStatus::kConvergedStateReduction)
+          RequireMemory(mdp::ChainFactorBytes(mdp, attempt.chain), "the dense state reduction");
+        sol = mdp::SolveMaxEnt(mdp, lambda, attempt);
+        const auto t1 = Clock::now();
+        z = ComputeFriction(mdp, sol, o.friction);
+        solve_s += std::chrono::duration<double>(t1 - t0).count();
+        friction_s += std::chrono::duration<double>(Clock::now() - t1).count();
+        status = sol.chain->solver() == mdp::ChainSolver::kExtended ? PointStatus::kConvergedExtended : way;
+        break;
+      } catch (const std::exception& e) {
+        solve_s += std::chrono::duration<double>(Clock::now() - t0).count();
+        reasons += (reasons.empty() ? "" : "; ") + WayName(way) + ": " + e.what();
+      }
     }
-    const auto t2 = Clock::now();
-    solve_s += std::chrono::duration<double>(t1 - t0).count();
-    friction_s += std::chrono::duration<double>(t2 - t1).count();
+    if (status == PointStatus::kFailed) {
+      MarkFailed(f, i, reasons);
+      // The next point starts cold: there is no neighbour to start from.
+      maxent.initial_bias.resize(0);
+      previous_bias.resize(0);
+      continue;
+    }
     iterations += sol.iterations;
     // Warm start the next point of the chunk, extrapolating linearly along
     // it: the first Newton residual drops from O(step) to O(step^2).
-    maxent.initial_bias = i > begin ? Eigen::VectorXd(2.0 * sol.bias - previous_bias) : sol.bias;
+    maxent.initial_bias = previous_bias.size() ? Eigen::VectorXd(2.0 * sol.bias - previous_bias) : sol.bias;
     previous_bias = sol.bias;
     f.gain[i] = sol.gain;
     f.feature_mean.row(i) = sol.feature_mean.transpose();
@@ -355,6 +462,8 @@ void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& o, int64_t chun
     f.accuracy[i] = z.accuracy;
     f.condition[i] = z.condition;
     f.residual[i] = sol.residual;
+    f.status[static_cast<size_t>(i)] = status;
+    f.reason[static_cast<size_t>(i)].clear();
   }
   if (summary) {
     summary->solve_seconds += solve_s;
@@ -445,7 +554,11 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
       }
       try {
         ComputeChunk(mdp, o, c, field, &local);
-        if (!o.checkpoint_dir.empty()) {
+        const auto [first, last] = ChunkRange(grid, o, c);
+        const bool complete = std::none_of(field.status.begin() + first, field.status.begin() + last,
+                                           [](PointStatus s) { return s == PointStatus::kFailed; });
+        // A chunk with a failed point stays out of the checkpoint: a resumed run retries it.
+        if (!o.checkpoint_dir.empty() && complete) {
           const std::string bytes =
               EncodeNpy(ChunkRecords(field, c * size, std::min(grid.num_points(), (c + 1) * size)));
           WriteFileAtomically(ChunkPath(o.checkpoint_dir, c, ChunkCrc(job, c, bytes)), bytes);
@@ -485,8 +598,7 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
   total.points_computed = computed;
   total.threads = threads;
   total.mean_iterations = computed > 0 ? total.mean_iterations / double(computed) : 0;
-  total.max_residual = field.residual.maxCoeff();
-  total.max_accuracy = field.accuracy.maxCoeff();
+  CountStatuses(field, total);
   total.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (summary) *summary = total;
   return field;
@@ -504,7 +616,8 @@ std::vector<std::string> MetricFieldFiles(const std::string& path, int dimension
   const std::string stem = Stem(path);
   std::vector<std::string> files;
   for (int k = 0; k < dimension; ++k) files.push_back(stem + ".axis" + std::to_string(k) + ".npy");
-  for (const char* tail : {".gain.npy", ".grad.npy", ".accuracy.npy", ".csv", ".json"}) files.push_back(stem + tail);
+  for (const char* tail : {".gain.npy", ".grad.npy", ".accuracy.npy", ".status.npy", ".csv", ".json"})
+    files.push_back(stem + tail);
   files.push_back(path);
   return files;
 }
@@ -556,14 +669,15 @@ FileProducer FieldCsv(const MetricField& f) {
     for (int k = 0; k < L; ++k) csv << ",grad_" << k + 1;
     for (int a = 0; a < L; ++a)
       for (int b = 0; b < L; ++b) csv << ",zeta_" << a + 1 << b + 1;
-    csv << ",accuracy,condition,residual\n";
+    csv << ",accuracy,condition,residual,status\n";
     for (int64_t i = 0; i < f.num_points(); ++i) {
       const Eigen::VectorXd p = f.grid.Point(i);
       for (int k = 0; k < L; ++k) csv << p[k] << ",";
       csv << f.gain[i];
       for (int k = 0; k < L; ++k) csv << "," << f.feature_mean(i, k);
       for (int k = 0; k < L * L; ++k) csv << "," << f.zeta(i, k);
-      csv << "," << f.accuracy[i] << "," << f.condition[i] << "," << f.residual[i] << "\n";
+      csv << "," << f.accuracy[i] << "," << f.condition[i] << "," << f.residual[i] << ","
+          << ToString(f.status.empty() ? PointStatus::kConverged : f.status[static_cast<size_t>(i)]) << "\n";
       if (csv.tellp() >= std::streamoff(8 * kPieceDoubles)) {
         write(csv.str());
         csv.str("");
@@ -571,6 +685,19 @@ FileProducer FieldCsv(const MetricField& f) {
     }
     write(csv.str());
   };
+}
+
+// F.json's "failures": every failed point's flat index, lambda and reason.
+nlohmann::json Failures(const MetricField& f) {
+  nlohmann::json list = nlohmann::json::array();
+  for (int64_t i = 0; i < f.num_points(); ++i)
+    if (f.Failed(i)) {
+      const Eigen::VectorXd p = f.grid.Point(i);
+      list.push_back({{"index", i},
+                      {"lambda", std::vector<double>(p.data(), p.data() + p.size())},
+                      {"reason", f.reason.empty() ? std::string() : f.reason[static_cast<size_t>(i)]}});
+    }
+  return list;
 }
 
 // The producer, also accumulating the CRC-32 of what it writes into *crc.
@@ -597,7 +724,7 @@ void SaveMetricField(const std::string& path, const MetricField& f) {
   };
   // Streamed from the field, never copied whole: the largest, F.npy and
   // F.csv, would otherwise double the memory a 4-D grid needs.
-  // In the order of MetricFieldFiles: axes, gain, grad, accuracy, csv, json, F.npy.
+  // In the order of MetricFieldFiles: axes, gain, grad, accuracy, status, csv, json, F.npy.
   std::vector<FileProducer> members;
   for (int k = 0; k < L; ++k) {
     const std::vector<double>& axis = f.grid.axes[static_cast<size_t>(k)];
@@ -607,6 +734,10 @@ void SaveMetricField(const std::string& path, const MetricField& f) {
   members.push_back(MatrixNpy(shape, f.gain));
   members.push_back(MatrixNpy(with({L}), f.feature_mean));
   members.push_back(MatrixNpy(shape, f.accuracy));
+  Eigen::VectorXd codes(f.num_points());
+  for (int64_t i = 0; i < f.num_points(); ++i)
+    codes[i] = static_cast<double>(f.status.empty() ? PointStatus::kConverged : f.status[static_cast<size_t>(i)]);
+  members.push_back(MatrixNpy(shape, codes));
   members.push_back(FieldCsv(f));
   const FileProducer zeta = MatrixNpy(with({L, L}), f.zeta);
   std::vector<uint32_t> crcs(members.size() + 1, 0);
@@ -616,7 +747,7 @@ void SaveMetricField(const std::string& path, const MetricField& f) {
   // set written together from a mix of two runs or a damaged file. F.npy's
   // comes from a pass over the field before it is written.
   const std::string stem = Stem(path);
-  files.push_back({names[static_cast<size_t>(L) + 4], [&](const std::function<void(std::string_view)>& write) {
+  files.push_back({names[static_cast<size_t>(L) + 5], [&](const std::function<void(std::string_view)>& write) {
                      Checksummed(zeta, &crcs.back())([](std::string_view) {});
                      nlohmann::json files_crc = nlohmann::json::object();
                      for (size_t i = 0; i < members.size(); ++i)
@@ -627,6 +758,7 @@ void SaveMetricField(const std::string& path, const MetricField& f) {
                                             {"method", ToString(f.method)},
                                             {"shape", shape},
                                             {"dimension", L},
+                                            {"failures", Failures(f)},
                                             {"files", files_crc}};
                      meta["checksum"] = Crc32Hex(MetaCrc(meta));
                      write(meta.dump(1) + "\n");
@@ -675,7 +807,33 @@ MetricField LoadMetricField(const std::string& path) {
   }
   const int64_t n = f.grid.num_points();
   f.zeta = Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(zeta.data.data(), n, L * L);
-  Require(f.zeta.allFinite(), path + ": the field holds non-finite numbers");
+  // F.status.npy: absent in a set written before point statuses, where every point converged.
+  f.status.assign(static_cast<size_t>(n), PointStatus::kConverged);
+  f.reason.assign(static_cast<size_t>(n), std::string());
+  if (meta["files"].contains("status.npy")) {
+    const NpyArray codes = member(stem + ".status.npy");
+    Require(int64_t(codes.data.size()) == n, path + ": " + stem + ".status.npy does not match the field");
+    for (int64_t i = 0; i < n; ++i) {
+      const double c = codes.data[static_cast<size_t>(i)];
+      Require(c == std::floor(c) && c >= 0 && c < kNumPointStatuses,
+              path + ": " + stem + ".status.npy holds an unknown status " + FormatNumber(c));
+      f.status[static_cast<size_t>(i)] = static_cast<PointStatus>(static_cast<int>(c));
+    }
+    if (meta.contains("failures") && meta["failures"].is_array())
+      for (const auto& entry : meta["failures"])
+        if (entry.is_object() && entry.contains("index") && entry["index"].is_number_integer() &&
+            entry.contains("reason") && entry["reason"].is_string()) {
+          const int64_t i = entry["index"].get<int64_t>();
+          if (i >= 0 && i < n) f.reason[static_cast<size_t>(i)] = entry["reason"].get<std::string>();
+        }
+    for (int64_t i = 0; i < n; ++i)
+      if (f.Failed(i) && f.reason[static_cast<size_t>(i)].empty())
+        f.reason[static_cast<size_t>(i)] = "no reason recorded";
+  }
+  for (int64_t i = 0; i < n; ++i)
+    Require(f.Failed(i) || f.zeta.row(i).allFinite(), path + ": the field holds non-finite numbers at lambda = (" +
+                                                          FormatVector(f.grid.Point(i)) +
+                                                          "), a point not marked failed");
   try {
     f.alpha = meta.at("alpha").get<double>();
     f.method = FrictionMethodFromString(meta.at("method").get<std::string>());
@@ -689,13 +847,16 @@ MetricField LoadMetricField(const std::string& path) {
   f.gain = Eigen::Map<const Eigen::VectorXd>(gain.data.data(), n);
   f.feature_mean = Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(grad.data.data(), n, L);
   f.accuracy = Eigen::Map<const Eigen::VectorXd>(accuracy.data.data(), n);
-  Require(f.gain.allFinite() && f.feature_mean.allFinite() && f.accuracy.allFinite() && f.accuracy.minCoeff() >= 0,
-          path + ": a companion array holds non-finite or negative-accuracy entries");
+  for (int64_t i = 0; i < n; ++i)
+    Require(f.Failed(i) || (std::isfinite(f.gain[i]) && f.feature_mean.row(i).allFinite() &&
+                            std::isfinite(f.accuracy[i]) && f.accuracy[i] >= 0),
+            path + ": a companion array holds non-finite or negative-accuracy entries");
   f.condition = f.residual = Eigen::VectorXd::Zero(n);
   // The metric (zeta + zeta^T) / 2 is positive semi-definite (an integrated
   // autocovariance). Accept rounding: at each point
   //   lambda_min(g) >= -(1e-10 + 8 accuracy) max |lambda(g)|.
   for (int64_t i = 0; i < n; ++i) {
+    if (f.Failed(i)) continue;
     const Eigen::VectorXd eig =
         Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(f.Metric(i), Eigen::EigenvaluesOnly).eigenvalues();
     const double scale = eig.cwiseAbs().maxCoeff(), allowed = (1e-10 + 8 * f.accuracy[i]) * scale;

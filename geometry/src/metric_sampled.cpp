@@ -265,9 +265,81 @@ SampledMetric::SampledMetric(GridAxes grid, const std::vector<Eigen::MatrixXd>& 
 
 std::shared_ptr<SampledMetric> SampledMetric::FromField(const MetricField& field, SampledMetricOptions options,
                                                         std::string name) {
+  const int L = field.grid.dimension();
   std::vector<Eigen::MatrixXd> metrics(static_cast<size_t>(field.num_points()));
-  for (int64_t i = 0; i < field.num_points(); ++i) metrics[static_cast<size_t>(i)] = field.Metric(i);
-  return std::make_shared<SampledMetric>(field.grid, metrics, options, std::move(name));
+  std::vector<int64_t> failed;
+  for (int64_t i = 0; i < field.num_points(); ++i) {
+    if (!field.Failed(i)) {
+      metrics[static_cast<size_t>(i)] = field.Metric(i);
+      continue;
+    }
+    // A placeholder no evaluation reads: every cell that depends on it is refused.
+    failed.push_back(i);
+    metrics[static_cast<size_t>(i)] = Eigen::MatrixXd::Identity(L, L);
+  }
+  if (!failed.empty() && options.interpolation == SampledInterpolation::kSpline)
+    RequireNoFailedPoints(field, "sampled metric '" + name +
+                                     "' (spline interpolation, which couples every node of a "
+                                     "line; the monotone one refuses only the cells next to a failed point)");
+  auto metric = std::make_shared<SampledMetric>(field.grid, metrics, options, std::move(name));
+  if (!failed.empty()) metric->MarkUnknown(failed, field.reason);
+  return metric;
+}
+
+void SampledMetric::MarkUnknown(const std::vector<int64_t>& failed_nodes, const std::vector<std::string>& reasons) {
+  const int D = grid_.dimension();
+  int64_t cells = 1;
+  std::vector<int64_t> n(static_cast<size_t>(D));
+  for (int k = 0; k < D; ++k)
+    cells *= (n[static_cast<size_t>(k)] = int64_t(grid_.axes[static_cast<size_t>(k)].size()) - 1);
+  unknown_cell_node_.assign(static_cast<size_t>(cells), -1);
+  failure_reason_ = reasons;
+  for (const int64_t node : failed_nodes) {
+    // The node's index per axis, then every cell c with c_k in [i_k - 2, i_k + 1]:
+    // a patch reads the nodes of its cell and their neighbours.
+    std::vector<int64_t> index(static_cast<size_t>(D)), lo(static_cast<size_t>(D)), hi(static_cast<size_t>(D));
+    int64_t rest = node;
+    for (int k = D - 1; k >= 0; --k) {
+      const int64_t m = n[static_cast<size_t>(k)] + 1;
+      index[static_cast<size_t>(k)] = rest % m;
+      rest /= m;
+      lo[static_cast<size_t>(k)] = std::max<int64_t>(0, index[static_cast<size_t>(k)] - 2);
+      hi[static_cast<size_t>(k)] = std::min<int64_t>(n[static_cast<size_t>(k)] - 1, index[static_cast<size_t>(k)] + 1);
+    }
+    std::vector<int64_t> c = lo;
+    while (true) {
+      int64_t flat = 0;
+      for (int k = 0; k < D; ++k) flat = flat * n[static_cast<size_t>(k)] + c[static_cast<size_t>(k)];
+      if (unknown_cell_node_[static_cast<size_t>(flat)] < 0) unknown_cell_node_[static_cast<size_t>(flat)] = node;
+      int k = D - 1;
+      while (k >= 0 && c[static_cast<size_t>(k)] == hi[static_cast<size_t>(k)]) {
+        c[static_cast<size_t>(k)] = lo[static_cast<size_t>(k)];
+        --k;
+      }
+      if (k < 0) break;
+      ++c[static_cast<size_t>(k)];
+    }
+  }
+}
+
+int64_t SampledMetric::unknown_cells() const {
+  return std::count_if(unknown_cell_node_.begin(), unknown_cell_node_.end(), [](int64_t v) { return v >= 0; });
+}
+
+void SampledMetric::RequireKnownCell(const Eigen::VectorXd& lambda) const {
+  int64_t flat = 0;
+  for (int k = 0; k < grid_.dimension(); ++k) {
+    const auto& a = grid_.axes[static_cast<size_t>(k)];
+    flat = flat * int64_t(a.size() - 1) + int64_t(Cell(a, uniform_[k], lambda[k]));
+  }
+  const int64_t node = unknown_cell_node_[static_cast<size_t>(flat)];
+  if (node < 0) return;
+  throw Error(
+      "sampled metric '" + name_ + "': lambda = (" + FormatVector(lambda) +
+      ") lies in a cell that depends on the field's failed point lambda = (" + FormatVector(grid_.Point(node)) +
+      "), where the metric is unknown (" +
+      (size_t(node) < failure_reason_.size() ? failure_reason_[size_t(node)] : std::string("no reason recorded")) +
+      "); choose a path that avoids it, or recompute the field there");
 }
 
 std::shared_ptr<SampledMetric> SampledMetric::Load(const std::string& npy_path, SampledMetricOptions options) {
@@ -381,6 +453,7 @@ void SampledMetric::InterpolateIn(const Eigen::VectorXd& lambda, double* S, doub
 }
 
 void SampledMetric::Interpolate(const Eigen::VectorXd& lambda, double* S, double* dS, double* d2S) const {
+  if (!unknown_cell_node_.empty()) RequireKnownCell(lambda);
   switch (dimension()) {
     case 1:
       return InterpolateIn<1>(lambda, S, dS, d2S);

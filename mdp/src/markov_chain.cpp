@@ -21,6 +21,8 @@ std::string ToString(ChainSolver solver) {
       return "state-reduction";
     case ChainSolver::kSparseLU:
       return "sparse-lu";
+    case ChainSolver::kExtended:
+      return "extended-precision";
   }
   return "unknown";
 }
@@ -39,6 +41,8 @@ bool ChainOptions::IsValid(std::string* why) const {
   };
   if (dense_state_limit < 1) return fail("dense_state_limit must be >= 1, got " + std::to_string(dense_state_limit));
   if (dense_fallback_limit < 0) return fail("dense_fallback_limit must be >= 0");
+  if (solver == ChainSolver::kExtended)
+    return fail("the extended-precision chain is made by MaxEnt's extended solve (MaxEntOptions::precision)");
   if (!(sparse_tolerance > 0 && sparse_tolerance < 1)) return fail("sparse_tolerance must lie in (0, 1)");
   if (max_refinement_steps < 1) return fail("max_refinement_steps must be >= 1");
   return true;
@@ -54,7 +58,9 @@ struct SparseEngine {
 };
 
 struct ChainReduction::Impl {
-  std::variant<StateReduction<double>, StateReduction<long double>, SparseEngine> engine;
+  std::variant<StateReduction<double>, StateReduction<long double>, SparseEngine,
+               std::shared_ptr<const ExtendedPoisson>>
+      engine;
 };
 
 namespace {
@@ -104,6 +110,14 @@ ChainReduction::ChainReduction(const Eigen::MatrixXd& P, int preferred, bool ext
   options_.extended_precision = extended_precision;
   ReduceDense(P, preferred, extended_precision);
 }
+
+ChainReduction::ChainReduction(std::shared_ptr<const ExtendedPoisson> engine, Eigen::VectorXd stationary, int reference,
+                               double precision_error)
+    : impl_(std::make_shared<Impl>(Impl{std::move(engine)})),
+      solver_(ChainSolver::kExtended),
+      reference_(reference),
+      stationary_(std::move(stationary)),
+      precision_error_(precision_error) {}
 
 ChainReduction::ChainReduction(const SparseChain& P, const ChainOptions& options) : options_(options) {
   RequireValid(options, "chain options");
@@ -247,7 +261,8 @@ void ChainReduction::FactorSparse(int reference) {
 double ChainReduction::min_relative_pivot() const {
   return std::visit(
       [](const auto& e) -> double {
-        if constexpr (std::is_same_v<std::decay_t<decltype(e)>, SparseEngine>)
+        using E = std::decay_t<decltype(e)>;
+        if constexpr (std::is_same_v<E, SparseEngine> || std::is_same_v<E, std::shared_ptr<const ExtendedPoisson>>)
           return 1.0;
         else
           return e.min_relative_pivot();
@@ -292,6 +307,8 @@ Eigen::MatrixXd ChainReduction::SolvePoisson(const Eigen::MatrixXd& f, int refin
             for (int k = 0; k < n - 1; ++k) g.row(e.kept[static_cast<size_t>(k)]) = x.row(k);
             const Eigen::RowVectorXd mean = stationary_.transpose() * g;
             return g.rowwise() - mean;
+          } else if constexpr (std::is_same_v<std::decay_t<decltype(e)>, std::shared_ptr<const ExtendedPoisson>>) {
+            return e->SolvePoisson(b);
           } else {
             using T = typename std::decay_t<decltype(e)>::Matrix::Scalar;
             return e.SolvePoisson(b.cast<T>()).template cast<double>();
@@ -300,6 +317,7 @@ Eigen::MatrixXd ChainReduction::SolvePoisson(const Eigen::MatrixXd& f, int refin
         impl_->engine);
   };
   Eigen::MatrixXd g = solve(f);
+  if (solver_ == ChainSolver::kExtended) return g;  // solved in a precision that needs no refinement
   if (solver_ == ChainSolver::kSparseLU) {
     const int steps = refinement_steps >= 0 ? refinement_steps : options_.max_refinement_steps;
     double change = INFINITY;

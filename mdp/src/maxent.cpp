@@ -6,7 +6,7 @@
 #include <sstream>
 #include <vector>
 
-#include "maxent_quad.h"
+#include "maxent_extended.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/parse.h"
 #include "taskgeo/core/resources.h"
@@ -32,6 +32,25 @@ MaxEntMethod MaxEntMethodFromString(const std::string& name) {
   throw Error("unknown MaxEnt method '" + name + "' (expected policy-iteration, rvi or perron)");
 }
 
+std::string ToString(MaxEntPrecision precision) {
+  switch (precision) {
+    case MaxEntPrecision::kAuto:
+      return "auto";
+    case MaxEntPrecision::kDouble:
+      return "double";
+    case MaxEntPrecision::kExtended:
+      return "extended";
+  }
+  return "unknown";
+}
+
+MaxEntPrecision MaxEntPrecisionFromString(const std::string& name) {
+  if (name == "auto") return MaxEntPrecision::kAuto;
+  if (name == "double") return MaxEntPrecision::kDouble;
+  if (name == "extended" || name == "mpfr") return MaxEntPrecision::kExtended;
+  throw Error("unknown MaxEnt precision '" + name + "' (expected auto, double or extended)");
+}
+
 bool MaxEntOptions::IsValid(std::string* why) const {
   auto fail = [&](const std::string& m) {
     if (why) *why = m;
@@ -42,6 +61,8 @@ bool MaxEntOptions::IsValid(std::string* why) const {
   if (!(std::isfinite(tolerance) && tolerance > 0))
     return fail("tolerance must be positive, got " + FormatNumber(tolerance));
   if (max_iterations < 0) return fail("max_iterations must be >= 0");
+  if (precision == MaxEntPrecision::kExtended && method != MaxEntMethod::kPolicyIteration)
+    return fail("extended precision is policy iteration's; method " + ToString(method) + " runs in double");
   if (!chain.IsValid(why)) return false;
   if (initial_bias.size() > 0 && !initial_bias.allFinite()) return fail("initial_bias contains a non-finite number");
   return true;
@@ -163,41 +184,37 @@ MaxEntSolution Package(const Mdp& mdp, Finished&& f, const Eigen::MatrixXd& pi, 
 // reduction; near it (residual < 1e-3) steps are small and always taken.
 constexpr double kSafeProbability = 1e-60;
 
-// The float128 polish works on dense matrices (O(S^2) memory, O(S^3) time
-// in software floating point); beyond this many states it is not attempted.
-constexpr int kMaxPolishStates = 2000;
+// Double precision has stalled (a metastable chain) or failed: policy
+// iteration in MPFR, from the uniform policy. Not from a warm start
+// (initial_bias, a neighbour's solution, as along a metric field's chunks):
+// the neighbour may sit in the other well with a bias difference that
+// Newton undoes only by about alpha per step (docs/performance.md has the
+// iteration counts); nor from the stalled double iterate, whose small
+// probabilities may have underflowed.
+// Double precision converges on a metastable chain but not to its answer:
+// the optimal policy is conditioned like the mixing time tau (an error eps
+// in one well's local gain moves the well weights by ~ eps tau / alpha), so
+// on the 7 x 7 ridge (tau ~ 1e10) a double solve meets its tolerance with
+// zeta 4e-12 off. Precision auto measures tau by the features' Poisson
+// solution, max |Z fbar| / max |fbar| (what the friction's `condition`
+// reports), and re-solves in extended precision above this.
+constexpr double kMaxDoubleCondition = 1e6;
 
-// Double precision has stalled (a metastable chain): Newton in float128.
-// Its start: after a cold start, the best double iterate, which has already
-// moved toward the committed well; after a warm start (initial_bias, a
-// neighbour's solution, as along a metric field's chunks), the uniform
-// policy, because the neighbour may sit in the other well with a bias
-// difference that Newton undoes only by about alpha per step
-// (docs/performance.md has the iteration counts). The returned policy is
-// rounded to double; its gain and bias come from float128, its stationary
-// law and chain from the cancellation-free reduction of the rounded policy
-// (the friction is insensitive to that rounding: it enters the well weights
-// only at second order).
-MaxEntSolution PolishMetastable(const Mdp& mdp, const Eigen::VectorXd& r, const Eigen::MatrixXd& best, int done,
-                                double residual, const MaxEntOptions& o) {
-  if (mdp.num_states() > kMaxPolishStates) {
-    std::ostringstream m;
-    m << "MaxEnt policy-iteration: double precision stalled at Bellman residual " << residual << " (tolerance "
-      << o.tolerance << ", alpha " << o.alpha << "): the chain is metastable, and its float128 polish is dense, "
-      << "which " << mdp.num_states() << " states put out of reach (limit " << kMaxPolishStates << ")";
-    throw Error(m.str());
-  }
-  const Eigen::MatrixXd start =
-      o.initial_bias.size() ? Eigen::MatrixXd::Constant(mdp.num_states(), mdp.num_actions(), 1.0 / mdp.num_actions())
-                            : best;
-  const QuadPolish q = PolishInQuad(mdp, r, start, o.alpha, o.tolerance, 100);
-  if (!q.converged) NotConverged(o, done + q.iterations, q.residual);
-  Finished f{EvaluatePolicy(mdp, r, q.policy, o.alpha, o.chain), q.residual};
-  f.ev.gain = q.gain;
-  f.ev.bias = q.bias;
-  MaxEntSolution sol = Package(mdp, std::move(f), q.policy, done + q.iterations, o);
-  sol.extended_iterations = q.iterations;
-  return sol;
+double FeatureCondition(const Mdp& mdp, const MaxEntSolution& sol) {
+  const int S = mdp.num_states(), A = mdp.num_actions();
+  Eigen::MatrixXd fbar = Eigen::MatrixXd::Zero(S, mdp.num_features());
+  for (int s = 0; s < S; ++s)
+    for (int a = 0; a < A; ++a) fbar.row(s) += sol.policy(s, a) * mdp.features().row(s * A + a);
+  const Eigen::RowVectorXd mean = sol.stationary.transpose() * fbar;
+  fbar.rowwise() -= mean;
+  const double scale = fbar.cwiseAbs().maxCoeff();
+  if (!(scale > 0)) return 0;
+  return sol.chain->SolvePoisson(fbar).cwiseAbs().maxCoeff() / scale;
+}
+
+MaxEntSolution Extended(const Mdp& mdp, const Eigen::VectorXd& r, MaxEntOptions o) {
+  o.initial_bias.resize(0);
+  return SolveMaxEntExtended(mdp, r, o);
 }
 
 MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const MaxEntOptions& o, int max_it) {
@@ -207,8 +224,6 @@ MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const M
   double residual = INFINITY;
   bool polished = false;
   std::vector<double> history;
-  // The best iterate's policy (lowest residual), the float128 start after a cold start.
-  Eigen::MatrixXd best;
   double best_residual = INFINITY;
   int hint = -1;
   for (int it = 1; it <= max_it; ++it) {
@@ -216,14 +231,17 @@ MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const M
     hint = f.ev.chain->reference();
     residual = f.residual;
     history.push_back(residual);
-    if (residual < best_residual) {
-      best_residual = residual;
-      best = pi;
-    }
+    best_residual = std::min(best_residual, residual);
     const size_t n = history.size();
     const bool stalled = n >= 6 && *std::min_element(history.end() - 3, history.end()) >
                                        0.5 * *std::min_element(history.begin(), history.end() - 3);
-    if (stalled) return PolishMetastable(mdp, r, best, it, best_residual, o);
+    if (stalled) {
+      // Precision auto takes this to the extended solve (SolveMaxEntForReward).
+      std::ostringstream m;
+      m << "MaxEnt policy-iteration: double precision stalled at Bellman residual " << best_residual << " (tolerance "
+        << o.tolerance << ", alpha " << o.alpha << "): the chain is metastable; precision auto or extended resolves it";
+      throw Error(m.str());
+    }
     // The residual of an evaluated policy is quadratic in its error, so a
     // residual at the tolerance still allows a policy error near
     // sqrt(tolerance). One more Newton step after meeting it makes the
@@ -352,10 +370,26 @@ MaxEntSolution SolveMaxEntForReward(const Mdp& mdp, const Eigen::VectorXd& rewar
   // A failure deep in a method (a policy whose probabilities underflowed to
   // 0 makes a decomposable chain at a tiny alpha, say) is reported with the
   // method and alpha that led to it.
+  if (options.precision == MaxEntPrecision::kExtended) return SolveMaxEntExtended(mdp, reward, options);
   try {
     switch (options.method) {
       case MaxEntMethod::kPolicyIteration:
-        return PolicyIteration(mdp, reward, options, options.max_iterations ? options.max_iterations : 100);
+        try {
+          MaxEntSolution sol =
+              PolicyIteration(mdp, reward, options, options.max_iterations ? options.max_iterations : 100);
+          if (options.precision == MaxEntPrecision::kAuto && FeatureCondition(mdp, sol) > kMaxDoubleCondition)
+            return Extended(mdp, reward, options);
+          return sol;
+        } catch (const Error& e) {
+          // Double precision failed outright (an underflowed policy, a chain
+          // too metastable for the sparse LU, a non-finite bias): extended.
+          if (options.precision != MaxEntPrecision::kAuto) throw;
+          try {
+            return Extended(mdp, reward, options);
+          } catch (const Error& x) {
+            throw Error(std::string(e.what()) + "; then in extended precision: " + x.what());
+          }
+        }
       case MaxEntMethod::kRelativeValueIteration:
         return RelativeValueIteration(mdp, reward, options, options.max_iterations ? options.max_iterations : 1000000,
                                       period);

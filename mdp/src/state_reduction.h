@@ -1,7 +1,7 @@
 #pragma once
 // The state-reduction engine behind ChainReduction, templated on the scalar
-// so that the same elimination runs in double, long double and float128
-// (the extended-precision Newton polish of the MaxEnt solver).
+// so that the same elimination runs in double and long double (the sparse
+// one, sparse_state_reduction.h, runs in MPFR for the extended MaxEnt solve).
 #include <Eigen/Dense>
 #include <cstdint>
 #include <string>

@@ -84,6 +84,8 @@ geometry::MetricField SampleInterruptibly(const mdp::Mdp& x, const geometry::Gri
       field.accuracy.resize(n);
       field.condition.resize(n);
       field.residual.resize(n);
+      field.status.resize(static_cast<size_t>(n));
+      field.reason.resize(static_cast<size_t>(n));
     }
     const int64_t at = r0 * per_row, m = part.num_points();
     field.gain.segment(at, m) = part.gain;
@@ -92,6 +94,9 @@ geometry::MetricField SampleInterruptibly(const mdp::Mdp& x, const geometry::Gri
     field.accuracy.segment(at, m) = part.accuracy;
     field.condition.segment(at, m) = part.condition;
     field.residual.segment(at, m) = part.residual;
+    std::copy(part.status.begin(), part.status.end(), field.status.begin() + at);
+    std::copy(part.reason.begin(), part.reason.end(), field.reason.begin() + at);
+    for (size_t k = 0; k < s.status_counts.size(); ++k) summary->status_counts[k] += s.status_counts[k];
     const double iterations = summary->mean_iterations * summary->points + s.mean_iterations * s.points;
     summary->points += s.points;
     summary->chunks += s.chunks;
@@ -160,6 +165,16 @@ void BindGeometry(py::module_& m) {
       .def_readonly("max_residual", &geometry::MetricFieldSummary::max_residual)
       .def_readonly("max_accuracy", &geometry::MetricFieldSummary::max_accuracy)
       .def_readonly("mean_iterations", &geometry::MetricFieldSummary::mean_iterations)
+      .def_property_readonly(
+          "status_counts",
+          [](const geometry::MetricFieldSummary& s) {
+    py::dict out;
+    for (int k = 0; k < geometry::kNumPointStatuses; ++k)
+      out[py::str(geometry::ToString(static_cast<geometry::PointStatus>(k)))] = s.status_counts[static_cast<size_t>(k)];
+    return out;
+          },
+          "points of each status: failed, converged, converged-cold-start, converged-state-reduction, "
+          "converged-extended")
       .def("__str__", &geometry::MetricFieldSummary::BriefReport);
 
   py::class_<Field>(m, "MetricField",
@@ -202,6 +217,24 @@ void BindGeometry(py::module_& m) {
       .def_property_readonly("accuracy", [](const Field& f) { return PerPoint(f.field, f.field.accuracy, {}); })
       .def_property_readonly("condition", [](const Field& f) { return PerPoint(f.field, f.field.condition, {}); })
       .def_property_readonly("residual", [](const Field& f) { return PerPoint(f.field, f.field.residual, {}); })
+      .def_property_readonly(
+          "status",
+          [](const Field& f) {
+    Eigen::VectorXd codes = Eigen::VectorXd::Constant(f.field.num_points(), 1.0);
+    for (size_t i = 0; i < f.field.status.size(); ++i) codes[Eigen::Index(i)] = static_cast<double>(f.field.status[i]);
+    return PerPoint(f.field, codes, {});
+          },
+          "per point: 0 failed (its numbers are NaN), 1 converged, 2 converged from a cold start, 3 converged by "
+          "the dense state reduction, 4 converged in extended precision (docs/formats.md)")
+      .def_property_readonly(
+          "failures",
+          [](const Field& f) {
+    py::dict out;
+    for (int64_t i = 0; i < f.field.num_points(); ++i)
+      if (f.field.Failed(i)) out[py::int_(i)] = f.field.reason[static_cast<size_t>(i)];
+    return out;
+          },
+          "flat index -> why the point failed, for every failed point")
       .def_readonly("summary", &Field::summary)
       .def(
           "save", [](const Field& f, const std::string& path) { geometry::SaveMetricField(path, f.field); },

@@ -22,7 +22,7 @@ expect_error_naming() {
 # same_set A B: the 2-D field sets A.* and B.* hold identical bytes.
 same_set() {
   local a="$1" b="$2" ext
-  for ext in npy axis0.npy axis1.npy gain.npy grad.npy accuracy.npy csv json; do
+  for ext in npy axis0.npy axis1.npy gain.npy grad.npy accuracy.npy status.npy csv json; do
     cmp -s "$a.$ext" "$b.$ext" || return 1
   done
 }

@@ -173,7 +173,7 @@ fresh_set() { for f in "$tmp"/ref.*; do cp "$f" "$tmp/fs.${f#"$tmp"/ref.}"; done
 fresh_set
 "${read_field[@]}" > /dev/null || fail "the reference field does not load"
 "$taskgeo" "${field[@]}" --range -1:1.2 --out "$tmp/other.npy" > /dev/null || fail "other field"
-for ext in npy axis0.npy axis1.npy gain.npy grad.npy accuracy.npy json; do
+for ext in npy axis0.npy axis1.npy gain.npy grad.npy accuracy.npy status.npy json; do
   for trial in 1 2 3; do
     fresh_set
     n=$(size_of "$tmp/fs.$ext")

@@ -234,13 +234,14 @@ TEST(MetricField, ShardsAssembleTheFieldOfOneProcessExactly) {
   EXPECT_THROW(geometry::RestoreChunkData(std::vector<double>(5, 0.0), o, 0, root, "short"), Error);
   o.shard = Shard{3, 3};
   EXPECT_THROW(geometry::SampleMetricField(m, grid, o), Error);
-  // The memory estimate: the field's records once (1 + 2 + 4 + 3 = 10
-  // doubles per point at L = 2), per thread a chunk's records twice and the
-  // chain, the pieces.
+  // The memory estimate: the field's records once (1 + 2 + 4 + 4 = 11
+  // doubles per point at L = 2) with each point's status and reason string,
+  // per thread a chunk's records twice and the chain, the pieces.
   o.shard = Shard{};
-  EXPECT_EQ(geometry::MetricFieldBytes(m, grid, o, 0), 81 * 10 * 8.0 + 3 * 8.0 * (1 << 17));
+  EXPECT_EQ(geometry::MetricFieldBytes(m, grid, o, 0),
+            81 * (11 * 8.0 + sizeof(geometry::PointStatus) + sizeof(std::string)) + 3 * 8.0 * (1 << 17));
   EXPECT_GT(geometry::MetricFieldBytes(m, grid, o, 2),
-            geometry::MetricFieldBytes(m, grid, o, 0) + 2 * (2 * 4 * 10 * 8.0));
+            geometry::MetricFieldBytes(m, grid, o, 0) + 2 * (2 * 4 * 11 * 8.0));
 }
 
 TEST(MetricField, SaveLoadRoundTrip) {

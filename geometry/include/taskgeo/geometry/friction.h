@@ -51,7 +51,10 @@ struct FrictionTensor {
   Eigen::MatrixXd metric;      // (zeta + zeta^T) / 2
   Eigen::MatrixXd covariance;  // C(0) = Cov_rho(phi)
   // Achieved accuracy, relative to max |zeta_ij|:
-  //   exact: rounding estimate 4 S eps max_ij (sum_x rho |phi~_j g_i|) / max|zeta|
+  //   exact: (4 S eps + e) max_ij (sum_x rho |phi~_j g_i|) / max|zeta|, with
+  //     4 S eps the rounding estimate of the double-precision sums and e the
+  //     chain's precision_error (an extended-precision chain's measured
+  //     error of its Poisson solutions; 0 for double)
   //   truncated: the power-iteration residual of mu times the horizon (the
   //     sum is of T + 1 terms each as good as mu), 0 with the exact mu
   //   sampled: max_ij standard_error_ij / max|zeta|

@@ -13,6 +13,7 @@
 // the processes' chunk files (or, under MPI, their chunk data: ChunkData)
 // together make the field a single process would compute, bit for bit.
 #include <Eigen/Dense>
+#include <array>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -50,6 +51,23 @@ struct MetricFieldOptions {
   bool IsValid(std::string* why) const;
 };
 
+// What became of one grid point. A point is retried by the next, more
+// robust way before it is given up (ComputeChunk): the warm-started solve
+// as configured, the cold start, then the dense cancellation-free state
+// reduction (where its S^2 memory fits), then policy iteration in extended
+// precision (MPFR, mdp::MaxEntPrecision::kExtended, under precision auto
+// only; a solve as configured that escalated to it by itself counts as
+// that rung too). The code is what F.status.npy stores (docs/formats.md).
+enum class PointStatus : int {
+  kFailed = 0,                   // every way failed: the point's numbers are NaN, its reason in failures
+  kConverged = 1,                // the solve as configured
+  kConvergedColdStart = 2,       // the retry without the neighbour's warm start
+  kConvergedStateReduction = 3,  // the retry with the dense state reduction
+  kConvergedExtended = 4,        // extended precision
+};
+constexpr int kNumPointStatuses = 5;
+std::string ToString(PointStatus status);
+
 // Everything the field holds per point, in flat C order.
 struct MetricField {
   GridAxes grid;
@@ -61,8 +79,16 @@ struct MetricField {
   Eigen::VectorXd accuracy;      // FrictionTensor::accuracy per point
   Eigen::VectorXd condition;     // FrictionTensor::condition per point
   Eigen::VectorXd residual;      // Bellman residual per point
+  // Per point; failed points hold NaN numbers. Empty (a field assembled by
+  // hand): every point converged.
+  std::vector<PointStatus> status;
+  std::vector<std::string> reason;  // per point: why each way failed (empty unless failed)
 
   int64_t num_points() const { return gain.size(); }
+  bool Failed(int64_t flat_index) const {
+    return !status.empty() && status[static_cast<size_t>(flat_index)] == PointStatus::kFailed;
+  }
+  int64_t NumFailed() const;
   // The L x L friction and metric at a flat index.
   Eigen::MatrixXd Zeta(int64_t flat_index) const;
   Eigen::MatrixXd Metric(int64_t flat_index) const;
@@ -83,16 +109,23 @@ struct MetricFieldSummary {
   double max_residual = 0;
   double max_accuracy = 0;
   double mean_iterations = 0;  // MaxEnt iterations per computed point
+  // Points of each PointStatus (indexed by its code), over the whole field.
+  std::array<int64_t, kNumPointStatuses> status_counts{};
   std::string BriefReport() const;
 };
 
 int64_t NumChunks(const GridAxes& grid, const MetricFieldOptions& options);
+// Sets summary's status_counts, max_residual and max_accuracy (over the
+// points not failed) from the field.
+void CountStatuses(const MetricField& field, MetricFieldSummary& summary);
 // The flat indices [first, second) of a chunk's points.
 std::pair<int64_t, int64_t> ChunkRange(const GridAxes& grid, const MetricFieldOptions& options, int64_t chunk);
 
 // A chunk's numbers as its checkpoint file holds them, one record of
-// 1 + L + L^2 + 3 doubles per point (gain, E[phi], zeta, accuracy,
-// condition, residual): what a distributed run sends its root.
+// 1 + L + L^2 + 4 doubles per point (gain, E[phi], zeta, accuracy,
+// condition, residual, status code): what a distributed run sends its root.
+// A failed point's reason does not travel: the root records it as failed
+// on another rank (whose stderr names it).
 std::vector<double> ChunkData(const MetricField& field, const MetricFieldOptions& options, int64_t chunk);
 // Puts ChunkData's numbers back; throws Error naming `what` unless their
 // size fits the chunk and all are finite.
@@ -100,19 +133,24 @@ void RestoreChunkData(std::vector<double> data, const MetricFieldOptions& option
                       const std::string& what);
 
 // The peak memory of SampleMetricField followed by SaveMetricField, in
-// bytes: the field once (8 (1 + L + L^2 + 3) bytes per point), plus per
+// bytes: the field once (8 (1 + L + L^2 + 4) bytes per point, and a status
+// and a reason string), plus per
 // thread twice the MaxEnt chain's factorisation and a chunk's records, plus
 // the 1 MiB pieces the files are streamed in.
 double MetricFieldBytes(const mdp::Mdp& mdp, const GridAxes& grid, const MetricFieldOptions& options, int threads);
 
 // Computes one chunk's points into `field` (which must be sized for the
 // grid); the building block of SampleMetricField and of distributed runs.
+// A point whose every way fails is marked kFailed (NaN numbers, its reason
+// in field.reason), never thrown: the rest of the chunk goes on.
 void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& options, int64_t chunk, MetricField& field,
                   MetricFieldSummary* summary = nullptr);
 
 // Samples the whole grid on options.threads threads, resuming chunks found
-// in options.checkpoint_dir. Throws taskgeo::Error naming the lambda of any
-// point whose solve does not converge; before computing, when the memory
+// in options.checkpoint_dir. A point whose solve fails every way is marked
+// failed (summary->status_counts counts each status); a chunk holding a
+// failed point is not written to the checkpoint, so a resumed run retries
+// it. Throws taskgeo::Error before computing, when the memory
 // the grid needs exceeds the machine's; and on resume, naming what differs,
 // when the checkpoint's manifest records another job (other MDP content,
 // MaxEnt or friction options, grid or chunking), or naming the file when a
@@ -126,17 +164,24 @@ MetricField SampleMetricField(const mdp::Mdp& mdp, const GridAxes& grid, const M
 //   F.gain.npy       theta*, shape (n_1, ..., n_L)
 //   F.grad.npy       E[phi], shape (n_1, ..., n_L, L)
 //   F.accuracy.npy   per-point accuracy, shape (n_1, ..., n_L)
-//   F.csv            one row per point: lambda_k, gain, grad_k, zeta_ij, accuracy, condition, residual
-//   F.json           alpha, method, shape, and the CRC-32 of every other file
+//   F.status.npy     per-point PointStatus code, shape (n_1, ..., n_L)
+//   F.csv            one row per point: lambda_k, gain, grad_k, zeta_ij, accuracy, condition, residual, status
+//   F.json           alpha, method, shape, the failed points with their reasons,
+//                    and the CRC-32 of every other file
 // All are written under temporary names first and renamed with F.npy last
 // (an old F.npy is removed before the others are renamed), so an F.npy
 // always sits beside the files of its own run. Each file is streamed from
 // the field in 1 MiB pieces: saving needs no second copy of the grid.
 void SaveMetricField(const std::string& npy_path, const MetricField& field);
 // Verifies every file against F.json's checksums and the metric's positive
-// semi-definiteness (within the stored accuracy); throws Error naming the
-// file or the point otherwise.
+// semi-definiteness (within the stored accuracy) at every point not marked
+// failed; throws Error naming the file or the point otherwise. A set written
+// before F.status.npy existed reads as every point converged.
 MetricField LoadMetricField(const std::string& npy_path);
+// Throws Error, naming `what`, the number of failed points, the first one's
+// lambda and its reason, unless every point of the field converged: for the
+// consumers that need every node (smoothing, the regret-optimal schedule).
+void RequireNoFailedPoints(const MetricField& field, const std::string& what);
 // The files SaveMetricField writes for npy_path, F.npy last (throws unless
 // the path ends in .npy): for checking an output before computing.
 std::vector<std::string> MetricFieldFiles(const std::string& npy_path, int dimension);

@@ -77,7 +77,13 @@ class SampledMetric : public Metric {
   // node_metrics[i] is the metric at grid.Point(i) (C order).
   SampledMetric(GridAxes grid, const std::vector<Eigen::MatrixXd>& node_metrics, SampledMetricOptions options = {},
                 std::string name = "sampled");
-  // The symmetric part of a field's friction.
+  // The symmetric part of a field's friction. A failed point of the field
+  // (PointStatus::kFailed) is unknown, never a number: with the monotone
+  // interpolation every cell whose patch depends on it (the cells within
+  // one cell of the point, as each nodal slope reads the neighbouring
+  // nodes) refuses evaluation with an Error naming the point and its
+  // reason; the spline couples whole lines, so a field with a failed point
+  // is refused for it.
   static std::shared_ptr<SampledMetric> FromField(const MetricField& field, SampledMetricOptions options = {},
                                                   std::string name = "sampled");
   // LoadMetricField(npy_path), then FromField.
@@ -89,6 +95,8 @@ class SampledMetric : public Metric {
   int smoothness() const override { return interpolation_ == SampledInterpolation::kSpline ? 2 : 1; }
   // Nodes where at least one eigenvalue was raised to the floor.
   int64_t floored_nodes() const { return floored_nodes_; }
+  // Cells refused for depending on a failed point of the field.
+  int64_t unknown_cells() const;
 
  protected:
   void DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const override;
@@ -108,6 +116,10 @@ class SampledMetric : public Metric {
   // d lambda_k, and when d2S is not null too, d2S[p M + c] = d^2 S_c /
   // d lambda_k d lambda_l, p the pair (k <= l) in the same row-by-row order.
   void Interpolate(const Eigen::VectorXd& lambda, double* S, double* dS, double* d2S = nullptr) const;
+  // Marks the cells whose patches depend on the given failed nodes.
+  void MarkUnknown(const std::vector<int64_t>& failed_nodes, const std::vector<std::string>& reasons);
+  // Throws Error when lambda lies in a cell marked unknown.
+  void RequireKnownCell(const Eigen::VectorXd& lambda) const;
   template <int D>
   void InterpolateIn(const Eigen::VectorXd& lambda, double* S, double* dS, double* d2S) const;
   GridAxes grid_;
@@ -118,6 +130,10 @@ class SampledMetric : public Metric {
   std::string name_;
   SampledInterpolation interpolation_;
   int64_t floored_nodes_ = 0;
+  // Per cell (C order over the n_k - 1 cells of each axis): the failed node
+  // it depends on, -1 for none; empty when the field had no failed point.
+  std::vector<int64_t> unknown_cell_node_;
+  std::vector<std::string> failure_reason_;  // per node, empty unless failed
   bool uniform_[kMaxDimension] = {false, false, false, false};
 };
 

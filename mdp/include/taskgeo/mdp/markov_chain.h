@@ -36,6 +36,8 @@ enum class ChainSolver {
   kAuto,            // state reduction up to ChainOptions::dense_state_limit states, sparse LU above
   kStateReduction,  // dense, cancellation-free: O(S^2) memory, O(S^3) time at worst
   kSparseLU,        // sparse LU of the pinned system, refinement-checked
+  kExtended,        // sparse state reduction in MPFR, made by MaxEnt's extended-precision solve
+                    // (MaxEntPrecision); not a choice for ChainOptions
 };
 std::string ToString(ChainSolver solver);
 ChainSolver ChainSolverFromString(const std::string& name);
@@ -69,6 +71,14 @@ struct ChainTooMetastable : Error {
   using Error::Error;
 };
 
+// Poisson solves of a chain factorised elsewhere (in extended precision).
+class ExtendedPoisson {
+ public:
+  virtual ~ExtendedPoisson() = default;
+  // As ChainReduction::SolvePoisson, each column centred in the engine's own precision first.
+  virtual Eigen::MatrixXd SolvePoisson(const Eigen::MatrixXd& f) const = 0;
+};
+
 // P_pi(s, s') = sum_a pi(a|s) P(s'|s,a) as a sparse matrix (row-major).
 using SparseChain = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 
@@ -85,6 +95,11 @@ class ChainReduction {
   // A sparse chain: state reduction (on its dense copy) or sparse LU, as
   // options.solver says. The same validation and reference rule.
   ChainReduction(const SparseChain& P, const ChainOptions& options);
+  // A chain factorised in extended precision: its stationary law rounded
+  // to double, its reference state, and the relative error its solves
+  // carry (precision_error; see below).
+  ChainReduction(std::shared_ptr<const ExtendedPoisson> engine, Eigen::VectorXd stationary, int reference,
+                 double precision_error);
 
   // The factorisation that ran: kStateReduction or kSparseLU.
   ChainSolver solver() const { return solver_; }
@@ -101,6 +116,12 @@ class ChainReduction {
   // metastable (min_relative_pivot() < 1e-6), none otherwise; for sparse LU,
   // as many as ChainOptions asks until its tolerance is met.
   Eigen::MatrixXd SolvePoisson(const Eigen::MatrixXd& f, int refinement_steps = -1) const;
+
+  // The relative error of the stationary law (entrywise) and of Poisson
+  // solutions (max-norm) that an extended-precision chain measured by
+  // comparing two precisions; 0 for the double-precision engines, whose
+  // error callers estimate from rounding.
+  double precision_error() const { return precision_error_; }
 
   // The smallest elimination pivot relative to its row's original outflow:
   // tiny when the chain is nearly decomposable (metastable). Sparse LU has
@@ -119,6 +140,7 @@ class ChainReduction {
   int reference_ = -1;
   SparseChain P_;  // for the refinement residual
   Eigen::VectorXd stationary_;
+  double precision_error_ = 0;
 };
 
 }  // namespace taskgeo::mdp

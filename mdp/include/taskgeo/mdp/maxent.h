@@ -26,6 +26,20 @@ enum class MaxEntMethod {
 std::string ToString(MaxEntMethod method);
 MaxEntMethod MaxEntMethodFromString(const std::string& name);
 
+// The arithmetic of the solve.
+enum class MaxEntPrecision {
+  kAuto,      // double; where it stalls or fails (a policy probability
+              // underflowing, a chain too metastable for the sparse LU), or
+              // converges on a chain whose mixing time (max |Z fbar| / max |fbar|
+              // of the centred features) exceeds 1e6, where a double answer
+              // is off in its 12th digit (policy iteration only), the
+              // extended-precision solve takes over
+  kDouble,    // double only: such points are errors
+  kExtended,  // policy iteration in MPFR from the start (maxent_extended.h)
+};
+std::string ToString(MaxEntPrecision precision);
+MaxEntPrecision MaxEntPrecisionFromString(const std::string& name);
+
 struct MaxEntOptions {
   double alpha = 0.2;  // temperature, > 0
   MaxEntMethod method = MaxEntMethod::kPolicyIteration;
@@ -41,6 +55,12 @@ struct MaxEntOptions {
   // sparse LU for large ones; extended_precision: state reduction in long
   // double, for checks).
   ChainOptions chain;
+  // Policy iteration (kPolicyIteration) only: the extended solve is
+  // Newton's method. Its precision comes from a ladder of 40, 80, 160 and
+  // 320 decimal digits: the first whose Bellman residual reaches 1e-25, its
+  // answer checked against the next precision up (that difference is the
+  // chain's precision_error).
+  MaxEntPrecision precision = MaxEntPrecision::kAuto;
 
   bool IsValid(std::string* why) const;
 };
@@ -53,10 +73,13 @@ struct MaxEntSolution {
   Eigen::VectorXd pair_distribution;  // rho(s,a) = mu(s) pi(a|s), pair index s*A + a
   Eigen::VectorXd feature_mean;       // E_rho[phi] = grad_lambda theta* (envelope identity)
   double residual = 0;                // Bellman residual reached
-  // Newton iterations carried out in float128: policy iteration switches to
-  // it when double precision stalls, as it does in metastable chains (the
-  // optimal policy is conditioned like the mixing time there; definitions §2).
+  // Newton iterations carried out in MPFR (every precision of the ladder,
+  // the check included): policy iteration switches to it when double
+  // precision stalls, as it does in metastable chains (the optimal policy
+  // is conditioned like the mixing time there; definitions §2).
   int extended_iterations = 0;
+  // The decimal digits of the precision whose answer was returned (0: double).
+  int extended_digits = 0;
   int iterations = 0;
   MaxEntMethod method = MaxEntMethod::kPolicyIteration;
   // chain->solver(): which factorisation served the solve.
