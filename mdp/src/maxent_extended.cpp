@@ -154,7 +154,15 @@ Iterate<T> RunPrecision(Context& c, std::vector<T> log_pi, int budget, int* used
   *converged = false;
   for (int it = 0; it < budget; ++it) {
     ++*used;
-    Iterate<T> ev = Evaluate(c, std::move(log_pi));
+    Iterate<T> ev;
+    try {
+      ev = Evaluate(c, std::move(log_pi));
+    } catch (const Error&) {
+      // A precision too low for the chain wandered to a policy whose
+      // probabilities leave even MPFR's exponent range (a zero pivot): the
+      // next precision starts from the best iterate.
+      break;
+    }
     log_pi = ev.next_log_pi;
     if (!std::isfinite(ev.residual)) break;
     since_gain = ev.residual < 0.1 * best.residual ? 0 : since_gain + 1;
