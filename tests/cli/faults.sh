@@ -184,7 +184,7 @@ fresh_set
 "$taskgeo" "${field[@]}" --range -1:1.2 --out "$tmp/other.npy" > /dev/null || fail "other field"
 # What a damaged member is refused for: its checksum, or F.json's own (its checksum, syntax or format).
 damaged="checksum\|not valid JSON\|not a taskgeo.metric-field/2 description"
-for ext in npy axis0.npy axis1.npy gain.npy grad.npy accuracy.npy csv json; do
+for ext in npy axis0.npy axis1.npy gain.npy grad.npy accuracy.npy status.npy csv json; do
   for trial in 1 2 3; do
     fresh_set
     n=$(size_of "$tmp/fs.$ext")
