@@ -8,6 +8,7 @@
 #include "common.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/progress.h"
+#include "taskgeo/geometry/field_smoothing.h"
 #include "taskgeo/geometry/metric.h"
 #include "taskgeo/geometry/metric_field.h"
 #include "taskgeo/geometry/metric_mdp.h"
@@ -298,16 +299,25 @@ void BindGeometry(py::module_& m) {
           py::arg("lam"), py::arg("regularization") = 0.0, py::arg("step") = 1e-4);
 
   py::class_<geometry::SampledMetric, Metric, std::shared_ptr<geometry::SampledMetric>>(
-      m, "SampledMetric", "A 2-D metric field interpolated log-Euclidean (geometry/metric_sampled.h)")
-      .def(py::init([](const Field& f, double relative_floor, double absolute_floor, const std::string& name) {
+      m, "SampledMetric",
+      "A metric field of dimension 1 to 4 interpolated log-Euclidean (geometry/metric_sampled.h); the options of "
+      "`taskgeo geodesic --metric FIELD.npy`: interpolation 'limited' (default: the C2 spline of log g with a "
+      "monotonicity limiter), 'spline' or 'monotone'; smooth (Gaussian sigma in lambda units, 0: none) and "
+      "smooth_of ('linear', 'log', 'log-trace') as --smooth and --smooth-of; the eigenvalue floors")
+      .def(py::init([](const Field& f, const std::string& interpolation, double smooth, const std::string& smooth_of,
+                       double relative_floor, double absolute_floor, const std::string& name) {
              geometry::SampledMetricOptions o;
+             o.interpolation = geometry::SampledInterpolationFromString(interpolation);
              o.relative_floor = relative_floor;
              o.absolute_floor = absolute_floor;
-             return geometry::SampledMetric::FromField(f.field, o, name);
+             return geometry::SmoothedFieldMetric(f.field, o, smooth, smooth_of, name);
            }),
-           py::arg("field"), py::arg("relative_floor") = 1e-14, py::arg("absolute_floor") = 1e-300,
+           py::arg("field"), py::arg("interpolation") = "limited", py::arg("smooth") = 0.0,
+           py::arg("smooth_of") = "linear", py::arg("relative_floor") = 1e-14, py::arg("absolute_floor") = 1e-300,
            py::arg("name") = "sampled")
-      .def_property_readonly("floored_nodes", &geometry::SampledMetric::floored_nodes);
+      .def_property_readonly("floored_nodes", &geometry::SampledMetric::floored_nodes)
+      .def_property_readonly("limited_slopes", &geometry::SampledMetric::limited_slopes)
+      .def_property_readonly("interpolation", &geometry::SampledMetric::interpolant);
 
   py::class_<geometry::MdpMetric, Metric, std::shared_ptr<geometry::MdpMetric>>(
       m, "MdpMetric", "The exact friction metric of an MDP, on the fly, exact derivatives (geometry/metric_mdp.h)")

@@ -8,12 +8,13 @@
 namespace taskgeo::solvers {
 
 void GeodesicOptions::SetRegularization(double eps) {
-  shooting.regularization = relaxation.regularization = lattice.regularization = spectral.regularization = eps;
+  shooting.regularization = relaxation.regularization = lattice.regularization = spectral.regularization =
+      eikonal.map.regularization = eps;
 }
 
 bool GeodesicOptions::IsValid(std::string* why) const {
   return shooting.IsValid(why) && relaxation.IsValid(why) && lattice.IsValid(why) && spectral.IsValid(why) &&
-         pipeline.IsValid(why);
+         eikonal.IsValid(why) && pipeline.IsValid(why);
 }
 
 namespace {
@@ -25,9 +26,10 @@ struct Registry {
     factories["shooting"] = [](const GeodesicOptions& o) { return std::make_unique<ShootingSolver>(o.shooting); };
     factories["relax"] = [](const GeodesicOptions& o) { return std::make_unique<RelaxationSolver>(o.relaxation); };
     factories["lattice"] = [](const GeodesicOptions& o) { return std::make_unique<LatticeSolver>(o.lattice); };
+    factories["eikonal"] = [](const GeodesicOptions& o) { return std::make_unique<EikonalSolver>(o.eikonal); };
     factories["spectral"] = [](const GeodesicOptions& o) { return std::make_unique<SpectralSolver>(o.spectral); };
     factories["auto"] = [](const GeodesicOptions& o) {
-      return std::make_unique<PipelineSolver>(o.lattice, o.relaxation, o.shooting, o.pipeline);
+      return std::make_unique<PipelineSolver>(o.lattice, o.relaxation, o.shooting, o.pipeline, o.eikonal);
     };
   }
 };
