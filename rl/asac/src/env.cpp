@@ -259,6 +259,14 @@ struct Env::Impl {
     return z > kHopperHealthyZMin && std::abs(angle) < kHopperHealthyAngle;
   }
 
+  // After qpos and qvel are set: derived quantities, a new episode, its observation.
+  void BeginEpisode(float* obs) {
+    mj_forward(m, d);
+    step = 0;
+    std::fill(terms.begin(), terms.end(), 0.0);
+    Observe(obs);
+  }
+
   double CtrlSquared() const {
     double s = 0;
     for (int i = 0; i < m->nu; ++i) s += d->ctrl[i] * d->ctrl[i];
@@ -375,10 +383,7 @@ void Env::Reset(float* obs) {
     for (int i = 0; i < s.m->nq; ++i) s.d->qpos[i] = s.m->qpos0[i] + s.noise * u(s.rng);
     for (int i = 0; i < s.m->nv; ++i) s.d->qvel[i] = s.noise * u(s.rng);
   }
-  mj_forward(s.m, s.d);
-  s.step = 0;
-  std::fill(s.terms.begin(), s.terms.end(), 0.0);
-  s.Observe(obs);
+  s.BeginEpisode(obs);
 }
 
 Env::PhysicalState Env::InitialState() const {
@@ -398,10 +403,7 @@ void Env::SetState(const PhysicalState& state, float* obs) {
   mj_resetData(s.m, s.d);
   std::copy(state.qpos.begin(), state.qpos.end(), s.d->qpos);
   std::copy(state.qvel.begin(), state.qvel.end(), s.d->qvel);
-  mj_forward(s.m, s.d);
-  s.step = 0;
-  std::fill(s.terms.begin(), s.terms.end(), 0.0);
-  s.Observe(obs);
+  s.BeginEpisode(obs);
 }
 
 StepResult Env::Step(const float* action, float* obs) {
