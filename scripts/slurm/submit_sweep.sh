@@ -31,6 +31,6 @@ for config in "$@"; do
 done
 array=$(sbatch --parsable --array="0-$((total - 1))" "$here/sweep.sbatch" "$@")
 array=${array%%;*}
-merge=$(sbatch --parsable --dependency="afterany:$array" "$here/sweep_merge.sbatch" "$@")
+merge=$(SWEEP_ARRAY_JOB=$array sbatch --parsable --dependency="afterany:$array" "$here/sweep_merge.sbatch" "$@")
 merge=${merge%%;*}
 echo "submit_sweep.sh: array job $array ($total tasks), merge job $merge (after the array)"

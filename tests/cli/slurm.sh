@@ -215,7 +215,8 @@ JSON
   && fail "(b) submit_sweep.sh took two configs of 4 runs each"
 grep -q "both list 4 runs" "$tmp/b/refused.out" || fail "(b) equal run counts: $(cat "$tmp/b/refused.out")"
 [ -z "$(squeue -h -o %A)" ] || fail "(b) the refused submission queued jobs"
-(cd "$tmp/b" && REPO="$repo" "$repo/scripts/slurm/submit_sweep.sh" fig2.json fig3.json > submit.out) \
+(cd "$tmp/b" && REPO="$repo" SWEEP_POLL_SECONDS=1 "$repo/scripts/slurm/submit_sweep.sh" fig2.json fig3.json \
+  > submit.out) \
   || fail "(b) submit_sweep.sh: $(cat "$tmp/b/submit.out")"
 grep -q "fig3.json: 1 runs (array tasks 4-4)" "$tmp/b/submit.out" || fail "(b) $(cat "$tmp/b/submit.out")"
 read -r array merge < <(sed -n 's/.*array job \([0-9]*\) .*merge job \([0-9]*\) .*/\1 \2/p' "$tmp/b/submit.out")
@@ -240,8 +241,8 @@ wait_checkpoint() {
 }
 # Task 2 is requeued while it runs (pending again, for the 10 s a requeued
 # job waits, then running), task 1 cancelled and requeued meanwhile: the
-# array never has every task ended, so the merge's afterany dependency
-# waits for both (had it been met, the merge would run what is left itself).
+# array never has every task ended, and the merge waits for both (Slurm may
+# release its afterany dependency early; it then polls squeue).
 wait_checkpoint 2
 scontrol requeue "${array}_2" || fail "(b) scontrol requeue ${array}_2 (running)"
 wait_checkpoint 1
