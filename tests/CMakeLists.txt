@@ -77,17 +77,12 @@ if(TARGET taskgeo_python)
   taskgeo_add_pytest(python.pytest ${CMAKE_CURRENT_SOURCE_DIR}/python "pytest;numpy" "python3-pytest, python3-numpy"
     "PYTHONPATH=$<TARGET_FILE_DIR:taskgeo_python>;TASKGEO_CLI=$<TARGET_FILE:taskgeo>;${configured}")
   # `pip install .` into a fresh virtual environment, import, pip show, uninstall. The
-  # backend's build directory is kept beside this build tree, at the same depth, and gets
-  # this build's compiler launcher, so that ccache (also with CCACHE_BASEDIR) serves it the
-  # objects this build compiled; without ccache the first run builds the module's layers
-  # again (minutes).
-  set(pip_cmake_args "")
-  if(CMAKE_CXX_COMPILER_LAUNCHER)
-    set(pip_cmake_args "-DCMAKE_CXX_COMPILER_LAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}")
-  endif()
+  # backend packages the module of this build tree (build-dir: a configured tree is built
+  # as it is), so the test costs seconds; the backend's own configuration (README's
+  # command, a fresh build-pip/) is the same cmake call the CI build makes.
   add_test(NAME python.pip_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/pip_install.sh ${Python_EXECUTABLE}
-    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}-pip-test ${PROJECT_VERSION} "${pip_cmake_args}")
-  set_tests_properties(python.pip_install PROPERTIES TIMEOUT 1800)
+    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR} ${PROJECT_VERSION} $<BOOL:${TASKGEO_BUILD_RL}> $<BOOL:${TASKGEO_WITH_MPI}>)
+  set_tests_properties(python.pip_install PROPERTIES TIMEOUT 600)
 endif()
 # The analysis scripts of docs/results (statistics, the protocol's verdict
 # rule) on synthetic runs.
