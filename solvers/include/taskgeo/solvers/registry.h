@@ -1,12 +1,11 @@
 #pragma once
 // Solvers by name, so the command line, the benchmark and the tests pick
-// them alike: "shooting", "relax", "lattice", "eikonal", "spectral", "auto".
+// them alike: "shooting", "relax", "lattice", "spectral", "auto".
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "taskgeo/solvers/distance_map.h"
 #include "taskgeo/solvers/geodesic_solver.h"
 #include "taskgeo/solvers/lattice.h"
 #include "taskgeo/solvers/pipeline.h"
@@ -22,7 +21,6 @@ struct GeodesicOptions {
   RelaxationOptions relaxation;
   LatticeOptions lattice;
   SpectralOptions spectral;
-  EikonalOptions eikonal;
   PipelineOptions pipeline;
 
   // The same eps of g + eps I for every solver (cross-solver comparisons
