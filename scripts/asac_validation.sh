@@ -20,8 +20,9 @@
 #   scripts/asac_validation.sh restore  copy the finished runs of
 #                                       docs/results/asac/ into $ASAC_RUNS, so
 #                                       that a fresh machine skips them
-#   scripts/asac_validation.sh collect  copy log.csv, run.json, summary.json
-#                                       of every run into docs/results/asac/
+#   scripts/asac_validation.sh collect  copy log.csv, run.json, provenance.jsonl,
+#                                       summary.json of every finished run into
+#                                       docs/results/asac/
 #
 # Started in the background as
 #   setsid nohup scripts/asac_validation.sh run > "$ASAC_RUNS/driver.out" 2>&1 &
@@ -120,8 +121,10 @@ case "${1:-}" in
     done
     ;;
   collect)
+    # Finished runs only: a partial run is never a result (protocol-c.md), and
+    # an interrupted one resumes or restarts from its own directory.
     for dir in "$runs"/*/*/; do
-      [ -f "$dir/run.json" ] || continue
+      [ -f "$dir/summary.json" ] || continue
       task=$(basename "$(dirname "$dir")")
       name=$(basename "$dir")
       dest="$repo/docs/results/asac/$task/$name"
