@@ -71,7 +71,7 @@ munged -F --socket="$tmp/munge.socket" --key-file="$tmp/munge/munge.key" --log-f
   --pid-file="$tmp/munge/munged.pid" --seed-file="$tmp/munge/munged.seed" > "$tmp/munge/munged.out" 2>&1 &
 daemons+=($!)
 for _ in $(seq 1 50); do [ -S "$tmp/munge.socket" ] && break; sleep 0.1; done
-[ -S "$tmp/munge.socket" ] || fail "munged did not start: $(tail -3 "$tmp/munge/munged.out")"
+[ -S "$tmp/munge.socket" ] || fail "munged did not start: $(tail -n 3 "$tmp/munge/munged.out")"
 
 # Two free ports for slurmctld and slurmd, so that clusters of concurrent test runs do not meet.
 read -r ctld_port slurmd_port < <(/usr/bin/python3 -c '
@@ -130,11 +130,11 @@ for _ in $(seq 1 150); do
   [ "$state" = idle ] && break
   for pid in "${daemons[@]}"; do
     kill -0 "$pid" 2> /dev/null \
-      || fail "a daemon exited: $(tail -3 "$tmp/log/slurmctld.out" "$tmp/log/slurmd.out" | tr '\n' ' ')"
+      || fail "a daemon exited: $(tail -n 3 "$tmp/log/slurmctld.out" "$tmp/log/slurmd.out" | tr '\n' ' ')"
   done
   sleep 0.2
 done
-[ "$state" = idle ] || fail "the node is '$state', not idle: $(tail -3 "$tmp/log/slurmd.out" | tr '\n' ' ')"
+[ "$state" = idle ] || fail "the node is '$state', not idle: $(tail -n 3 "$tmp/log/slurmd.out" | tr '\n' ' ')"
 echo "ok: munged, slurmctld and slurmd (Slurm $(sinfo -V | cut -d' ' -f2)) up, node0 idle, ports $ctld_port/$slurmd_port [${SECONDS} s]"
 
 # OpenMPI inside jobs: as root, over loopback and shared memory (mpi.sh).
