@@ -60,16 +60,6 @@ void RenameInto(const std::string& tmp, const std::string& path) {
   }
 }
 
-}  // namespace
-
-void WriteFileAtomically(const std::string& path, const std::string& bytes) {
-  const std::string tmp = TemporaryName(path);
-  WriteFlushed(tmp, path, Whole(bytes));
-  RenameInto(tmp, path);
-}
-
-namespace {
-
 // Removes "<path>.tmp.<pid>" files that a killed writer (its pid no longer
 // running) left behind.
 void RemoveStaleTemporaries(const std::string& path) {
@@ -88,6 +78,13 @@ void RemoveStaleTemporaries(const std::string& path) {
 }
 
 }  // namespace
+
+void WriteFileAtomically(const std::string& path, const std::string& bytes) {
+  RemoveStaleTemporaries(path);
+  const std::string tmp = TemporaryName(path);
+  WriteFlushed(tmp, path, Whole(bytes));
+  RenameInto(tmp, path);
+}
 
 void WriteFileSetAtomically(const std::vector<std::pair<std::string, std::string>>& files) {
   std::vector<StreamedFile> streamed;

@@ -232,7 +232,7 @@ refused "curriculum --size 3 --slip 0.3 on a --size 3 --slip 0 field (same sizes
 # The set as an older taskgeo wrote it: F.json without "mdp", its checksum consistent.
 import json, shutil, sys, zlib
 src, dst = sys.argv[1], sys.argv[2]
-for ext in ["npy", "axis0.npy", "axis1.npy", "gain.npy", "grad.npy", "accuracy.npy", "csv"]:
+for ext in ["npy", "axis0.npy", "axis1.npy", "gain.npy", "grad.npy", "accuracy.npy", "status.npy", "csv"]:
     shutil.copy(src + "." + ext, dst + "." + ext)
 m = json.load(open(src + ".json")); del m["mdp"]; del m["checksum"]
 m["checksum"] = "%08x" % zlib.crc32(json.dumps(m, separators=(",", ":"), sort_keys=True).encode())

@@ -60,15 +60,18 @@ grep -q '"held_updates"' "$tmp/b/summary.json" || fail "summary.json lacks held_
 # Provenance: run.json keeps the starting process's, provenance.jsonl has one
 # line per process (start, the resume after the kill, the extension), and
 # summary.json the finishing one's; the kernel is OpenBLAS's own answer.
-/usr/bin/python3 - "$tmp/b" "$(git -C "$(dirname "$0")" rev-parse HEAD 2> /dev/null || echo unknown)" <<'PY' || fail "provenance"
-import json, sys
-run, head = sys.argv[1], sys.argv[2]
+/usr/bin/python3 - "$tmp/b" "$(git -C "$(dirname "$0")" rev-parse HEAD 2> /dev/null || echo unknown)" "$(dirname "$0")" <<'PY' || fail "provenance"
+import json, re, subprocess, sys
+run, head, repo = sys.argv[1], sys.argv[2], sys.argv[3]
 start = json.load(open(run + "/run.json"))["provenance"]
 lines = [json.loads(l) for l in open(run + "/provenance.jsonl")]
 final = json.load(open(run + "/summary.json"))["provenance"]
 assert [l["event"] for l in lines] == ["start", "resume", "resume"], [l["event"] for l in lines]
 assert lines[0]["step"] == 0 and 0 < lines[1]["step"] < 3050 and lines[2]["step"] == 3050, [l["step"] for l in lines]
-assert start["commit"].split("-")[0] == head or head == "unknown", (start["commit"], head)
+# The binary's commit: one git knows (the build may predate a later commit of the tree).
+assert re.fullmatch(r"[0-9a-f]{40}(-dirty)?|unknown", start["commit"]), start["commit"]
+if head != "unknown" and start["commit"] != "unknown":
+    assert subprocess.run(["git", "-C", repo, "cat-file", "-e", start["commit"].split("-")[0] + "^{commit}"]).returncode == 0, start["commit"]
 assert start["blas_kernel"] and start["blas_kernel"] in start["blas"], start
 assert start["torch_cpu_capability"] in ("DEFAULT", "AVX2", "AVX512"), start
 assert start["torch_threads"] == 1 and start["blas_threads"] == 1, start

@@ -12,6 +12,7 @@
 namespace taskgeo {
 
 // Writes bytes to path atomically (temporary file + fsync + rename).
+// Temporary files of this name that a killed writer left are removed first.
 void WriteFileAtomically(const std::string& path, const std::string& bytes);
 
 // Writes a set of files so that the last one appears only once all are
