@@ -3,17 +3,12 @@
 #include <iostream>
 
 #include "command.h"
-#include "env_options.h"
 #include "json_output.h"
-#include "smooth_options.h"
+#include "metric_options.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
 #include "taskgeo/core/parse.h"
-#include "taskgeo/geometry/metric_field.h"
-#include "taskgeo/geometry/metric_mdp.h"
-#include "taskgeo/geometry/metric_sampled.h"
 #include "taskgeo/geometry/path.h"
-#include "taskgeo/mdp/builders.h"
 #include "taskgeo/solvers/registry.h"
 
 namespace taskgeo::apps {
@@ -32,6 +27,7 @@ nlohmann::json SummaryJson(const solvers::SolverSummary& s) {
                       {"residual", s.residual},
                       {"tolerance", s.tolerance},
                       {"regularization", s.regularization},
+                      {"interpolant", s.interpolant.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.interpolant)},
                       {"points", s.path_points}};
   // The discretisation's length error where the solver estimated it (relax with --length-tolerance).
   if (std::isfinite(s.length_error)) j["length_error"] = s.length_error;
@@ -43,15 +39,12 @@ nlohmann::json SummaryJson(const solvers::SolverSummary& s) {
 }
 
 Registration geodesic_command(
-    {"geodesic", "A geodesic between two lambdas: shooting, relax, lattice, spectral or auto",
+    {"geodesic", "A geodesic between two lambdas: shooting, relax, lattice, eikonal, spectral or auto",
      [](CLI::App& app) -> std::function<void()> {
-       auto env = std::make_shared<EnvOptions>();
-       auto metric_name = std::make_shared<std::string>();
-       auto range = std::make_shared<std::string>("-1:1");
+       auto source = std::make_shared<MetricCliOptions>();
        auto from = std::make_shared<std::string>();
        auto to = std::make_shared<std::string>();
        auto solver = std::make_shared<std::string>("auto");
-       auto interpolation = std::make_shared<std::string>("auto");
        auto stencil = std::make_shared<int>(0);
        auto points = std::make_shared<int>(129);
        auto resolution = std::make_shared<int>(0);
@@ -63,22 +56,11 @@ Registration geodesic_command(
        auto max_evaluations = std::make_shared<int64_t>(0);
        auto out = std::make_shared<std::string>();
        auto json = std::make_shared<bool>(false);
-       auto smooth = std::make_shared<SmoothCliOptions>();
-       env->Add(app);
-       app.add_option("--metric", *metric_name,
-                      "FIELD.npy (a saved metric field), poincare, sphere, warped-flat, or exact (the exact friction "
-                      "metric of the --env MDP on the fly, lambda in --range on every axis; gridworld-exact: the same "
-                      "with --env gridworld)")
-           ->required();
-       app.add_option("--range", *range, "exact: lo:hi, the box lambda may visit on every axis")->capture_default_str();
+       source->Add(app);
        app.add_option("--from", *from, "start lambda, comma separated")->required();
        app.add_option("--to", *to, "end lambda, comma separated")->required();
-       app.add_option("--solver", *solver, "shooting, relax, lattice, spectral or auto")->capture_default_str();
-       app.add_option("--interpolation", *interpolation,
-                      "FIELD.npy: monotone (C1, no overshoot at walls), spline (C2 cubic spline of log g), or auto "
-                      "(spline for shooting and spectral, monotone otherwise)")
+       app.add_option("--solver", *solver, "shooting, relax, lattice, eikonal, spectral or auto")
            ->capture_default_str();
-       smooth->Add(app, "FIELD.npy");
        app.add_option("--stencil", *stencil,
                       "lattice neighbours: 4, 8, 16 or 32 (2-D), 6, 18 or 26 (3-D); 0: 16 in 2-D, 26 in 3-D")
            ->capture_default_str();
@@ -89,7 +71,8 @@ Registration geodesic_command(
                       "points until the estimated relative length error is below this (0: off)")
            ->capture_default_str();
        app.add_option("--resolution", *resolution,
-                      "lattice nodes per axis, >= 2 (0: a field's own grid, else 101 in 2-D, 21 in 3-D)")
+                      "lattice and eikonal map nodes per axis (0: a field's own grid, else lattice 101 in 2-D, 21 in "
+                      "3-D; eikonal 121, 41)")
            ->capture_default_str();
        app.add_option("--segments", *segments, "shooting: multiple-shooting segments")->capture_default_str();
        app.add_option("--terms", *terms, "spectral: Chebyshev terms per coordinate")->capture_default_str();
@@ -107,56 +90,12 @@ Registration geodesic_command(
            [=]() {
     Require(!out->empty() || *json, "--out is required (or --json, whose summary is then the answer)");
     // --out must not name an input: the field set read (every companion) or the MDP.
-    {
-      std::vector<NamedPath> inputs = {{"--mdp", env->mdp_file}};
-      const bool npy = metric_name->size() > 4 && metric_name->compare(metric_name->size() - 4, 4, ".npy") == 0;
-      if (npy)
-        for (const std::string& file : geometry::MetricFieldFiles(*metric_name, FeatureCount(*from)))
-          inputs.push_back({"--metric (its field set)", file});
-      RequireOutputsAreNotInputs({{"--out", *out}}, inputs);
-    }
+    RequireOutputsAreNotInputs({{"--out", *out}}, source->Inputs(FeatureCount(*from)));
     Require(*resolution == 0 || *resolution >= 2,
             "--resolution: got " + std::to_string(*resolution) + ", expected 0 (the field's grid, else 101) or >= 2");
     Require(*max_evaluations >= 0, "--max-evaluations: got " + std::to_string(*max_evaluations) + ", expected >= 0");
-    smooth->Validate();
-    env->MaxEnt();  // --alpha and --tolerance are checked whichever metric reads them
-    const bool smooth_solver = *solver == "shooting" || *solver == "spectral";
-    Require(*interpolation == "auto" || *interpolation == "monotone" || *interpolation == "spline",
-            "--interpolation: got '" + *interpolation + "', expected monotone, spline or auto");
-    std::shared_ptr<const geometry::Metric> metric;
-    std::vector<std::vector<double>> field_axes;
-    const bool field_file = *metric_name != "poincare" && *metric_name != "sphere" && *metric_name != "warped-flat" &&
-                            *metric_name != "exact" && *metric_name != "gridworld-exact";
-    Require(smooth->sigma == 0 || field_file,
-            "--smooth applies to a sampled field (--metric FIELD.npy), not to --metric " + *metric_name);
-    if (*metric_name == "poincare") {
-      metric = geometry::PoincareHalfPlane();
-    } else if (*metric_name == "sphere") {
-      metric = geometry::UnitSphere();
-    } else if (*metric_name == "warped-flat") {
-      metric = geometry::WarpedFlat();
-    } else if (*metric_name == "exact" || *metric_name == "gridworld-exact") {
-      Require(*metric_name == "exact" || env->env == "gridworld",
-              "--metric gridworld-exact is the grid world's exact metric; use --metric exact with --env " + env->env);
-      mdp::Mdp m = env->Build();
-      geometry::MdpMetricOptions o;
-      o.maxent = env->MaxEnt();
-      const auto [lo, hi] = ParseRange(*range, "--range");
-      const int L = m.num_features();
-      o.domain = geometry::Domain{Eigen::VectorXd::Constant(L, lo), Eigen::VectorXd::Constant(L, hi), false};
-      metric = std::make_shared<geometry::MdpMetric>(std::move(m), o,
-                                                     *metric_name == "exact" ? "exact-" + env->env : *metric_name);
-    } else {
-      Require(FileExists(*metric_name), "--metric: '" + *metric_name +
-                                            "' is neither a metric field file nor one of poincare, sphere, "
-                                            "warped-flat, exact, gridworld-exact");
-      geometry::SampledMetricOptions so;
-      so.interpolation = geometry::SampledInterpolationFromString(
-          *interpolation == "auto" ? (smooth_solver ? "spline" : "monotone") : *interpolation);
-      auto sampled = smooth->Apply(geometry::LoadMetricField(*metric_name), so, *metric_name);
-      field_axes = sampled->grid().axes;
-      metric = sampled;
-    }
+    const std::shared_ptr<const geometry::Metric> metric = source->Build();
+    const std::vector<std::vector<double>>& field_axes = source->field_axes;
     const size_t L = static_cast<size_t>(metric->dimension());
     const std::vector<double> a = ParseVector(*from, "--from", L), b = ParseVector(*to, "--to", L);
     const Eigen::VectorXd va = Eigen::Map<const Eigen::VectorXd>(a.data(), static_cast<Eigen::Index>(L));
@@ -171,9 +110,9 @@ Registration geodesic_command(
     o.SetRegularization(*eps);
     o.lattice.stencil = *stencil;
     if (*resolution > 0) {
-      o.lattice.resolution = *resolution;
+      o.lattice.resolution = o.eikonal.map.resolution = *resolution;
     } else if (!field_axes.empty()) {
-      o.lattice.axes = field_axes;
+      o.lattice.axes = o.eikonal.map.axes = field_axes;
     }
     o.relaxation.points = *points;
     o.relaxation.length_tolerance = *length_tolerance;
@@ -205,7 +144,7 @@ Registration geodesic_command(
     if (*json) {
       nlohmann::json j = SummaryJson(r.summary);
       j["metric"] = metric->name();
-      if (smooth->sigma > 0) j["smooth"] = {{"sigma", smooth->sigma}, {"of", smooth->of}};
+      if (source->smooth.sigma > 0) j["smooth"] = {{"sigma", source->smooth.sigma}, {"of", source->smooth.of}};
       j["from"] = a;
       j["to"] = b;
       if (!out->empty()) j["out"] = *out;

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <memory>
 #include <string>
-#include <vector>
 
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/parse.h"
@@ -39,20 +38,9 @@ struct SmoothCliOptions {
   // The field's metric, smoothed when sigma > 0 (named name + "-smoothed-" + of).
   std::shared_ptr<geometry::SampledMetric> Apply(const geometry::MetricField& field, geometry::SampledMetricOptions so,
                                                  const std::string& name) const {
-    if (!(sigma > 0)) return geometry::SampledMetric::FromField(field, so, name);
     // The kernel reads every node within its radius: a failed one is unknown, not a number.
-    geometry::RequireNoFailedPoints(field, "--smooth " + FormatNumber(sigma) + " of " + name);
-    std::vector<Eigen::MatrixXd> nodes(static_cast<size_t>(field.num_points()));
-    for (int64_t i = 0; i < field.num_points(); ++i) {
-      const Eigen::MatrixXd g = field.Metric(i);
-      nodes[static_cast<size_t>(i)] =
-          of == "log-trace" ? Eigen::MatrixXd(g.trace() * Eigen::MatrixXd::Identity(g.rows(), g.cols())) : g;
-    }
-    geometry::MetricSmoothingOptions mo;
-    mo.sigma = sigma;
-    mo.space = of == "linear" ? geometry::SmoothingSpace::kLinear : geometry::SmoothingSpace::kLog;
-    return std::make_shared<geometry::SampledMetric>(field.grid, geometry::SmoothMetric(field.grid, nodes, mo), so,
-                                                     name + "-smoothed-" + of);
+    if (sigma > 0) geometry::RequireNoFailedPoints(field, "--smooth " + FormatNumber(sigma) + " of " + name);
+    return geometry::SmoothedFieldMetric(field, so, sigma, of, name);
   }
 };
 

@@ -138,4 +138,23 @@ std::vector<Eigen::MatrixXd> SmoothMetric(const GridAxes& grid, const std::vecto
   return out;
 }
 
+std::shared_ptr<SampledMetric> SmoothedFieldMetric(const MetricField& field, const SampledMetricOptions& options,
+                                                   double sigma, const std::string& of, const std::string& name) {
+  Require(std::isfinite(sigma) && sigma >= 0, "smooth: sigma must be finite and >= 0, got " + std::to_string(sigma));
+  Require(of == "linear" || of == "log" || of == "log-trace",
+          "smooth_of must be linear, log or log-trace, got '" + of + "'");
+  if (!(sigma > 0)) return SampledMetric::FromField(field, options, name);
+  std::vector<Eigen::MatrixXd> nodes(static_cast<size_t>(field.num_points()));
+  for (int64_t i = 0; i < field.num_points(); ++i) {
+    const Eigen::MatrixXd g = field.Metric(i);
+    nodes[static_cast<size_t>(i)] =
+        of == "log-trace" ? Eigen::MatrixXd(g.trace() * Eigen::MatrixXd::Identity(g.rows(), g.cols())) : g;
+  }
+  MetricSmoothingOptions mo;
+  mo.sigma = sigma;
+  mo.space = of == "linear" ? SmoothingSpace::kLinear : SmoothingSpace::kLog;
+  return std::make_shared<SampledMetric>(field.grid, SmoothMetric(field.grid, nodes, mo), options,
+                                         name + "-smoothed-" + of);
+}
+
 }  // namespace taskgeo::geometry

@@ -3,6 +3,7 @@
 #include <Eigen/Sparse>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/parse.h"
@@ -15,6 +16,8 @@ std::string ToString(SampledInterpolation interpolation) {
       return "monotone";
     case SampledInterpolation::kSpline:
       return "spline";
+    case SampledInterpolation::kLimited:
+      return "limited";
   }
   return "unknown";
 }
@@ -22,7 +25,8 @@ std::string ToString(SampledInterpolation interpolation) {
 SampledInterpolation SampledInterpolationFromString(const std::string& name) {
   if (name == "monotone") return SampledInterpolation::kMonotone;
   if (name == "spline") return SampledInterpolation::kSpline;
-  throw Error("unknown interpolation '" + name + "' (expected monotone or spline)");
+  if (name == "limited") return SampledInterpolation::kLimited;
+  throw Error("unknown interpolation '" + name + "' (expected limited, monotone or spline)");
 }
 
 bool SampledMetricOptions::IsValid(std::string* why) const {
@@ -138,6 +142,44 @@ class SplineSlopes {
   Eigen::SparseLU<Eigen::SparseMatrix<double>> lu_;
 };
 
+// The limiter of the kLimited interpolant (after Hyman 1983; applied where
+// the data are not smooth, or beside a plateau) on the slope d
+// at a node whose secants to its neighbours are s0 and s1 (one of them at an
+// end of the axis: pass it twice): where the data rise (fall) on both sides,
+// d is clipped to [0, 3 min |s|] with their sign, the Fritsch-Carlson bound
+// under which both neighbouring Hermite cubics are monotone; at an extremum
+// of the data |d| is bounded by 3 min |s| (so a node next to a plateau gets
+// slope 0). Returns true when d changed.
+bool LimitSlope(double s0, double s1, double* d) {
+  const double bound = 3 * std::min(std::abs(s0), std::abs(s1));
+  double limited;
+  if (s0 * s1 > 0) {
+    const double sign = s0 > 0 ? 1.0 : -1.0;
+    limited = sign * std::clamp(sign * *d, 0.0, bound);
+  } else {
+    limited = std::clamp(*d, -bound, bound);
+  }
+  if (limited == *d) return false;
+  *d = limited;
+  return true;
+}
+
+// The data about node i look smooth: the second differences of the secants
+// at nodes i - 1, i, i + 1 (those inside) agree within a factor 4, as they
+// do on a function resolved by the grid; a wall, a kink or a plateau's edge
+// makes them differ by orders of magnitude (or vanish beside nonzero ones).
+template <class Secant>
+bool Smooth(const Secant& secant, size_t n, size_t i) {
+  double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  for (size_t m = i == 0 ? 1 : i - 1; m <= i + 1 && m + 1 < n; ++m) {
+    if (m == 0) continue;
+    const double d2 = std::abs(secant(m) - secant(m - 1));
+    lo = std::min(lo, d2);
+    hi = std::max(hi, d2);
+  }
+  return !(hi > 4 * lo);
+}
+
 bool IsUniform(const std::vector<double>& a) {
   const double h = (a.back() - a.front()) / double(a.size() - 1);
   for (size_t i = 0; i < a.size(); ++i)
@@ -229,7 +271,8 @@ SampledMetric::SampledMetric(GridAxes grid, const std::vector<Eigen::MatrixXd>& 
   // The nodal derivative along the axes of a subset (bit k: axis k) is the
   // 1-D slope rule along its highest axis applied to the derivative along
   // the others (2-D: d/dx, d/dy of S, and d/dy of the d/dx slopes).
-  const bool spline = interpolation_ == SampledInterpolation::kSpline;
+  const bool spline = interpolation_ != SampledInterpolation::kMonotone;
+  const bool limited = interpolation_ == SampledInterpolation::kLimited;
   for (int subset = 1; subset < subsets_; ++subset) {
     int k = D - 1;
     while (!(subset >> k & 1)) --k;
@@ -247,7 +290,19 @@ SampledMetric::SampledMetric(GridAxes grid, const std::vector<Eigen::MatrixXd>& 
       for (size_t c = 0; c < M; ++c)
         for (size_t l = 0; l < lines; ++l)
           for (size_t i = 0; i < n; ++i) Y(Eigen::Index(i), Eigen::Index(c * lines + l)) = at(node(l, i), from)[c];
-      const Eigen::MatrixXd dY = slopes.Slopes(Y);
+      Eigen::MatrixXd dY = slopes.Slopes(Y);
+      if (limited)
+        for (Eigen::Index col = 0; col < dY.cols(); ++col) {
+          // The secant from node i to node i + 1 of this column.
+          auto secant = [&](size_t i) {
+            return (Y(Eigen::Index(i + 1), col) - Y(Eigen::Index(i), col)) / (axis[i + 1] - axis[i]);
+          };
+          for (size_t i = 0; i < n; ++i) {
+            const double left = secant(i > 0 ? i - 1 : 0), right = i + 1 < n ? secant(i) : left;
+            if (std::min(std::abs(left), std::abs(right)) > 0 && Smooth(secant, n, i)) continue;
+            limited_slopes_ += LimitSlope(left, right, &dY(Eigen::Index(i), col));
+          }
+        }
       for (size_t c = 0; c < M; ++c)
         for (size_t l = 0; l < lines; ++l)
           for (size_t i = 0; i < n; ++i) at(node(l, i), subset)[c] = dY(Eigen::Index(i), Eigen::Index(c * lines + l));
@@ -602,7 +657,7 @@ void SampledMetric::DoEvaluateSecond(const Eigen::VectorXd& lambda, Eigen::Matri
   // d2g_kl = sum_{x,y} g_xy x_k y_l + sum_x g_x x_kl, x, y in {a, p, q}.
   // The monotone patches, and every dimension but 2, keep the base class's
   // forward differences of dg (see the header).
-  if (interpolation_ == SampledInterpolation::kMonotone || dimension() != 2) {
+  if (smoothness() < 2 || dimension() != 2) {
     Metric::DoEvaluateSecond(lambda, g, dg, d2g);
     return;
   }

@@ -8,6 +8,7 @@
 #include "common.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/progress.h"
+#include "taskgeo/geometry/field_smoothing.h"
 #include "taskgeo/geometry/metric.h"
 #include "taskgeo/geometry/metric_field.h"
 #include "taskgeo/geometry/metric_mdp.h"
@@ -274,21 +275,21 @@ void BindGeometry(py::module_& m) {
       .def_property_readonly(
           "status",
           [](const Field& f) {
-            py::array_t<double> codes(GridShape(f.field.grid));
-            double* out = codes.mutable_data();
-            for (int64_t i = 0; i < f.field.num_points(); ++i)
-              out[i] = f.field.status.empty() ? 1.0 : static_cast<double>(f.field.status[static_cast<size_t>(i)]);
-            return codes;
+    py::array_t<double> codes(GridShape(f.field.grid));
+    double* out = codes.mutable_data();
+    for (int64_t i = 0; i < f.field.num_points(); ++i)
+      out[i] = f.field.status.empty() ? 1.0 : static_cast<double>(f.field.status[static_cast<size_t>(i)]);
+    return codes;
           },
           "per point: 0 failed (its numbers are NaN), 1 converged, 2 converged from a cold start, 3 converged by "
           "the dense state reduction, 4 converged in extended precision (docs/formats.md); a copy")
       .def_property_readonly(
           "failures",
           [](const Field& f) {
-            py::dict out;
-            for (int64_t i = 0; i < f.field.num_points(); ++i)
-              if (f.field.Failed(i)) out[py::int_(i)] = f.field.reason[static_cast<size_t>(i)];
-            return out;
+    py::dict out;
+    for (int64_t i = 0; i < f.field.num_points(); ++i)
+      if (f.field.Failed(i)) out[py::int_(i)] = f.field.reason[static_cast<size_t>(i)];
+    return out;
           },
           "flat index -> why the point failed, for every failed point")
       .def_readonly("summary", &Field::summary)
@@ -387,16 +388,25 @@ void BindGeometry(py::module_& m) {
           py::arg("lam"), py::arg("regularization") = 0.0, py::arg("step") = 1e-4);
 
   py::class_<geometry::SampledMetric, Metric, std::shared_ptr<geometry::SampledMetric>>(
-      m, "SampledMetric", "A 2-D metric field interpolated log-Euclidean (geometry/metric_sampled.h)")
-      .def(py::init([](const Field& f, double relative_floor, double absolute_floor, const std::string& name) {
+      m, "SampledMetric",
+      "A metric field of dimension 1 to 4 interpolated log-Euclidean (geometry/metric_sampled.h); the options of "
+      "`taskgeo geodesic --metric FIELD.npy`: interpolation 'limited' (default: the C2 spline of log g with a "
+      "monotonicity limiter), 'spline' or 'monotone'; smooth (Gaussian sigma in lambda units, 0: none) and "
+      "smooth_of ('linear', 'log', 'log-trace') as --smooth and --smooth-of; the eigenvalue floors")
+      .def(py::init([](const Field& f, const std::string& interpolation, double smooth, const std::string& smooth_of,
+                       double relative_floor, double absolute_floor, const std::string& name) {
              geometry::SampledMetricOptions o;
+             o.interpolation = geometry::SampledInterpolationFromString(interpolation);
              o.relative_floor = relative_floor;
              o.absolute_floor = absolute_floor;
-             return geometry::SampledMetric::FromField(f.field, o, name);
+             return geometry::SmoothedFieldMetric(f.field, o, smooth, smooth_of, name);
            }),
-           py::arg("field"), py::arg("relative_floor") = 1e-14, py::arg("absolute_floor") = 1e-300,
+           py::arg("field"), py::arg("interpolation") = "limited", py::arg("smooth") = 0.0,
+           py::arg("smooth_of") = "linear", py::arg("relative_floor") = 1e-14, py::arg("absolute_floor") = 1e-300,
            py::arg("name") = "sampled")
-      .def_property_readonly("floored_nodes", &geometry::SampledMetric::floored_nodes);
+      .def_property_readonly("floored_nodes", &geometry::SampledMetric::floored_nodes)
+      .def_property_readonly("limited_slopes", &geometry::SampledMetric::limited_slopes)
+      .def_property_readonly("interpolation", &geometry::SampledMetric::interpolant);
 
   py::class_<geometry::MdpMetric, Metric, std::shared_ptr<geometry::MdpMetric>>(
       m, "MdpMetric", "The exact friction metric of an MDP, on the fly, exact derivatives (geometry/metric_mdp.h)")

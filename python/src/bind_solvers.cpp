@@ -22,10 +22,12 @@ solvers::GeodesicOptions OptionsFrom(const py::object& options) {
     o.spectral = options.cast<solvers::SpectralOptions>();
   else if (py::isinstance<solvers::PipelineOptions>(options))
     o.pipeline = options.cast<solvers::PipelineOptions>();
+  else if (py::isinstance<solvers::EikonalOptions>(options))
+    o.eikonal = options.cast<solvers::EikonalOptions>();
   else
     throw py::type_error(
         "options: expected GeodesicOptions or ShootingOptions, RelaxationOptions, LatticeOptions, "
-        "SpectralOptions, PipelineOptions, got " +
+        "SpectralOptions, PipelineOptions, EikonalOptions, got " +
         std::string(py::str(options.get_type())));
   return o;
 }
@@ -91,9 +93,85 @@ void BindSolvers(py::module_& m) {
       .def_readwrite("output_points", &solvers::SpectralOptions::output_points)
       .def_readwrite("regularization", &solvers::SpectralOptions::regularization);
 
+  py::class_<solvers::DistanceMapOptions> map_options(m, "DistanceMapOptions", "solvers/distance_map.h");
+  DefKeywordInit(map_options);
+  map_options.def_readwrite("axes", &solvers::DistanceMapOptions::axes)
+      .def_readwrite("resolution", &solvers::DistanceMapOptions::resolution)
+      .def_readwrite("lower", &solvers::DistanceMapOptions::lower)
+      .def_readwrite("upper", &solvers::DistanceMapOptions::upper)
+      .def_readwrite("order", &solvers::DistanceMapOptions::order)
+      .def_readwrite("factoring", &solvers::DistanceMapOptions::factoring)
+      .def_readwrite("source_radius", &solvers::DistanceMapOptions::source_radius)
+      .def_readwrite("step", &solvers::DistanceMapOptions::step)
+      .def_readwrite("regularization", &solvers::DistanceMapOptions::regularization);
+
+  py::class_<solvers::EikonalOptions> eikonal(m, "EikonalOptions", "solvers/distance_map.h (solver 'eikonal')");
+  DefKeywordInit(eikonal);
+  eikonal.def_readwrite("map", &solvers::EikonalOptions::map).def_readwrite("margin", &solvers::EikonalOptions::margin);
+
+  py::class_<solvers::DistanceMapSummary>(m, "DistanceMapSummary")
+      .def_property_readonly("termination",
+                             [](const solvers::DistanceMapSummary& s) { return solvers::ToString(s.termination); })
+      .def_readonly("message", &solvers::DistanceMapSummary::message)
+      .def_readonly("nodes", &solvers::DistanceMapSummary::nodes)
+      .def_readonly("accepted", &solvers::DistanceMapSummary::accepted)
+      .def_readonly("metric_evaluations", &solvers::DistanceMapSummary::metric_evaluations)
+      .def_readonly("dropped_terms", &solvers::DistanceMapSummary::dropped_terms)
+      .def_readonly("largest_offset", &solvers::DistanceMapSummary::largest_offset)
+      .def_readonly("order", &solvers::DistanceMapSummary::order)
+      .def_readonly("wall_ms", &solvers::DistanceMapSummary::wall_ms)
+      .def_readonly("interpolant", &solvers::DistanceMapSummary::interpolant)
+      .def("__str__", &solvers::DistanceMapSummary::BriefReport);
+
+  py::class_<solvers::DistanceMap>(m, "DistanceMap")
+      .def_readonly("axes", &solvers::DistanceMap::axes)
+      .def_readonly("summary", &solvers::DistanceMap::summary)
+      .def_property_readonly("source", [](const solvers::DistanceMap& d) { return FromVector(d.source); })
+      .def_property_readonly(
+          "distance",
+          [](const solvers::DistanceMap& d) {
+    std::vector<py::ssize_t> shape;
+    for (const auto& a : d.axes) shape.push_back(static_cast<py::ssize_t>(a.size()));
+    return FromVector(Eigen::Map<const Eigen::VectorXd>(d.distance.data(), Eigen::Index(d.distance.size())), shape);
+          })
+      .def_property_readonly(
+          "flow",
+          [](const solvers::DistanceMap& d) {
+    std::vector<py::ssize_t> shape;
+    for (const auto& a : d.axes) shape.push_back(static_cast<py::ssize_t>(a.size()));
+    shape.push_back(static_cast<py::ssize_t>(d.axes.size()));
+    return FromVector(Eigen::Map<const Eigen::VectorXd>(d.flow.data(), Eigen::Index(d.flow.size())), shape);
+          })
+      .def(
+          "distance_at",
+          [](const solvers::DistanceMap& d, const py::object& x) {
+    return d.DistanceAt(ToVector(x, "lam", d.dimension()));
+          },
+          py::arg("lam"))
+      .def(
+          "backtrack",
+          [](const solvers::DistanceMap& d, const py::object& x, double step) {
+    return d.Backtrack(ToVector(x, "target", d.dimension()), step);
+          },
+          py::arg("target"), py::arg("step") = 0.25, "The globally shortest path from the source to target (Path)");
+
+  m.def(
+      "distance_map",
+      [](const geometry::Metric& metric, const py::object& source, const py::object& options) {
+    const solvers::DistanceMapOptions o =
+        options.is_none() ? solvers::DistanceMapOptions{} : options.cast<solvers::DistanceMapOptions>();
+    const Eigen::VectorXd s = ToVector(source, "source", metric.dimension());
+    py::gil_scoped_release release;
+    return solvers::ComputeDistanceMap(metric, s, o);
+      },
+      py::arg("metric"), py::arg("source"), py::arg("options") = py::none(),
+      "The Riemannian distance map from source on a 2-D or 3-D grid (fast marching on Selling stencils; "
+      "options: DistanceMapOptions)");
+
   py::class_<solvers::PipelineOptions> pipeline(m, "PipelineOptions", "solvers/pipeline.h (solver 'auto')");
   DefKeywordInit(pipeline);
-  pipeline.def_readwrite("polish", &solvers::PipelineOptions::polish)
+  pipeline.def_readwrite("route", &solvers::PipelineOptions::route)
+      .def_readwrite("polish", &solvers::PipelineOptions::polish)
       .def_readwrite("polish_max_condition", &solvers::PipelineOptions::polish_max_condition);
 
   py::class_<solvers::GeodesicOptions> all(m, "GeodesicOptions", "Every solver's options (solvers/registry.h)");
@@ -102,6 +180,7 @@ void BindSolvers(py::module_& m) {
       .def_readwrite("relaxation", &solvers::GeodesicOptions::relaxation)
       .def_readwrite("lattice", &solvers::GeodesicOptions::lattice)
       .def_readwrite("spectral", &solvers::GeodesicOptions::spectral)
+      .def_readwrite("eikonal", &solvers::GeodesicOptions::eikonal)
       .def_readwrite("pipeline", &solvers::GeodesicOptions::pipeline)
       .def("set_regularization", &solvers::GeodesicOptions::SetRegularization, py::arg("eps"));
 
@@ -117,6 +196,7 @@ void BindSolvers(py::module_& m) {
       .def_readonly("tolerance", &solvers::SolverSummary::tolerance)
       .def_readonly("tolerance_met", &solvers::SolverSummary::tolerance_met)
       .def_readonly("regularization", &solvers::SolverSummary::regularization)
+      .def_readonly("interpolant", &solvers::SolverSummary::interpolant)
       .def_readonly("length", &solvers::SolverSummary::length)
       .def_readonly("energy", &solvers::SolverSummary::energy)
       .def_readonly("path_points", &solvers::SolverSummary::path_points)
@@ -147,7 +227,8 @@ void BindSolvers(py::module_& m) {
       },
       py::arg("metric"), py::arg("start"), py::arg("end"), py::arg("solver") = "auto", py::arg("options") = py::none(),
       py::arg("initial") = nullptr,
-      "A geodesic from start to end: solver shooting, relax, lattice, spectral or auto; options: GeodesicOptions "
+      "A geodesic from start to end: solver shooting, relax, lattice, eikonal, spectral or auto; options: "
+      "GeodesicOptions "
       "or the solver's own Options; raises taskgeo.Error unless it converged.");
 }
 

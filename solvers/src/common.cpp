@@ -1,5 +1,6 @@
 #include "common.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -36,6 +37,7 @@ std::string SolverSummary::BriefReport() const {
   s.precision(4);
   s << wall_ms << " ms, residual " << residual << " (tolerance " << tolerance << "), eps " << regularization << ", "
     << path_points << " points";
+  if (!interpolant.empty()) s << ", " << interpolant << " interpolant";
   if (std::isfinite(length_error)) s << ", estimated length error " << length_error;
   for (const SolverSummary& stage : stages) s << "\n  " << stage.BriefReport();
   return s.str();
@@ -94,6 +96,36 @@ geometry::Path StartingPath(const geometry::Metric& metric, const Eigen::VectorX
   return p;
 }
 
+std::vector<std::vector<double>> BoxAxes(const geometry::Metric& metric, const Eigen::VectorXd& from,
+                                         const Eigen::VectorXd& to, const Eigen::VectorXd& lower,
+                                         const Eigen::VectorXd& upper, double margin, int nodes,
+                                         const std::string& solver) {
+  const geometry::Domain& d = metric.domain();
+  std::vector<std::vector<double>> axes;
+  const double spread = margin * (from - to).cwiseAbs().maxCoeff();
+  for (int k = 0; k < metric.dimension(); ++k) {
+    double lo, hi;
+    if (lower.size()) {
+      lo = lower[k];
+      hi = upper[k];
+    } else {
+      lo = std::min(from[k], to[k]) - spread;
+      hi = std::max(from[k], to[k]) + spread;
+      // A closed finite bound is the box's edge; an open one is kept at a
+      // distance (half the way from the nearest endpoint to the bound).
+      if (std::isfinite(d.lower[k]))
+        lo = d.open ? std::max(lo, 0.5 * (d.lower[k] + std::min(from[k], to[k]))) : d.lower[k];
+      if (std::isfinite(d.upper[k]))
+        hi = d.open ? std::min(hi, 0.5 * (d.upper[k] + std::max(from[k], to[k]))) : d.upper[k];
+    }
+    Require(lo < hi, solver + ": empty box on axis " + std::to_string(k));
+    std::vector<double> a(static_cast<size_t>(nodes));
+    for (int i = 0; i < nodes; ++i) a[static_cast<size_t>(i)] = (lo * (nodes - 1 - i) + hi * i) / (nodes - 1);
+    axes.push_back(std::move(a));
+  }
+  return axes;
+}
+
 void SummarizeStages(SolverSummary* summary) {
   Require(!summary->stages.empty(), summary->solver + ": no stages to summarize");
   const SolverSummary& last = summary->stages.back();
@@ -117,6 +149,7 @@ GeodesicResult Finish(const geometry::Metric& metric, geometry::Path path, Solve
     summary.energy = geometry::Energy(metric, path, summary.regularization);
   }
   summary.path_points = path.size();
+  summary.interpolant = metric.interpolant();
   summary.metric_evaluations = metric.evaluations() - evaluations_at_start;
   summary.wall_ms = clock.ms();
   if (!summary.IsSolutionUsable()) throw SolveError(std::move(summary));

@@ -3,6 +3,7 @@
 // functionals, and the rule that an unconverged solve throws.
 #include <chrono>
 #include <string>
+#include <vector>
 
 #include "taskgeo/solvers/geodesic_solver.h"
 
@@ -27,6 +28,16 @@ void CheckProblem(const geometry::Metric& metric, const Eigen::VectorXd& from, c
 // resampled at constant metric speed, or the straight line.
 geometry::Path StartingPath(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
                             const geometry::Path* initial, int points, double regularization);
+
+// Equally spaced axes of `nodes` nodes each over a box: [lower, upper] where
+// given, else the endpoints' range widened by margin times their largest
+// separation on either side, clipped to a closed finite bound of the
+// domain and kept half way from an open one. Throws (naming `solver`) on
+// an empty box.
+std::vector<std::vector<double>> BoxAxes(const geometry::Metric& metric, const Eigen::VectorXd& from,
+                                         const Eigen::VectorXd& to, const Eigen::VectorXd& lower,
+                                         const Eigen::VectorXd& upper, double margin, int nodes,
+                                         const std::string& solver);
 
 // A summary made of stages (auto's, relax's refinement levels): the last
 // stage's outcome (termination, residual, tolerance, eps, length error,

@@ -310,38 +310,12 @@ class StopAtTarget : public boost::default_dijkstra_visitor {
   int64_t* examined_;
 };
 
-std::vector<double> Axis(double lo, double hi, int n) {
-  std::vector<double> a(static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) a[static_cast<size_t>(i)] = (lo * (n - 1 - i) + hi * i) / (n - 1);
-  return a;
-}
-
 std::vector<std::vector<double>> LatticeAxes(const geometry::Metric& metric, const Eigen::VectorXd& from,
                                              const Eigen::VectorXd& to, const LatticeOptions& o) {
   if (!o.axes.empty()) return o.axes;
-  const geometry::Domain& d = metric.domain();
-  std::vector<std::vector<double>> axes;
-  const double spread = o.margin * (from - to).cwiseAbs().maxCoeff();
-  for (int k = 0; k < metric.dimension(); ++k) {
-    double lo, hi;
-    if (o.lower.size()) {
-      lo = o.lower[k];
-      hi = o.upper[k];
-    } else {
-      lo = std::min(from[k], to[k]) - spread;
-      hi = std::max(from[k], to[k]) + spread;
-      // A closed finite bound is the box's edge; an open one is kept at a
-      // distance (half the way from the nearest endpoint to the bound).
-      if (std::isfinite(d.lower[k]))
-        lo = d.open ? std::max(lo, 0.5 * (d.lower[k] + std::min(from[k], to[k]))) : d.lower[k];
-      if (std::isfinite(d.upper[k]))
-        hi = d.open ? std::min(hi, 0.5 * (d.upper[k] + std::max(from[k], to[k]))) : d.upper[k];
-    }
-    Require(lo < hi, "lattice: empty box on axis " + std::to_string(k));
-    // About 10^4 nodes by default: 101 per axis in 2-D, 21 in 3-D.
-    axes.push_back(Axis(lo, hi, o.resolution != 0 ? o.resolution : (metric.dimension() == 2 ? 101 : 21)));
-  }
-  return axes;
+  // About 10^4 nodes by default: 101 per axis in 2-D, 21 in 3-D.
+  return internal::BoxAxes(metric, from, to, o.lower, o.upper, o.margin,
+                           o.resolution != 0 ? o.resolution : (metric.dimension() == 2 ? 101 : 21), "lattice");
 }
 
 // One lattice solve in D dimensions (fixed-size points and metrics), as

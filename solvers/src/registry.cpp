@@ -12,12 +12,13 @@
 namespace taskgeo::solvers {
 
 void GeodesicOptions::SetRegularization(double eps) {
-  shooting.regularization = relaxation.regularization = lattice.regularization = spectral.regularization = eps;
+  shooting.regularization = relaxation.regularization = lattice.regularization = spectral.regularization =
+      eikonal.map.regularization = eps;
 }
 
 bool GeodesicOptions::IsValid(std::string* why) const {
   return shooting.IsValid(why) && relaxation.IsValid(why) && lattice.IsValid(why) && spectral.IsValid(why) &&
-         pipeline.IsValid(why);
+         eikonal.IsValid(why) && pipeline.IsValid(why);
 }
 
 void RequireSolveFits(const std::string& name, const GeodesicOptions& o, int dimension, const SolveSizeNames& names) {
@@ -70,6 +71,21 @@ void RequireSolveFits(const std::string& name, const GeodesicOptions& o, int dim
         nodes * (stencil * 16 + 64), nodes * stencil * 64 * L * L,
         names.resolution + " " + std::to_string(o.lattice.resolution) + " (" + FormatNumber(nodes) + " lattice nodes)");
   }
+  if (name == "eikonal" || all) {
+    // Per node: the distance, its flow (L), the state and the heap entry, and
+    // the Selling stencil's offsets and weights (at most L (L + 1) of them).
+    const DistanceMapOptions& m = o.eikonal.map;
+    double nodes = 1;
+    if (!m.axes.empty()) {
+      for (const auto& axis : m.axes) nodes *= double(axis.size());
+    } else {
+      nodes = std::pow(m.resolution > 0 ? m.resolution : (dimension == 3 ? 41 : 121), L);
+    }
+    const double stencil = L * (L + 1);
+    RequireResources(
+        nodes * (L + 4 + 2 * stencil) * doubles, nodes * stencil * 64 * std::log2(nodes + 1),
+        names.resolution + " " + std::to_string(m.resolution) + " (" + FormatNumber(nodes) + " distance-map nodes)");
+  }
 }
 
 namespace {
@@ -81,9 +97,10 @@ struct Registry {
     factories["shooting"] = [](const GeodesicOptions& o) { return std::make_unique<ShootingSolver>(o.shooting); };
     factories["relax"] = [](const GeodesicOptions& o) { return std::make_unique<RelaxationSolver>(o.relaxation); };
     factories["lattice"] = [](const GeodesicOptions& o) { return std::make_unique<LatticeSolver>(o.lattice); };
+    factories["eikonal"] = [](const GeodesicOptions& o) { return std::make_unique<EikonalSolver>(o.eikonal); };
     factories["spectral"] = [](const GeodesicOptions& o) { return std::make_unique<SpectralSolver>(o.spectral); };
     factories["auto"] = [](const GeodesicOptions& o) {
-      return std::make_unique<PipelineSolver>(o.lattice, o.relaxation, o.shooting, o.pipeline);
+      return std::make_unique<PipelineSolver>(o.lattice, o.relaxation, o.shooting, o.pipeline, o.eikonal);
     };
   }
 };

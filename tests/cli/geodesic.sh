@@ -130,4 +130,35 @@ PY
 expect_error_naming "--smooth" geodesic --metric poincare --from 0,1 --to 1,1 --smooth 0.1 --json
 expect_error_naming "--smooth" geodesic --metric "$dir/f.npy" --from 0,0.8 --to 0.8,0 --smooth -1 --json
 expect_error_naming "--smooth-of" geodesic --metric "$dir/f.npy" --from 0,0.8 --to 0.8,0 --smooth 0.1 --smooth-of cubic --json
+
+# The distance map: the half-plane from (0.5, 0.5), box [0.25, 2.6]^2, 121^2 nodes; the map's
+# value at (2, 2) against the closed form, its files, the backtracked path; the same field
+# file is one metric for every solver (the interpolant is named).
+"$taskgeo" distance-map --metric poincare --from 0.5,0.5 --to 2,2 --box 0.25:2.6 --resolution 121 \
+  --out "$dir/map.npy" --path-out "$dir/map_path.csv" --json > "$dir/map.json" || fail "distance-map exited non-zero"
+python3 - "$dir/map.json" "$dir/map.npy" <<'PY' || fail "distance-map"
+import json, math, sys
+j = json.load(open(sys.argv[1]))
+exact = math.acosh(1 + (1.5 ** 2 + 1.5 ** 2) / (2 * 0.5 * 2))
+assert abs(j["distance"] / exact - 1) < 1e-3, (j["distance"], exact)
+assert j["interpolant"] is None and j["order"] == 2 and j["reached"] == 121 * 121, j
+def shape(path):  # from the .npy header
+    header = open(path, "rb").read(128).decode("latin1")
+    return header[header.index("(") : header.index(")") + 1]
+stem = sys.argv[2][:-4]
+assert shape(sys.argv[2]) == "(121, 121)", shape(sys.argv[2])
+assert shape(stem + ".axis0.npy") in ("(121,)", "(121, )"), shape(stem + ".axis0.npy")
+assert shape(stem + ".flow.npy") == "(121, 121, 2)", shape(stem + ".flow.npy")
+assert abs(j["path_length"] / exact - 1) < 1e-3, (j["path_length"], exact)
+PY
+for solver in lattice eikonal; do
+  "$taskgeo" geodesic --metric "$dir/f.npy" --from 0,0.8 --to 0.5,-0.5 --solver $solver --json > "$dir/s_$solver.json" \
+    || fail "$solver on the field exited non-zero"
+  grep -q '"interpolant": "limited"' "$dir/s_$solver.json" || fail "$solver: the interpolant is not named"
+done
+expect_error_naming "--order" distance-map --metric poincare --from 0.5,0.5 --box 0.25:2.6 --order 3 --out "$dir/m.npy"
+expect_error_naming "--out" distance-map --metric poincare --from 0.5,0.5 --box 0.25:2.6 --out "$dir/m.txt"
+expect_error_naming "--path-out" distance-map --metric poincare --from 0.5,0.5 --box 0.25:2.6 --path-out "$dir/p.csv" \
+  --out "$dir/m.npy"
+expect_error "a map of an unbounded metric without --box" distance-map --metric poincare --from 0.5,0.5 --out "$dir/m.npy"
 echo "geodesic CLI: ok"

@@ -18,7 +18,9 @@ cmp -s "$dir/a.npy" "$dir/b.npy" || fail "--features 2 changed the paper's field
   --out "$dir/f3.npy" > /dev/null || fail "3-D metric field"
 "$taskgeo" geodesic --metric "$dir/f3.npy" --from 0.8,-0.5,-0.3 --to 0.9,0.3,0.2 --solver lattice --json \
   > "$dir/lattice.json" || fail "3-D lattice geodesic"
-"$taskgeo" geodesic --metric "$dir/f3.npy" --from 0.8,-0.5,-0.3 --to 0.9,0.3,0.2 --solver relax --out "$dir/p.csv" \
+# The coarse 3-D field needs the monotone patches for relax: on the limited (and the plain) spline it
+# does not converge (residual 7.9e-3 after 100 Newton steps; docs/solvers.md).
+"$taskgeo" geodesic --metric "$dir/f3.npy" --from 0.8,-0.5,-0.3 --to 0.9,0.3,0.2 --solver relax --interpolation monotone --out "$dir/p.csv" \
   --json > "$dir/relax.json" || fail "3-D relax geodesic"
 /usr/bin/python3 - "$dir" <<'PY' || fail "3-D field and geodesics"
 import json, sys

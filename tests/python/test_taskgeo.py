@@ -422,3 +422,30 @@ def test_ctrl_c_stops_a_solve_on_a_python_metric():
         taskgeo.geodesic(metric, [-0.5, -0.5], [0.5, 0.25], solver="lattice",
                          options=taskgeo.LatticeOptions(resolution=301))
     timer.join()
+
+
+def test_sampled_metric_takes_the_cli_field_options_and_names_its_interpolant():
+    m = taskgeo.gridworld(size=5)
+    f = taskgeo.metric_field(m, alpha=0.3, range=(-1, 1), resolution=11, progress=False)
+    assert taskgeo.SampledMetric(f).interpolation == "limited"
+    for interpolation in ("limited", "spline", "monotone"):
+        metric = taskgeo.SampledMetric(f, interpolation=interpolation)
+        r = taskgeo.geodesic(metric, [0.0, 0.8], [0.5, -0.5], solver="lattice")
+        assert r.summary.interpolant == interpolation
+    smoothed = taskgeo.SampledMetric(f, smooth=0.2, smooth_of="log")
+    assert smoothed.name.endswith("-smoothed-log")
+    with pytest.raises(taskgeo.Error, match="interpolation"):
+        taskgeo.SampledMetric(f, interpolation="cubic")
+
+
+def test_distance_map_on_the_half_plane():
+    # The closed form at the map's 121^2 grid over [0.25, 2.6]^2 from (0.5, 0.5).
+    metric = taskgeo.poincare_half_plane()
+    options = taskgeo.DistanceMapOptions(lower=[0.25, 0.25], upper=[2.6, 2.6], resolution=121)
+    d = taskgeo.distance_map(metric, [0.5, 0.5], options)
+    assert d.distance.shape == (121, 121) and d.flow.shape == (121, 121, 2)
+    exact = np.arccosh(1 + (1.5 ** 2 + 1.5 ** 2) / (2 * 0.5 * 2))
+    assert d.distance_at([2.0, 2.0]) == pytest.approx(exact, rel=1e-3)
+    path = d.backtrack([2.0, 2.0])
+    assert taskgeo.length(metric, path) == pytest.approx(exact, rel=1e-3)
+    assert d.summary.termination == "converged" and d.summary.interpolant == ""

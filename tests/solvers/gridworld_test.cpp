@@ -19,6 +19,12 @@ namespace {
 
 using namespace taskgeo;
 
+geometry::SampledMetricOptions Monotone() {
+  geometry::SampledMetricOptions o;
+  o.interpolation = geometry::SampledInterpolation::kMonotone;
+  return o;
+}
+
 const geometry::SampledMetric& GridWorldField() {
   static const std::shared_ptr<geometry::SampledMetric> metric = [] {
     geometry::MetricFieldOptions o;
@@ -26,7 +32,8 @@ const geometry::SampledMetric& GridWorldField() {
     o.threads = 2;
     const geometry::MetricField field =
         geometry::SampleMetricField(mdp::GridWorld(), geometry::GridAxes::Uniform(2, -1.0, 1.0, 41), o);
-    return geometry::SampledMetric::FromField(field);
+    // The monotone patches: the numbers below (and docs/solvers.md's) are theirs.
+    return geometry::SampledMetric::FromField(field, Monotone());
   }();
   return *metric;
 }
@@ -185,7 +192,7 @@ TEST(GridWorldField, RelaxationConvergesOnTheTruncatedField) {
   fo.friction.method = geometry::FrictionMethod::kTruncated;
   fo.friction.horizon = 2000;
   const auto field = geometry::SampledMetric::FromField(
-      geometry::SampleMetricField(mdp::GridWorld(), geometry::GridAxes::Uniform(2, -1.0, 1.0, 41), fo));
+      geometry::SampleMetricField(mdp::GridWorld(), geometry::GridAxes::Uniform(2, -1.0, 1.0, 41), fo), Monotone());
   solvers::GeodesicOptions o;
   o.lattice.axes = field->grid().axes;
   const auto route = solvers::MakeSolver("lattice", o)->Solve(*field, kFrom, kTo);

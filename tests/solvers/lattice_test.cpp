@@ -61,7 +61,8 @@ TEST(Lattice, LazyWeightsKeepTheEagerLengthsOnTheGridWorldField) {
   fo.progress = false;
   fo.threads = 2;
   const auto field = geometry::SampledMetric::FromField(
-      geometry::SampleMetricField(mdp::GridWorld(), geometry::GridAxes::Uniform(2, -1.0, 1.0, 41), fo));
+      geometry::SampleMetricField(mdp::GridWorld(), geometry::GridAxes::Uniform(2, -1.0, 1.0, 41), fo),
+      geometry::SampledMetricOptions{geometry::SampledInterpolation::kMonotone});
   for (int stencil : {8, 16, 32}) {
     solvers::LatticeOptions o;
     o.axes = field->grid().axes;

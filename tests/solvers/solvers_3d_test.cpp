@@ -114,7 +114,8 @@ TEST(GridWorld3d, FieldGeodesicMatchesTheExactMetric) {
   fo.maxent.alpha = 0.2;
   const geometry::MetricField field = geometry::SampleMetricField(m, geometry::GridAxes::Uniform(3, -1.0, 1.0, 9), fo);
   ASSERT_EQ(field.num_points(), 729);
-  const auto sampled = geometry::SampledMetric::FromField(field);
+  const auto sampled = geometry::SampledMetric::FromField(
+      field, geometry::SampledMetricOptions{geometry::SampledInterpolation::kMonotone});
   geometry::MdpMetricOptions mo;
   mo.maxent.alpha = 0.2;
   mo.domain = geometry::Domain{Eigen::VectorXd::Constant(3, -1.0), Eigen::VectorXd::Constant(3, 1.0), false};

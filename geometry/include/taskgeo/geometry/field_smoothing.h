@@ -16,9 +16,12 @@
 // for |k| <= floor(truncate * s + 0.5), normalised to sum 1, with mirror
 // boundaries (d c b a | a b c d | d c b a). sigma = 0 returns the input.
 #include <Eigen/Dense>
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "taskgeo/geometry/metric_field.h"
+#include "taskgeo/geometry/metric_sampled.h"
 
 namespace taskgeo::geometry {
 
@@ -37,5 +40,13 @@ struct MetricSmoothingOptions {
 // Throws taskgeo::Error for a non-uniform axis or sizes that do not match.
 std::vector<Eigen::MatrixXd> SmoothMetric(const GridAxes& grid, const std::vector<Eigen::MatrixXd>& node_metrics,
                                           const MetricSmoothingOptions& options = {});
+
+// A field's metric as a SampledMetric, Gaussian-smoothed first when
+// sigma > 0 (then named name + "-smoothed-" + of): `of` is "linear" (g
+// itself), "log" (the matrix log g, then exp) or "log-trace" (log Tr g: the
+// isotropic metric (Tr g) I). What `--smooth SIGMA --smooth-of OF` makes.
+// Throws taskgeo::Error naming a bad sigma or `of`.
+std::shared_ptr<SampledMetric> SmoothedFieldMetric(const MetricField& field, const SampledMetricOptions& options,
+                                                   double sigma, const std::string& of, const std::string& name);
 
 }  // namespace taskgeo::geometry

@@ -70,6 +70,11 @@ class Metric {
   // caps its order by it (shooting.h).
   static constexpr int kAnalytic = 1000;
   virtual int smoothness() const { return kAnalytic; }
+  // How g between samples is made: a sampled field's interpolant
+  // ("limited", "monotone", "spline"); empty for a metric evaluated exactly.
+  // Solvers copy it into their summary, so a result names the metric it
+  // was computed on.
+  virtual std::string interpolant() const { return ""; }
 
   // Calls of Evaluate so far (thread-safe): the solvers' cost measure.
   int64_t evaluations() const { return evaluations_.load(std::memory_order_relaxed); }
@@ -152,6 +157,7 @@ class BudgetedMetric : public Metric {
   bool exhausted() const { return exhausted_.load(std::memory_order_relaxed); }
   std::string Exhausted() const;
   int smoothness() const override { return inner_->smoothness(); }
+  std::string interpolant() const override { return inner_->interpolant(); }
 
  protected:
   void DoEvaluate(const Eigen::VectorXd& lambda, Eigen::MatrixXd* g, std::vector<Eigen::MatrixXd>* dg) const override;

@@ -22,8 +22,18 @@
 //     forms (S = a I + B, B traceless: exp S = e^a (cosh r I + sinh(r)/r B));
 //     in other dimensions exp comes from S's eigen-decomposition and its
 //     derivative from the divided differences of exp (Daleckii-Krein).
-// Two choices of nodal slopes (SampledInterpolation):
-//   - kMonotone (default): Steffen's (1990) monotone slopes, so along each
+// Three choices of nodal slopes (SampledInterpolation):
+//   - kLimited (default): the spline's slopes (below) where the data are
+//     smooth; where they are not (the second differences of the secants
+//     about a node differ by more than a factor 4: a wall, a kink) or beside
+//     a plateau, the slope is limited after Hyman (1983): clipped to
+//     [0, 3 min |s|] with the secants' sign where the data are monotone
+//     (both neighbouring cubics then are), |d| <= 3 min |s| at an extremum.
+//     On a smooth field it is the spline (C2, smoothness() 2 when nothing
+//     was limited); next to a wall it does not ring (a field that jumps from
+//     I to 1e12 I is exactly I in the cells whose nodes are I). Where a
+//     slope was limited the patches are C1 there (smoothness() 1).
+//   - kMonotone: Steffen's (1990) monotone slopes, so along each
 //     axis S never overshoots its neighbouring nodes: the one-node-wide
 //     ridge of the grid world stays one cell wide and gets no spurious
 //     valley beside it. Cross derivatives are Steffen slopes of the axis-0
@@ -41,8 +51,9 @@
 //     spline slopes of the axis-0 slopes (the bicubic Hermite patch with
 //     these nodal data is the tensor-product spline; the same per subset of
 //     axes in D dimensions).
-// d^2 g: in closed form for the 2-D spline (EvaluateSecond costs one
-// evaluation); the monotone patches, and every other dimension, keep Metric's forward differences of
+// d^2 g: in closed form for the 2-D C2 patches (the spline, and the limited
+// spline where nothing was limited; EvaluateSecond costs one evaluation);
+// the C1 patches, and every other dimension, keep Metric's forward differences of
 // dg (D + 1 evaluations): with the closed form, whose d^2 g jumps at every cell
 // edge, relaxation's Newton iteration on the 101 x 101 grid-world field
 // took 50 steps instead of 23 (docs/solvers.md).
@@ -60,13 +71,13 @@
 
 namespace taskgeo::geometry {
 
-enum class SampledInterpolation { kMonotone, kSpline };
+enum class SampledInterpolation { kMonotone, kSpline, kLimited };
 std::string ToString(SampledInterpolation interpolation);
-// "monotone" or "spline"; throws taskgeo::Error naming the known ones.
+// "monotone", "spline" or "limited"; throws taskgeo::Error naming the known ones.
 SampledInterpolation SampledInterpolationFromString(const std::string& name);
 
 struct SampledMetricOptions {
-  SampledInterpolation interpolation = SampledInterpolation::kMonotone;
+  SampledInterpolation interpolation = SampledInterpolation::kLimited;
   double relative_floor = 1e-14;
   double absolute_floor = 1e-300;  // keeps log finite for an all-zero node
   bool IsValid(std::string* why) const;
@@ -92,7 +103,15 @@ class SampledMetric : public Metric {
   std::string name() const override { return name_; }
   const GridAxes& grid() const { return grid_; }
   SampledInterpolation interpolation() const { return interpolation_; }
-  int smoothness() const override { return interpolation_ == SampledInterpolation::kSpline ? 2 : 1; }
+  // 2 for the spline, and for the limited spline where the limiter changed
+  // no slope (then it is the spline); 1 otherwise.
+  int smoothness() const override {
+    return interpolation_ == SampledInterpolation::kMonotone || limited_slopes_ > 0 ? 1 : 2;
+  }
+  // The interpolant's name (ToString(interpolation())).
+  std::string interpolant() const override { return ToString(interpolation_); }
+  // kLimited: the nodal slopes (per component and subset of axes) the limiter changed.
+  int64_t limited_slopes() const { return limited_slopes_; }
   // Nodes where at least one eigenvalue was raised to the floor.
   int64_t floored_nodes() const { return floored_nodes_; }
   // Cells refused for depending on a failed point of the field.
@@ -129,7 +148,7 @@ class SampledMetric : public Metric {
   std::vector<double> data_;
   std::string name_;
   SampledInterpolation interpolation_;
-  int64_t floored_nodes_ = 0;
+  int64_t floored_nodes_ = 0, limited_slopes_ = 0;
   // Per cell (C order over the n_k - 1 cells of each axis): the failed node
   // it depends on, -1 for none; empty when the field had no failed point.
   std::vector<int64_t> unknown_cell_node_;

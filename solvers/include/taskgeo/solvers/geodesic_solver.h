@@ -61,6 +61,7 @@ struct SolverSummary {
   double tolerance = 0;
   bool tolerance_met = false;
   double regularization = 0;  // the eps of g + eps I
+  std::string interpolant;    // Metric::interpolant(): a sampled field's interpolant, empty for an exact metric
   double length = 0;          // Length(metric, path, eps)
   double energy = 0;          // Energy(metric, path, eps)
   int path_points = 0;

@@ -1,8 +1,13 @@
 #pragma once
-// The `auto` pipeline: the lattice finds the global route (Dijkstra cannot
-// be trapped on the wrong side of a high-friction ridge, as a local method
-// started on the straight line can), relaxation refines it to a smooth
-// geodesic, and shooting polishes that to the ODE's tolerance. If the polish
+// The `auto` pipeline: a global route first (route = "eikonal", the default:
+// the backtracked fast-marching distance map, distance_map.h; "lattice":
+// Dijkstra on a stencil graph; neither can be trapped on the wrong side of
+// a high-friction ridge, as a local method started on the straight line
+// can), relaxation refines it to a smooth geodesic, and shooting polishes
+// that to the ODE's tolerance. Where the eikonal route cannot be backtracked
+// (a degenerate metric's map may offer no descent to the source), the
+// lattice route replaces it and the message says why. Beyond 3-D, where neither route exists,
+// relaxation starts from the straight line and the summary says so. If the polish
 // fails to converge, the converged relaxation is the result and the summary
 // says so; the stages' own summaries are kept in summary.stages.
 // The polish is skipped (and the summary says why) where g + eps I has a
@@ -12,6 +17,7 @@
 // and its geodesics non-unique, so shooting cannot converge there.
 #include <string>
 
+#include "taskgeo/solvers/distance_map.h"
 #include "taskgeo/solvers/geodesic_solver.h"
 #include "taskgeo/solvers/lattice.h"
 #include "taskgeo/solvers/relaxation.h"
@@ -20,7 +26,8 @@
 namespace taskgeo::solvers {
 
 struct PipelineOptions {
-  bool polish = true;  // run the shooting stage
+  std::string route = "eikonal";  // the global stage: eikonal or lattice
+  bool polish = true;             // run the shooting stage
   double polish_max_condition = 1e12;
   bool IsValid(std::string* why) const;
 };
@@ -28,14 +35,15 @@ struct PipelineOptions {
 class PipelineSolver : public GeodesicSolver {
  public:
   PipelineSolver(LatticeOptions lattice = {}, RelaxationOptions relaxation = {}, ShootingOptions shooting = {},
-                 PipelineOptions options = {});
+                 PipelineOptions options = {}, EikonalOptions eikonal = {});
   std::string name() const override { return "auto"; }
-  // An initial path replaces the lattice stage.
+  // An initial path replaces the route stage.
   GeodesicResult Solve(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
                        const geometry::Path* initial = nullptr) const override;
 
  private:
   LatticeSolver lattice_;
+  EikonalSolver eikonal_;
   RelaxationSolver relaxation_;
   ShootingSolver shooting_;
   PipelineOptions options_;

@@ -1,11 +1,12 @@
 #pragma once
 // Solvers by name, so the command line, the benchmark and the tests pick
-// them alike: "shooting", "relax", "lattice", "spectral", "auto".
+// them alike: "shooting", "relax", "lattice", "eikonal", "spectral", "auto".
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "taskgeo/solvers/distance_map.h"
 #include "taskgeo/solvers/geodesic_solver.h"
 #include "taskgeo/solvers/lattice.h"
 #include "taskgeo/solvers/pipeline.h"
@@ -21,6 +22,7 @@ struct GeodesicOptions {
   RelaxationOptions relaxation;
   LatticeOptions lattice;
   SpectralOptions spectral;
+  EikonalOptions eikonal;
   PipelineOptions pipeline;
 
   // The same eps of g + eps I for every solver (cross-solver comparisons
