@@ -117,6 +117,7 @@ Registration distance_map_command(
                           {"wall_ms", map.summary.wall_ms},
                           {"largest_offset", map.summary.largest_offset},
                           {"dropped_terms", map.summary.dropped_terms},
+                          {"floored_nodes", map.summary.floored_nodes},
                           {"message", map.summary.message},
                           {"out", *out}};
       if (!to->empty()) {

@@ -117,6 +117,7 @@ void BindSolvers(py::module_& m) {
       .def_readonly("accepted", &solvers::DistanceMapSummary::accepted)
       .def_readonly("metric_evaluations", &solvers::DistanceMapSummary::metric_evaluations)
       .def_readonly("dropped_terms", &solvers::DistanceMapSummary::dropped_terms)
+      .def_readonly("floored_nodes", &solvers::DistanceMapSummary::floored_nodes)
       .def_readonly("largest_offset", &solvers::DistanceMapSummary::largest_offset)
       .def_readonly("order", &solvers::DistanceMapSummary::order)
       .def_readonly("wall_ms", &solvers::DistanceMapSummary::wall_ms)

@@ -15,6 +15,8 @@ namespace taskgeo::solvers {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// The smallest eigenvalue of H g H kept, relative to the largest.
+constexpr double kConditionFloor = 1e-14;
 
 // A superbase (D + 1 vectors summing to zero) is obtuse for D when every
 // pair has b_i^T D b_j <= 0; a positive pair is flipped (Selling's step),
@@ -111,6 +113,7 @@ std::string DistanceMapSummary::BriefReport() const {
   s << "distance map: " << ToString(termination) << " (" << message << "); " << accepted << " of " << nodes
     << " nodes reached, order " << order << ", " << metric_evaluations << " metric evaluations, " << wall_ms
     << " ms, longest offset " << largest_offset << " cells, " << dropped_terms << " terms dropped at the edge";
+  if (floored_nodes > 0) s << ", " << floored_nodes << " nodes with g's condition floored at 1e14";
   if (!interpolant.empty()) s << ", " << interpolant << " interpolant";
   return s.str();
 }
@@ -160,6 +163,7 @@ class FastMarching {
     Dependents();
     map_.distance.assign(N_, kInf);
     map_.flow.assign(N_ * D, 0.0);
+    map_.parent.assign(N_, -1);
     state_.assign(N_, kFar);
     Source();
     March();
@@ -200,8 +204,18 @@ class FastMarching {
       const IVec i = At(v);
       const Mat g = geometry::Regularized(metric_.G(Point(i)), o_.regularization);
       const Mat m = h.asDiagonal() * g * h.asDiagonal();
-      const Mat inv = m.inverse();
-      if (!Selling<D>(0.5 * (inv + inv.transpose()), w, e))
+      // The inverse from m's eigenvalues, floored at kConditionFloor times
+      // the largest: past a condition of ~1e14 the smallest eigenvalue of a
+      // computed g is rounding (a rank-one metric's, or exp of an
+      // interpolated log g's), possibly negative, and the inverse would be
+      // noise.
+      const Eigen::SelfAdjointEigenSolver<Mat> eigen(0.5 * (m + m.transpose()));
+      Vec lambda = eigen.eigenvalues();
+      const double floor = kConditionFloor * lambda.maxCoeff();
+      if (lambda.minCoeff() < floor) ++map_.summary.floored_nodes;
+      lambda = lambda.cwiseMax(floor);
+      const Mat inv = eigen.eigenvectors() * lambda.cwiseInverse().asDiagonal() * eigen.eigenvectors().transpose();
+      if (!(floor > 0) || !Selling<D>(0.5 * (inv + inv.transpose()), w, e))
         throw Error("distance map: g + eps I is not positive definite at (" + FormatVector(Point(i)) + ")");
       for (int j = 0; j < J; ++j) {
         const IVec off = e[j];
@@ -359,11 +373,19 @@ class FastMarching {
         // The geodesic flow D grad d from the scheme's active differences.
         Update(v, &active);
         Vec flow = Vec::Zero();
+        double largest_share = -1;
         for (int t = 0; t < active; ++t) {
           const Term& term = terms_[t];
           const double difference = term.scale * (d - term.value);
-          flow += rho_[v * J + size_t(term.j)] * difference * double(-term.side) *
-                  offset_[v * J + size_t(term.j)].template cast<double>();
+          const double rho = rho_[v * J + size_t(term.j)];
+          const IVec& e = offset_[v * J + size_t(term.j)];
+          flow += rho * difference * double(-term.side) * e.template cast<double>();
+          // The parent: the upwind node of the term with the largest share
+          // rho (difference)^2 of the scheme's sum (which is 1).
+          if (rho * difference * difference > largest_share) {
+            largest_share = rho * difference * difference;
+            map_.parent[v] = static_cast<int64_t>(Node(At(v) + term.side * e));
+          }
         }
         for (int k = 0; k < D; ++k) map_.flow[v * D + size_t(k)] = flow[k] * h_[k];
       }
@@ -414,8 +436,6 @@ void Locate(const std::vector<std::vector<double>>& axes, const Eigen::VectorXd&
     (*fraction)[k] = t - i;
   }
 }
-
-int Pow3(int D) { return D == 2 ? 9 : 27; }
 
 size_t Strided(const std::vector<std::vector<double>>& axes, const std::vector<int>& i) {
   size_t v = 0;
@@ -526,42 +546,37 @@ geometry::Path DistanceMap::Backtrack(const Eigen::VectorXd& target, double step
   }
   if (!reached) {
     // Where the metric is (nearly) degenerate the flow may slide along a
-    // direction that costs nothing and never reach the source: descend the
-    // map instead, node to node, to the neighbour (of the 3^D - 1) with the
-    // least distance, from the target's nearest node. (distance, distance to
-    // the source) decreases strictly along it, so it ends at a local minimum:
-    // the source's nodes, or a refusal.
-    points.assign(1, (target - lower).cwiseQuotient(h));
-    std::vector<int> at(static_cast<size_t>(D)), best(static_cast<size_t>(D)), next(static_cast<size_t>(D));
-    for (int k = 0; k < D; ++k)
-      at[size_t(k)] = std::clamp(static_cast<int>(std::lround(points[0][k])), 0, int(axes[size_t(k)].size()) - 1);
-    while ((Eigen::Map<const Eigen::VectorXi>(at.data(), D).cast<double>() - src).norm() > 1.75) {
-      // Lexicographic (distance, index distance to the source): a plateau of
-      // the map (a rank-one metric's free directions) is crossed towards the source.
-      auto to_source = [&](const std::vector<int>& i) {
-        return (Eigen::Map<const Eigen::VectorXi>(i.data(), D).cast<double>() - src).norm();
-      };
-      double least = distance[Strided(axes, at)], nearest = to_source(at);
-      best = at;
-      for (int move = 0; move < Pow3(D); ++move) {
-        bool inside = true;
-        for (int k = 0, m = move; k < D; ++k, m /= 3) {
-          next[size_t(k)] = at[size_t(k)] + m % 3 - 1;
-          inside = inside && next[size_t(k)] >= 0 && next[size_t(k)] < int(axes[size_t(k)].size());
-        }
-        if (!inside) continue;
-        const double d = distance[Strided(axes, next)], r = to_source(next);
-        if (d < least || (d == least && r < nearest)) {
-          least = d;
-          nearest = r;
-          best = next;
-        }
+    // direction that costs nothing and never reach the source: follow the
+    // scheme's own upwind parents instead, from the reached corner of the
+    // target's cell with the least distance. Each parent was accepted
+    // before its child, so the chain ends at the source's nodes.
+    Locate(axes, target, &cell, &u);
+    size_t start = 0;
+    double least = kInf;
+    std::vector<int> node(static_cast<size_t>(D));
+    for (int corner = 0; corner < (1 << D); ++corner) {
+      for (int k = 0; k < D; ++k) node[size_t(k)] = cell[size_t(k)] + (corner >> k & 1);
+      const size_t n = Strided(axes, node);
+      if (distance[n] < least) {
+        least = distance[n];
+        start = n;
       }
-      if (best == at)
-        throw Error("distance map: the backtracking from (" + FormatVector(target) +
-                    ") neither followed the flow to the source nor found a descent to it");
-      at = best;
-      points.push_back(Eigen::Map<const Eigen::VectorXi>(at.data(), D).cast<double>());
+    }
+    Require(std::isfinite(least), "distance map: the target (" + FormatVector(target) + ") was not reached");
+    points.assign(1, (target - lower).cwiseQuotient(h));
+    auto index_point = [&](size_t n) {
+      Eigen::VectorXd x(D);
+      for (int k = D - 1; k >= 0; --k) {
+        const size_t size = axes[size_t(k)].size();
+        x[k] = double(n % size);
+        n /= size;
+      }
+      return x;
+    };
+    for (int64_t n = static_cast<int64_t>(start); n >= 0; n = parent[size_t(n)]) {
+      points.push_back(index_point(size_t(n)));
+      if (static_cast<int>(points.size()) > static_cast<int>(distance.size()) + 1)
+        throw Error("distance map: the upwind parents from (" + FormatVector(target) + ") form a cycle");
     }
   }
   points.push_back(src);

@@ -177,7 +177,8 @@ refused "stale checkpoint: same MDP file name, other probabilities" content_crc3
 
 # --- Field sets: flips, truncations and mixes of every file read back ------
 section "field sets"
-read_field=("$taskgeo" geodesic --metric "$tmp/fs.npy" --from -0.5,-0.5 --to 0.5,0.25 --solver relax --out "$tmp/g.csv")
+# Read by the lattice, which converges on any field: the section is about reading the set.
+read_field=("$taskgeo" geodesic --metric "$tmp/fs.npy" --from -0.5,-0.5 --to 0.5,0.25 --solver lattice --out "$tmp/g.csv")
 fresh_set() { for f in "$tmp"/ref.*; do cp "$f" "$tmp/fs.${f#"$tmp"/ref.}"; done; }
 fresh_set
 "${read_field[@]}" > /dev/null || fail "the reference field does not load"

@@ -12,6 +12,12 @@ namespace {
 
 using namespace taskgeo;
 
+geometry::SampledMetricOptions WithInterpolation(geometry::SampledInterpolation interpolation) {
+  geometry::SampledMetricOptions options;
+  options.interpolation = interpolation;
+  return options;
+}
+
 geometry::SampledMetric SampledPoincare(int n, geometry::SampledMetricOptions options = {}) {
   const geometry::GridAxes grid{{[&] {
     std::vector<double> a(static_cast<size_t>(n));
@@ -39,10 +45,12 @@ double MaxRelativeError(const geometry::SampledMetric& s) {
 }
 
 TEST(SampledMetric, InterpolatesASmoothMetricAtThirdOrder) {
-  const double coarse = MaxRelativeError(SampledPoincare(21));
-  const double fine = MaxRelativeError(SampledPoincare(41));
-  std::printf("log-Euclidean interpolation of the half-plane: max relative error %.3g (21 nodes), %.3g (41 nodes)\n",
-              coarse, fine);
+  const auto monotone = WithInterpolation(geometry::SampledInterpolation::kMonotone);
+  const double coarse = MaxRelativeError(SampledPoincare(21, monotone));
+  const double fine = MaxRelativeError(SampledPoincare(41, monotone));
+  std::printf(
+      "monotone log-Euclidean interpolation of the half-plane: max relative error %.3g (21 nodes), %.3g (41 nodes)\n",
+      coarse, fine);
   EXPECT_LT(fine, 1e-3);
   EXPECT_GT(coarse / fine, 6.0);  // h^3: 8
 }
@@ -183,7 +191,7 @@ double SecondDerivativeError(const geometry::Metric& m, const Eigen::Vector2d& x
 TEST(SampledMetric, SecondDerivativesAreForwardDifferencesOfDg) {
   // Metric::EvaluateSecond's default, inside cells (the monotone patches are
   // C1 only: d2 g jumps across cell edges).
-  const geometry::SampledMetric s = SampledPoincare(21);
+  const geometry::SampledMetric s = SampledPoincare(21, WithInterpolation(geometry::SampledInterpolation::kMonotone));
   for (const Eigen::Vector2d& x :
        {Eigen::Vector2d(0.123, 0.77), Eigen::Vector2d(-1.03, 1.93), Eigen::Vector2d(0.61, 0.31)}) {
     double scale = 0;
@@ -214,8 +222,7 @@ TEST(SampledMetric, SecondDerivativesAreForwardDifferencesOfDg) {
 // ---- The C2 spline of log g -------------------------------------------------
 
 TEST(SampledMetricSpline, InterpolatesTheHalfPlaneAtFourthOrder) {
-  geometry::SampledMetricOptions spline;
-  spline.interpolation = geometry::SampledInterpolation::kSpline;
+  const auto spline = WithInterpolation(geometry::SampledInterpolation::kSpline);
   double errors[3];
   const int nodes[3] = {21, 41, 81};
   for (int k = 0; k < 3; ++k) errors[k] = MaxRelativeError(SampledPoincare(nodes[k], spline));
@@ -225,7 +232,8 @@ TEST(SampledMetricSpline, InterpolatesTheHalfPlaneAtFourthOrder) {
   EXPECT_GT(errors[0] / errors[1], 12.0);
   EXPECT_GT(errors[1] / errors[2], 12.0);
   // Against the monotone patches' third order at 41 nodes (6.3e-4).
-  EXPECT_LT(errors[1], 0.3 * MaxRelativeError(SampledPoincare(41)));
+  EXPECT_LT(errors[1],
+            0.3 * MaxRelativeError(SampledPoincare(41, WithInterpolation(geometry::SampledInterpolation::kMonotone))));
 }
 
 TEST(SampledMetricSpline, ReproducesACubicLogMetricExactly) {

@@ -7,7 +7,8 @@
 // first reduction of quadratic forms", SIAM J. Numer. Anal. 2019).
 //
 // Scheme. In grid-index coordinates (lambda_k = lower_k + h_k i_k) the
-// inverse metric D = (H (g + eps I) H)^-1, H = diag(h), is decomposed by
+// inverse metric D = (H (g + eps I) H)^-1, H = diag(h) (its eigenvalues
+// floored at 1e-14 of the largest, a condition of 1e14), is decomposed by
 // Selling's algorithm as D = sum_j rho_j e_j e_j^T with rho_j >= 0 and
 // integer offsets e_j (3 in 2-D, 6 in 3-D; the obtuse superbase of D gives
 // them), so grad d^T D grad d = sum_j rho_j (e_j . grad d)^2 and the
@@ -69,6 +70,7 @@ struct DistanceMapSummary {
   int64_t nodes = 0, accepted = 0;  // grid nodes; nodes reached (finite distance)
   int64_t metric_evaluations = 0;
   int64_t dropped_terms = 0;  // Selling terms whose offset left the grid
+  int64_t floored_nodes = 0;  // nodes whose H g H had eigenvalues below 1e-14 of its largest, raised to it
   int largest_offset = 0;     // the longest offset used, max-norm in cells
   int order = 2;
   double wall_ms = 0;
@@ -82,6 +84,12 @@ struct DistanceMap {
   // Per node (C order over the axes): the distance (+inf where not reached)
   // and the geodesic flow D grad d in lambda units (dimension() entries).
   std::vector<double> distance, flow;
+  // Per node, the upwind node its distance came from (the accepted
+  // neighbour whose term carries the largest share of the scheme's sum), -1
+  // at the source's nodes and where not reached. Accepted before its child,
+  // so following parents always ends at the source: the fallback path where
+  // the flow does not lead there (a rank-one metric's free directions).
+  std::vector<int64_t> parent;
   DistanceMapSummary summary;
 
   int dimension() const { return static_cast<int>(axes.size()); }
