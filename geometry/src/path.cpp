@@ -83,6 +83,31 @@ struct Segments {
   }
 };
 
+// The local u in (0, 1) where a cubic segment's coordinate c may be
+// extreme: the zeros of its derivative, the quadratic
+// (6a + 3da - 6b + 3db) u^2 + (6b - 6a - 4da - 2db) u + da.
+std::vector<double> CriticalPoints(const Path& path, int k, int c) {
+  const double h = path.times[k + 1] - path.times[k];
+  const double a = path.points(k, c), b = path.points(k + 1, c);
+  const double da = Tangent(path, k)[c] * h, db = Tangent(path, k + 1)[c] * h;
+  const double A = 6 * a + 3 * da - 6 * b + 3 * db, B = 6 * b - 6 * a - 4 * da - 2 * db, C = da;
+  std::vector<double> roots;
+  if (A == 0) {
+    if (B != 0) roots.push_back(-C / B);
+  } else {
+    const double disc = B * B - 4 * A * C;
+    if (disc >= 0) {
+      const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
+      roots.push_back(q / A);
+      if (q != 0) roots.push_back(C / q);
+    }
+  }
+  std::vector<double> inside;
+  for (double u : roots)
+    if (u > 0 && u < 1) inside.push_back(u);
+  return inside;
+}
+
 int SegmentOf(const Path& p, double t) {
   const auto it = std::upper_bound(p.times.data(), p.times.data() + p.times.size(), t);
   const int k = static_cast<int>(it - p.times.data()) - 1;
@@ -195,6 +220,22 @@ void Sample(const Path& path, double t, Eigen::VectorXd* x, Eigen::VectorXd* v) 
 }
 
 }  // namespace
+
+bool PathStaysInside(const Path& path, const Domain& domain) {
+  Check(path);
+  for (int k = 0; k < path.size(); ++k)
+    if (!domain.Contains(path.points.row(k).transpose())) return false;
+  if (path.interpolation == PathInterpolation::kLinear) return true;
+  const Segments segments(path);
+  Eigen::VectorXd x;
+  for (int k = 0; k + 1 < path.size(); ++k)
+    for (int c = 0; c < static_cast<int>(path.points.cols()); ++c)
+      for (double u : CriticalPoints(path, k, c)) {
+        segments.At(k, u, &x, nullptr);
+        if (!domain.Contains(x)) return false;
+      }
+  return true;
+}
 
 Eigen::VectorXd PathPoint(const Path& path, double t) {
   Eigen::VectorXd x;

@@ -17,6 +17,11 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // The smallest eigenvalue of H g H kept, relative to the largest.
 constexpr double kConditionFloor = 1e-14;
+// A Selling term may be dropped where both its upwind nodes leave the grid:
+// next to an edge or corner with short offsets (the boundary is an outflow
+// boundary), but a longer offset means the metric's anisotropy is beyond
+// what the grid can resolve, and dropping it would ignore g's cost along it.
+constexpr int kLongestDroppedOffset = 2;
 
 // A superbase (D + 1 vectors summing to zero) is obtuse for D when every
 // pair has b_i^T D b_j <= 0; a positive pair is flipped (Selling's step),
@@ -223,6 +228,11 @@ class FastMarching {
         // A term needs at least one of its two upwind nodes on the grid.
         if (!Inside(i + off) && !Inside(i - off)) {
           ++map_.summary.dropped_terms;
+          if (off.cwiseAbs().maxCoeff() > kLongestDroppedOffset)
+            throw Error("distance map: g's anisotropy at (" + FormatVector(Point(i)) + ") needs a stencil offset of " +
+                        std::to_string(off.cwiseAbs().maxCoeff()) +
+                        " cells, which leaves the grid on both sides; the map would underestimate the distance"
+                        " there (the lattice, whose edges integrate g, does not)");
           continue;
         }
         rho_[v * J + size_t(j)] = w[j];
@@ -663,13 +673,13 @@ GeodesicResult EikonalSolver::Solve(const geometry::Metric& metric, const Eigen:
   if (o.axes.empty())
     o.axes = internal::BoxAxes(metric, from, to, o.lower, o.upper, options_.margin,
                                o.resolution != 0 ? o.resolution : (D == 2 ? 121 : 41), name());
-  const DistanceMap map = ComputeDistanceMap(metric, from, o);
   SolverSummary s;
   s.solver = name();
   s.iterations = 1;
   s.regularization = o.regularization;
   geometry::Path path;
   try {
+    const DistanceMap map = ComputeDistanceMap(metric, from, o);
     s.length = map.DistanceAt(to);
     path = map.Backtrack(to, o.step);
     s.energy = s.length * s.length;

@@ -13,6 +13,10 @@ bool PipelineOptions::IsValid(std::string* why) const {
     if (why) *why = "route must be eikonal or lattice, got '" + route + "'";
     return false;
   }
+  if (route_min_nodes != 0 && route_min_nodes < 2) {
+    if (why) *why = "route_min_nodes must be 0 (the dimension's default) or >= 2";
+    return false;
+  }
   if (polish_max_condition >= 1) return true;
   if (why) *why = "polish_max_condition must be >= 1";
   return false;
@@ -30,6 +34,22 @@ double LargestCondition(const geometry::Metric& metric, const geometry::Path& pa
     largest = std::max(largest, e[0] > 0 ? e[e.size() - 1] / e[0] : std::numeric_limits<double>::infinity());
   }
   return largest;
+}
+
+// Each axis with fewer than min_nodes nodes has every cell split into k
+// equal parts, k the least that reaches min_nodes.
+std::vector<std::vector<double>> Subdivided(std::vector<std::vector<double>> axes, int min_nodes) {
+  for (auto& a : axes) {
+    const int cells = static_cast<int>(a.size()) - 1;
+    if (cells < 1 || cells + 1 >= min_nodes) continue;
+    const int k = (min_nodes - 1 + cells - 1) / cells;
+    std::vector<double> fine;
+    for (int c = 0; c < cells; ++c)
+      for (int j = 0; j < k; ++j) fine.push_back(a[size_t(c)] + (a[size_t(c) + 1] - a[size_t(c)]) * j / k);
+    fine.push_back(a.back());
+    a = std::move(fine);
+  }
+  return axes;
 }
 
 }  // namespace
@@ -56,15 +76,20 @@ GeodesicResult PipelineSolver::Solve(const geometry::Metric& metric, const Eigen
   std::string start = "the given start";
   const int D = metric.dimension();
   if (!initial && (D == 2 || D == 3)) {
+    const int min_nodes = options_.route_min_nodes != 0 ? options_.route_min_nodes : (D == 2 ? 101 : 21);
+    LatticeOptions lattice_options = lattice_.options();
+    EikonalOptions eikonal_options = eikonal_.options();
+    lattice_options.axes = Subdivided(lattice_options.axes, min_nodes);
+    eikonal_options.map.axes = Subdivided(eikonal_options.map.axes, min_nodes);
     bool eikonal = options_.route == "eikonal";
     std::string fallback;
     // An eikonal route that cannot be backtracked (a degenerate metric's map
     // may have no descent to the source) gives way to the lattice's.
-    if (eikonal && !solvers::Solve(eikonal_, metric, from, to, &route).IsSolutionUsable()) {
+    if (eikonal && !solvers::Solve(EikonalSolver(eikonal_options), metric, from, to, &route).IsSolutionUsable()) {
       fallback = "; the eikonal route failed: " + route.summary.message;
       eikonal = false;
     }
-    if (!eikonal) route = lattice_.Solve(metric, from, to);
+    if (!eikonal) route = LatticeSolver(lattice_options).Solve(metric, from, to);
     s.stages.push_back(route.summary);
     initial = &route.path;
     std::ostringstream m;

@@ -292,9 +292,11 @@ GeodesicResult RelaxAt(const RelaxationOptions& o, const std::string& name, cons
   // The cubic form through the points is O(h^4) in length on a smooth
   // metric; across a sampled wall it can overshoot into the wall, and the
   // polyline (what E_N measured) is then the shorter curve: return the shorter.
+  // Next to the domain's edge the cubic may leave the domain: the polyline then.
   path.interpolation = geometry::PathInterpolation::kCubic;
   if (s.tolerance_met &&
-      PolylineLength(metric, path, o.regularization) < geometry::Length(metric, path, o.regularization))
+      (!geometry::PathStaysInside(path, metric.domain()) ||
+       PolylineLength(metric, path, o.regularization) < geometry::Length(metric, path, o.regularization)))
     path.interpolation = geometry::PathInterpolation::kLinear;
   return internal::Finish(metric, std::move(path), std::move(s), evaluations, clock);
 }

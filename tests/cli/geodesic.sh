@@ -156,6 +156,21 @@ for solver in lattice eikonal; do
     || fail "$solver on the field exited non-zero"
   grep -q '"interpolant": "limited"' "$dir/s_$solver.json" || fail "$solver: the interpolant is not named"
 done
+# auto from no start on that grid-world field: the eikonal map refuses the
+# rank-one metric's anisotropy (its stencils would leave the grid), the
+# lattice route on the field's nodes subdivided to 101 per axis replaces it,
+# and relaxation converges below the route.
+"$taskgeo" geodesic --metric "$dir/f.npy" --from 0,0.8 --to 0.5,-0.5 --solver auto --json > "$dir/auto.json" \
+  || fail "auto on the grid-world field exited non-zero"
+python3 - "$dir/auto.json" <<'PY' || fail "auto on the grid-world field"
+import json, sys
+j = json.load(open(sys.argv[1]))
+route, relax = j["stages"][0], j["stages"][1]
+assert j["converged"] and route["solver"] == "lattice" and relax["solver"] == "relax", j
+assert "101 x 101 nodes" in route["message"], route["message"]
+assert "the eikonal route failed" in j["message"] and "anisotropy" in j["message"], j["message"]
+assert j["length"] < 0.8 * route["length"], (j["length"], route["length"])
+PY
 expect_error_naming "--order" distance-map --metric poincare --from 0.5,0.5 --box 0.25:2.6 --order 3 --out "$dir/m.npy"
 expect_error_naming "--out" distance-map --metric poincare --from 0.5,0.5 --box 0.25:2.6 --out "$dir/m.txt"
 expect_error_naming "--path-out" distance-map --metric poincare --from 0.5,0.5 --box 0.25:2.6 --path-out "$dir/p.csv" \

@@ -70,4 +70,27 @@ TEST(PathFunctionals, RejectInvalidPaths) {
   EXPECT_THROW(geometry::PathInterpolationFromString("spline"), Error);
 }
 
+TEST(PathStaysInside, FindsTheCubicsOvershootBetweenSamples) {
+  // Samples (0, 0), (0.5, 0.9), (2, 1) at t = 0, 0.5, 1: the end tangent's
+  // y-component is the parabola's y'(1) = -0.6 < 0, so the last cubic
+  // segment rises above y = 1 before it ends there, on the box's edge.
+  geometry::Path p;
+  p.points.resize(3, 2);
+  p.points << 0, 0, 0.5, 0.9, 2, 1;
+  p.times = Eigen::Vector3d(0, 0.5, 1);
+  p.interpolation = geometry::PathInterpolation::kCubic;
+  geometry::Domain box{Eigen::Vector2d(-10, -10), Eigen::Vector2d(10, 1)};
+  double highest = 0;
+  for (int k = 0; k <= 1000; ++k) highest = std::max(highest, geometry::PathPoint(p, k / 1000.0)[1]);
+  ASSERT_GT(highest, 1.01);
+  EXPECT_FALSE(geometry::PathStaysInside(p, box));
+  box.upper[1] = highest + 1e-5;  // the 1001 samples miss the maximum by O(1e-7)
+  EXPECT_TRUE(geometry::PathStaysInside(p, box));
+  box.upper[1] = 1;
+  p.interpolation = geometry::PathInterpolation::kLinear;
+  EXPECT_TRUE(geometry::PathStaysInside(p, box));
+  p.points(1, 0) = 11;  // a sample outside
+  EXPECT_FALSE(geometry::PathStaysInside(p, box));
+}
+
 }  // namespace

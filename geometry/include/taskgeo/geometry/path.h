@@ -47,6 +47,11 @@ Path StraightPath(const Eigen::VectorXd& from, const Eigen::VectorXd& to, int n,
 Eigen::VectorXd PathPoint(const Path& path, double t);
 Eigen::VectorXd PathVelocity(const Path& path, double t);
 
+// Whether the interpolated curve, not only its samples, lies in the domain:
+// exact for both forms (a cubic segment's coordinates are checked at their
+// end points and at the zeros of their derivative).
+bool PathStaysInside(const Path& path, const Domain& domain);
+
 // The metric is g + regularization * I in all of these.
 double Length(const Metric& metric, const Path& path, double regularization = 0);
 double Energy(const Metric& metric, const Path& path, double regularization = 0);

@@ -19,7 +19,10 @@
 // decreases along it, the one-sided difference is the second-order one,
 // (3 d(x) - 4 d(x - e) + d(x - 2 e)) / 2 (order = 2, the default). An
 // offset whose nodes leave the grid drops its term (the scheme stays
-// monotone; the boundary is an outflow boundary).
+// monotone; the boundary is an outflow boundary) where the offset is short
+// (<= 2 cells); a longer one means the anisotropy is beyond the grid (a
+// rank-one metric such as the grid world's needs offsets of sqrt(condition)
+// cells) and the map is refused rather than underestimated.
 // Factoring (on by default): with d = d0 + tau, d0(x) = |x - source| in
 // the constant metric g(source), each upwind difference of d is tau's
 // difference plus d0's exact derivative along the offset; d0 carries the
@@ -102,8 +105,8 @@ struct DistanceMap {
   geometry::Path Backtrack(const Eigen::VectorXd& target, double step = 0.25) const;
 };
 
-// Throws taskgeo::Error on bad options, a source outside the grid, or a
-// grid that is not equally spaced.
+// Throws taskgeo::Error on bad options, a source outside the grid, a grid
+// that is not equally spaced, or an anisotropy the grid cannot resolve.
 DistanceMap ComputeDistanceMap(const geometry::Metric& metric, const Eigen::VectorXd& source,
                                const DistanceMapOptions& options = {});
 
