@@ -119,6 +119,13 @@ KillWait=2
 NodeName=node0 NodeHostname=$host NodeAddr=127.0.0.1 CPUs=4 State=UNKNOWN
 PartitionName=test Nodes=ALL Default=YES MaxTime=INFINITE State=UP
 CONF
+# The cluster uses no cgroup (proctrack/linuxproc, task/none), but slurmd 22.05
+# loads a cgroup plugin at start, by default the one that autodetect finds
+# mounted at /sys/fs/cgroup; where none is (a chroot with /sys bind-mounted
+# alone) slurmd exits with "No filesystem mounted on /sys/fs/cgroup".
+# cgroup/v1 is named, read from the directory of slurm.conf: it loads without
+# touching a cgroup hierarchy, so it loads on cgroup v1 and v2 machines alike.
+echo "CgroupPlugin=cgroup/v1" > "$tmp/cgroup.conf"
 export SLURM_CONF="$tmp/slurm.conf"
 slurmctld -D -i -f "$SLURM_CONF" > "$tmp/log/slurmctld.out" 2>&1 &
 daemons+=($!)
