@@ -273,7 +273,10 @@ grep -q "array task 4 is run 0 of 1 in fig3.json" "$tmp/b/sweep-${array}_4.out" 
   || fail "(b) task 4 did not take fig3.json's run: $(cat "$tmp/b/sweep-${array}_4.out")"
 for i in 1 2; do
   [ "$(job_field "${array}_$i" Restarts)" = 1 ] || fail "(b) task $i restarted $(job_field "${array}_$i" Restarts) times"
-  grep -q "1 resumed" "$tmp/b/sweep-${array}_$i.out" || fail "(b) task $i did not resume: $(cat "$tmp/b/sweep-${array}_$i.out")"
+  grep -q "1 resumed" "$tmp/b/sweep-${array}_$i.out" \
+    || fail "(b) task $i did not resume: $(cat "$tmp/b/sweep-${array}_$i.out"); the merge job's output:" \
+      "$(cat "$tmp/b/sweep-merge-$merge.out"); slurmctld:" \
+      "$(grep -E 'Allocate|Requeuing|_job_complete.*done|REQUEST_KILL_JOB' "$tmp/log/slurmctld.log" | tail -n 24)"
   # Every column but steps_per_s (the wall clock).
   for d in runs ref; do
     /usr/bin/python3 -c 'import csv, sys
