@@ -119,6 +119,13 @@ KillWait=2
 NodeName=node0 NodeHostname=$host NodeAddr=127.0.0.1 CPUs=4 State=UNKNOWN
 PartitionName=test Nodes=ALL Default=YES MaxTime=INFINITE State=UP
 CONF
+# The cluster uses no cgroup (proctrack/linuxproc, task/none), but slurmd 22.05
+# loads a cgroup plugin at start, by default the one that autodetect finds
+# mounted at /sys/fs/cgroup; where none is (a chroot with /sys bind-mounted
+# alone) slurmd exits with "No filesystem mounted on /sys/fs/cgroup".
+# cgroup/v1 is named, read from the directory of slurm.conf: it loads without
+# touching a cgroup hierarchy, so it loads on cgroup v1 and v2 machines alike.
+echo "CgroupPlugin=cgroup/v1" > "$tmp/cgroup.conf"
 export SLURM_CONF="$tmp/slurm.conf"
 slurmctld -D -i -f "$SLURM_CONF" > "$tmp/log/slurmctld.out" 2>&1 &
 daemons+=($!)
@@ -266,7 +273,10 @@ grep -q "array task 4 is run 0 of 1 in fig3.json" "$tmp/b/sweep-${array}_4.out" 
   || fail "(b) task 4 did not take fig3.json's run: $(cat "$tmp/b/sweep-${array}_4.out")"
 for i in 1 2; do
   [ "$(job_field "${array}_$i" Restarts)" = 1 ] || fail "(b) task $i restarted $(job_field "${array}_$i" Restarts) times"
-  grep -q "1 resumed" "$tmp/b/sweep-${array}_$i.out" || fail "(b) task $i did not resume: $(cat "$tmp/b/sweep-${array}_$i.out")"
+  grep -q "1 resumed" "$tmp/b/sweep-${array}_$i.out" \
+    || fail "(b) task $i did not resume: $(cat "$tmp/b/sweep-${array}_$i.out"); the merge job's output:" \
+      "$(cat "$tmp/b/sweep-merge-$merge.out"); slurmctld:" \
+      "$(grep -E 'Allocate|Requeuing|_job_complete.*done|REQUEST_KILL_JOB' "$tmp/log/slurmctld.log" | tail -n 24)"
   # Every column but steps_per_s (the wall clock).
   for d in runs ref; do
     /usr/bin/python3 -c 'import csv, sys
