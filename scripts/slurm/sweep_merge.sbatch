@@ -8,9 +8,11 @@
 # REPO is the source checkout holding scripts/ (default: the submit directory).
 # SWEEP_ARRAY_JOB (submit_sweep.sh sets it) is the array's job id: the merge
 # first waits, polling squeue every SWEEP_POLL_SECONDS (60), until none of its
-# tasks is queued or running. Slurm 22.05 can release an afterany dependency
-# on an array whose requeued tasks are still to run (it counts a task ended
-# when it is requeued), and the merge must not take the runs from them.
+# tasks is queued or running on 3 polls in a row. Slurm 22.05 can release an
+# afterany dependency on an array whose requeued tasks are still to run (it
+# counts a task ended when it is requeued), and the merge must not take the
+# runs from them; one empty answer is not trusted alone, since a merge once
+# started while a requeued task was about to run again (1 of 17 test runs).
 #SBATCH --job-name=taskgeo-sweep-merge
 #SBATCH --ntasks=1
 #SBATCH --cpus-per-task=1
@@ -23,11 +25,16 @@ REPO=${REPO:-${SLURM_SUBMIT_DIR:-$PWD}}
 PYTHON=${PYTHON:-/usr/bin/python3}
 (($#)) || { echo "usage: sbatch scripts/slurm/sweep_merge.sbatch CONFIG.json [CONFIG.json...]" >&2; exit 2; }
 if [ -n "${SWEEP_ARRAY_JOB:-}" ]; then
-  while :; do
+  empty=0
+  while [ "$empty" -lt 3 ]; do
     tasks=$(squeue -h -r -j "$SWEEP_ARRAY_JOB" -o %i 2>&1) || tasks="unknown (squeue: $tasks)"
-    [ -n "$tasks" ] || break
-    echo "sweep_merge.sbatch: array job $SWEEP_ARRAY_JOB has tasks queued or running: $(echo $tasks)"
-    sleep "${SWEEP_POLL_SECONDS:-60}"
+    if [ -n "$tasks" ]; then
+      empty=0
+      echo "sweep_merge.sbatch: array job $SWEEP_ARRAY_JOB has tasks queued or running: $(echo $tasks)"
+    else
+      empty=$((empty + 1))
+    fi
+    [ "$empty" -ge 3 ] || sleep "${SWEEP_POLL_SECONDS:-60}"
   done
 fi
 # A run that fails again here is reported (its train.out) and the figures are
