@@ -50,7 +50,7 @@ Registration geodesic_command(
        auto resolution = std::make_shared<int>(0);
        auto segments = std::make_shared<int>(1);
        auto terms = std::make_shared<int>(24);
-       auto spectral_algorithm = std::make_shared<std::string>("LD_LBFGS");
+       auto spectral_algorithm = std::make_shared<std::string>("auto");
        auto eps = std::make_shared<double>(1e-14);
        auto length_tolerance = std::make_shared<double>(0.0);
        auto max_evaluations = std::make_shared<int64_t>(0);
@@ -77,8 +77,8 @@ Registration geodesic_command(
        app.add_option("--segments", *segments, "shooting: multiple-shooting segments")->capture_default_str();
        app.add_option("--terms", *terms, "spectral: Chebyshev terms per coordinate")->capture_default_str();
        app.add_option("--spectral-algorithm", *spectral_algorithm,
-                      "spectral: the NLopt gradient algorithm (LD_LBFGS; LD_SLSQP, a dense quasi-Newton, where L-BFGS "
-                      "stalls on an ill-conditioned energy)")
+                      "spectral: auto (LD_LBFGS, then LD_SLSQP, a dense quasi-Newton, where L-BFGS stalls short of "
+                      "stationarity) or an NLopt gradient algorithm's name")
            ->capture_default_str();
        app.add_option("--regularization", *eps, "eps of g + eps I, for every solver")->capture_default_str();
        app.add_option("--max-evaluations", *max_evaluations,

@@ -19,7 +19,7 @@ bool SpectralOptions::IsValid(std::string* why) const {
   if (quadrature_nodes != 0 && quadrature_nodes < terms + 2)
     return fail("spectral: quadrature_nodes must be 0 or >= terms + 2");
   try {
-    nlopt::opt probe(algorithm.c_str(), 1);
+    if (algorithm != "auto") nlopt::opt probe(algorithm.c_str(), 1);
   } catch (const std::exception&) {
     return fail("spectral: unknown NLopt algorithm '" + algorithm + "'");
   }
@@ -136,6 +136,49 @@ double NloptEnergy(const std::vector<double>& x, std::vector<double>& grad, void
   return static_cast<Objective*>(data)->Energy(x, grad);
 }
 
+// One NLopt minimisation of the energy from x, started again while it stops
+// on its own tolerances short of stationarity and the energy still falls
+// (a fresh start drops L-BFGS's curvature memory and often goes on).
+struct NloptRun {
+  std::string algorithm;  // NLopt's name of it
+  nlopt::result result = nlopt::FAILURE;
+  std::string stop;                               // an error that ended it
+  double energy = 0, energy_gradient = INFINITY;  // E, max |dE/dc| / E
+  int evaluations = 0, restarts = 0;
+  bool stationary = false;
+};
+
+NloptRun RunNlopt(const std::string& algorithm, const SpectralOptions& o, Objective* obj, std::vector<double>* x) {
+  nlopt::opt opt(algorithm.c_str(), static_cast<unsigned>(x->size()));
+  opt.set_min_objective(NloptEnergy, obj);
+  opt.set_ftol_rel(o.energy_tolerance);
+  opt.set_xtol_rel(1e-12);
+  opt.set_maxeval(o.max_evaluations);
+  NloptRun run;
+  run.algorithm = opt.get_algorithm_name();
+  std::vector<double> grad(x->size());
+  for (double previous = INFINITY;; ++run.restarts) {
+    double value = 0;
+    try {
+      run.result = opt.optimize(*x, value);
+    } catch (const nlopt::roundoff_limited&) {
+      run.result = nlopt::ROUNDOFF_LIMITED;
+    } catch (const std::exception& e) {
+      run.stop = e.what();
+    }
+    run.evaluations += opt.get_numevals();
+    run.energy = obj->Energy(*x, grad);
+    const bool stalled = run.result == nlopt::SUCCESS || run.result == nlopt::FTOL_REACHED ||
+                         run.result == nlopt::XTOL_REACHED || run.result == nlopt::ROUNDOFF_LIMITED;
+    run.energy_gradient = std::isfinite(run.energy) && run.energy > 0 ? obj->last_gradient_norm / run.energy : INFINITY;
+    run.stationary = std::isfinite(run.energy) && obj->last_gradient_norm <= o.gradient_tolerance * run.energy;
+    if (!run.stop.empty() || !stalled || run.stationary || run.restarts >= o.restarts || !(run.energy < previous))
+      break;
+    previous = run.energy;
+  }
+  return run;
+}
+
 }  // namespace
 
 GeodesicResult SpectralSolver::Solve(const geometry::Metric& metric, const Eigen::VectorXd& from,
@@ -167,41 +210,33 @@ GeodesicResult SpectralSolver::Solve(const geometry::Metric& metric, const Eigen
       for (int i = 0; i < L; ++i) x[static_cast<size_t>(m * L + i)] = C(m, i);
   }
 
-  nlopt::opt opt(o.algorithm.c_str(), static_cast<unsigned>(M * L));
-  opt.set_min_objective(NloptEnergy, &obj);
-  opt.set_ftol_rel(o.energy_tolerance);
-  opt.set_xtol_rel(1e-12);
-  opt.set_maxeval(o.max_evaluations);
-  double energy = 0;
-  nlopt::result result = nlopt::FAILURE;
-  std::string stop;
-  std::vector<double> grad(x.size());
-  int evaluations_used = 0, restarts = 0;
-  // NLopt's tolerances also stop a stalled L-BFGS short of stationarity; a
-  // fresh start (its curvature memory dropped) often goes on, while E falls.
-  for (double previous = INFINITY;; ++restarts) {
-    try {
-      result = opt.optimize(x, energy);
-    } catch (const nlopt::roundoff_limited&) {
-      result = nlopt::ROUNDOFF_LIMITED;
-    } catch (const Error& e) {
-      stop = e.what();
-    } catch (const std::exception& e) {
-      stop = e.what();
-    }
-    evaluations_used += opt.get_numevals();
-    energy = obj.Energy(x, grad);
-    const bool stalled = result == nlopt::SUCCESS || result == nlopt::FTOL_REACHED || result == nlopt::XTOL_REACHED ||
-                         result == nlopt::ROUNDOFF_LIMITED;
-    const bool stationary = std::isfinite(energy) && obj.last_gradient_norm <= o.gradient_tolerance * energy;
-    if (!stop.empty() || !stalled || stationary || restarts >= o.restarts || !(energy < previous)) break;
-    previous = energy;
+  // "auto": L-BFGS, then, if it stopped short of stationarity, LD_SLSQP
+  // from the same start (on the exact grid-world metric L-BFGS stalls at a
+  // relative gradient of ~9e-6 whatever M; SLSQP's dense quasi-Newton
+  // reaches 1e-7 from the straight line, but stalls at 4e-7 from where
+  // L-BFGS stopped).
+  const bool automatic = o.algorithm == "auto";
+  const std::vector<double> start = x;
+  NloptRun run = RunNlopt(automatic ? "LD_LBFGS" : o.algorithm, o, &obj, &x);
+  std::string switched;
+  if (automatic && !run.stationary && run.stop.empty() && std::isfinite(run.energy)) {
+    std::ostringstream m;
+    m << "NLopt " << run.algorithm << " stopped at relative gradient " << run.energy_gradient << " after "
+      << run.restarts << " restarts; then ";
+    switched = m.str();
+    const int used = run.evaluations;
+    x = start;
+    run = RunNlopt("LD_SLSQP", o, &obj, &x);
+    run.evaluations += used;
   }
+  const double energy = run.energy;
+  const nlopt::result result = run.result;
+  const std::string& stop = run.stop;
 
   SolverSummary s;
   s.solver = name();
   s.regularization = o.regularization;
-  s.iterations = evaluations_used;
+  s.iterations = run.evaluations;
   s.tolerance = o.gradient_tolerance;
   s.residual = std::isfinite(energy) && energy > 0 ? obj.last_gradient_norm / energy : INFINITY;
   const bool stopped_on_tolerance =
@@ -215,8 +250,8 @@ GeodesicResult SpectralSolver::Solve(const geometry::Metric& metric, const Eigen
                                   : (stop.empty() && std::isfinite(energy) ? TerminationType::kNoConvergence
                                                                            : TerminationType::kFailure);
   std::ostringstream msg;
-  msg << "NLopt " << opt.get_algorithm_name() << " result " << int(result) << " after " << restarts << " restarts, "
-      << M << " Chebyshev terms, " << Q << " Gauss nodes, relative gradient " << s.residual;
+  msg << switched << "NLopt " << run.algorithm << " result " << int(result) << " after " << run.restarts
+      << " restarts, " << M << " Chebyshev terms, " << Q << " Gauss nodes, relative gradient " << s.residual;
   if (!stop.empty()) msg << "; stopped: " << stop;
   s.message = msg.str();
 

@@ -99,6 +99,17 @@ exact = math.acosh(1 + ((1.2 + 1) ** 2 + (1.5 - 0.5) ** 2) / (2 * 0.5 * 1.5))
 assert j["converged"] is True and "Sequential Quadratic Programming" in j["message"], j
 assert abs(j["length"] / exact - 1) < 1e-9, (j["length"], exact)
 PY
+# Spectral's default (auto) on the exact grid-world metric, where L-BFGS alone stalls at a relative
+# gradient of 9e-6: SLSQP takes over and meets the length relax and shooting agree on
+# (0.03178942477 and 0.03178942476, docs/solvers.md).
+"$taskgeo" geodesic --metric exact --size 7 --alpha 0.3 --from=-0.8,-0.2 --to=-0.2,-0.8 --solver spectral --json \
+  > "$dir/spectral_gw.json" || fail "spectral (auto) on the exact grid-world metric exited non-zero"
+python3 - "$dir/spectral_gw.json" <<'PY' || fail "spectral (auto) on the exact grid-world metric"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["converged"] and "L-BFGS" in j["message"] and "SQP" in j["message"], j["message"]
+assert abs(j["length"] / 0.031789424765 - 1) < 1e-9, j["length"]
+PY
 expect_error_naming "--spectral-algorithm" geodesic --metric poincare --from 0,1 --to 1,1 --solver spectral \
   --spectral-algorithm magic --json
 printf '%s' "$last_error" | grep -q "magic" || fail "the bad algorithm's name is not in the error: $last_error"

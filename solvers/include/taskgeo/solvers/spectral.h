@@ -2,7 +2,8 @@
 // Spectral path: lambda(t) = from + t (to - from) + t (1 - t) sum_{m<M} c_m T_m(2t - 1)
 // (Chebyshev polynomials T_m; the factor t (1 - t) pins the endpoints), and
 // the energy E(c) = int_0^1 lambda'^T (g + eps I) lambda' dt by Gauss-Legendre
-// quadrature, minimised over the coefficients by NLopt (L-BFGS by default)
+// quadrature, minimised over the coefficients by NLopt (L-BFGS, then SLSQP
+// where L-BFGS stalls, by default)
 // with the analytic gradient
 //   dE/dc_{m,i} = int [2 (g lambda')_i b_m' + (lambda'^T d_i g lambda') b_m] dt.
 // For a smooth metric the error falls faster than any power of M; a field
@@ -14,9 +15,12 @@
 namespace taskgeo::solvers {
 
 struct SpectralOptions {
-  int terms = 24;                      // M Chebyshev terms per coordinate
-  int quadrature_nodes = 0;            // Gauss-Legendre nodes; 0: 2 M + 16
-  std::string algorithm = "LD_LBFGS";  // an NLopt gradient algorithm name (LD_LBFGS, LD_MMA, LD_SLSQP, ...)
+  int terms = 24;            // M Chebyshev terms per coordinate
+  int quadrature_nodes = 0;  // Gauss-Legendre nodes; 0: 2 M + 16
+  // "auto", or an NLopt gradient algorithm name (LD_LBFGS, LD_MMA, LD_SLSQP,
+  // ...). auto: LD_LBFGS, then LD_SLSQP from where it stopped if that was
+  // short of stationarity; the message names both.
+  std::string algorithm = "auto";
   // Converged when NLopt stops (on its relative energy tolerance
   //   |E_i - E_{i+1}| <= energy_tolerance |E_i|,
   // on x_tol_rel = 1e-12 or on round-off) at a stationary point:
