@@ -294,6 +294,11 @@ Registration curriculum_command(
     co.friction = ParseMetric(c->metric);
     const curricula::ScheduleKind kind = KindOf(*c);
     CheckSmoothing(*c, kind);
+    // Otherwise the field would be ignored unread (another MDP's field included).
+    Require(c->field.empty() || NeedsField(kind), "--field '" + c->field +
+                                                      "' is used by the geodesic, linear-metric-speed and optimal "
+                                                      "schedules only, not --schedule " +
+                                                      c->schedule);
     const geometry::MetricField field = NeedsField(kind) ? FieldFor(*c, m, *env, co.friction) : geometry::MetricField{};
     const MadeSchedule made = MakeSchedule(*c, kind, m, *env, field, from, to);
     const curricula::CurriculumEvaluation ev = curricula::EvaluateCurriculum(m, made.schedule, co);

@@ -38,7 +38,7 @@ Registration sweep_command(
        app.add_flag("--list", *list, "print the runs (of the shard) and their train arguments, run nothing");
        return
            [=]() {
-    asac::SweepConfig c = asac::SweepConfig::FromJson(ReadFile(*config));
+    asac::SweepConfig c = asac::SweepConfig::FromJson(ReadFile(*config), "sweep config " + *config);
     if (*processes > 0) c.processes = *processes;
     Shard shard = Shard::FromLauncher();
     if (!shard_text->empty()) {

@@ -51,6 +51,9 @@ std::string EnvOptions::Describe() const {
 
 mdp::Mdp EnvOptions::Build() const {
   auto led = [this](auto build) { return Led(Describe(), build); };
+  // Otherwise the file would be ignored and the result be another MDP's.
+  Require(env == "json" || mdp_file.empty(),
+          "--mdp '" + mdp_file + "' is read only with --env json (here --env " + env + "); add --env json");
   if (env == "gridworld") return led([&] { return mdp::GridWorld({size, slip, random.num_features}); });
   if (env == "two-state") return mdp::TwoStateChain(1.0);
   if (env == "random") return led([&] { return mdp::RandomErgodicMdp(random); });

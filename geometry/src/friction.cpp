@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/interrupt.h"
 #include "taskgeo/core/resources.h"
 
 namespace taskgeo::geometry {
@@ -304,6 +305,7 @@ FrictionTensor IntegratedCorrelation(const Mdp& mdp, const MaxEntSolution& solut
 }
 
 FrictionTensor ComputeFriction(const Mdp& mdp, const MaxEntSolution& solution, const FrictionOptions& options) {
+  ThrowIfInterrupted();  // a curriculum computes one per stage (core/interrupt.h)
   FrictionTensor out = IntegratedCorrelation(mdp, solution, mdp.features(), options);
   const double beta = 1.0 / solution.alpha;
   out.beta = beta;

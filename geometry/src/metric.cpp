@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/interrupt.h"
 #include "taskgeo/core/parse.h"
 
 namespace taskgeo::geometry {
@@ -46,6 +47,7 @@ Metric::Metric(Domain domain) : domain_(std::move(domain)) {
 // Messages are built only on failure (Require builds its message first):
 // these checks run once per evaluation, millions of times in a lattice solve.
 void Metric::CheckAndCount(const Eigen::VectorXd& lambda) const {
+  ThrowIfInterrupted();  // every solver's inner loop passes here (core/interrupt.h)
   if (lambda.size() != dimension())
     throw Error("metric " + name() + ": lambda has " + std::to_string(lambda.size()) +
                 " entries, the metric has dimension " + std::to_string(dimension()));

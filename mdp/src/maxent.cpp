@@ -8,6 +8,7 @@
 
 #include "maxent_extended.h"
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/interrupt.h"
 #include "taskgeo/core/parse.h"
 #include "taskgeo/core/resources.h"
 
@@ -230,6 +231,7 @@ MaxEntSolution PolicyIteration(const Mdp& mdp, const Eigen::VectorXd& r, const M
   double best_residual = INFINITY;
   int hint = -1;
   for (int it = 1; it <= max_it; ++it) {
+    ThrowIfInterrupted();
     Finished f = Finish(mdp, r, pi, o.alpha, o.chain, hint);
     hint = f.ev.chain->reference();
     residual = f.residual;
@@ -277,6 +279,7 @@ MaxEntSolution RelativeValueIteration(const Mdp& mdp, const Eigen::VectorXd& r, 
   const double step = period > 1 ? 0.5 : 1.0;
   double residual = INFINITY;
   for (int it = 1; it <= max_it; ++it) {
+    ThrowIfInterrupted();
     const Eigen::VectorXd v = SoftMaxValue(mdp, r + ExpectNext(mdp, h), o.alpha);
     const double gain = v[0] - h[0];
     const Eigen::VectorXd delta = v.array() - gain - h.array();
@@ -309,6 +312,7 @@ MaxEntSolution Perron(const Mdp& mdp, const Eigen::VectorXd& r, const MaxEntOpti
   double lambda = (M * x).cwiseQuotient(x).maxCoeff();
   double residual = INFINITY;
   for (int it = 1; it <= max_it; ++it) {
+    ThrowIfInterrupted();
     // Converged when the Perron pair (theta, h) itself satisfies the Bellman
     // equation: a residual linear in the error of h, unlike that of an
     // evaluated policy.
@@ -338,6 +342,17 @@ MaxEntSolution Perron(const Mdp& mdp, const Eigen::VectorXd& r, const MaxEntOpti
     lambda -= x.cwiseQuotient(y).minCoeff();
     x = y / y.maxCoeff();
   }
+  // On a periodic chain the matrix has as many eigenvalues of the Perron
+  // root's modulus as the period, and at a small alpha (entries spanning hundreds of
+  // orders of magnitude) the shifted iteration stalls short of the root;
+  // the MaxEnt solution exists all the same and the other methods find it.
+  if (const int period = CheckUnichain(mdp); period > 1) {
+    std::ostringstream s;
+    s << "MaxEnt perron did not converge (Bellman residual " << residual << " > tolerance " << o.tolerance << " after "
+      << max_it << " iterations): the chain of MDP '" << mdp.name() << "' is periodic (period " << period
+      << "), on which the Perron iteration can stall; policy-iteration and rvi solve periodic chains";
+    throw Error(s.str());
+  }
   NotConverged(o, max_it, residual);
 }
 
@@ -362,6 +377,7 @@ double ChainFactorBytes(const Mdp& mdp, const ChainOptions& chain) {
 }
 
 MaxEntSolution SolveMaxEntForReward(const Mdp& mdp, const Eigen::VectorXd& reward, const MaxEntOptions& options) {
+  ThrowIfInterrupted();  // every schedule, curriculum and annealing step solves here (core/interrupt.h)
   RequireValid(options, "MaxEnt options");
   Require(reward.size() == mdp.num_pairs() && reward.allFinite(), "MaxEnt: reward must have S*A finite entries");
   Require(options.initial_bias.size() == 0 || options.initial_bias.size() == mdp.num_states(),

@@ -9,6 +9,7 @@
 
 #include "sparse_state_reduction.h"
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/interrupt.h"
 #include "taskgeo/core/parse.h"
 #include "taskgeo/core/resources.h"
 
@@ -153,6 +154,7 @@ Iterate<T> RunPrecision(Context& c, std::vector<T> log_pi, int budget, int* used
   int since_gain = 0, since_halving = 0;
   *converged = false;
   for (int it = 0; it < budget; ++it) {
+    ThrowIfInterrupted();
     ++*used;
     Iterate<T> ev;
     try {

@@ -35,8 +35,8 @@ void BindCurricula(py::module_& m) {
          int dense_points) {
     const Eigen::VectorXd from = ToVector(a, "start", metric.dimension());
     const Eigen::VectorXd to = ToVector(b, "end", metric.dimension());
-    py::gil_scoped_release release;
-    return curricula::LinearMetricSpeedSchedule(metric, from, to, stages, eps, dense_points);
+    return Interruptible(
+        [&] { return curricula::LinearMetricSpeedSchedule(metric, from, to, stages, eps, dense_points); });
       },
       py::arg("metric"), py::arg("start"), py::arg("end"), py::arg("stages") = 100, py::arg("regularization") = 1e-14,
       py::arg("dense_points") = 4001);
@@ -44,8 +44,7 @@ void BindCurricula(py::module_& m) {
       "constant_speed_schedule",
       [](const geometry::Metric& metric, const geometry::Path& path, int stages, const std::string& kind, double eps) {
     const curricula::ScheduleKind k = curricula::ScheduleKindFromString(kind);
-    py::gil_scoped_release release;
-    return curricula::ConstantSpeedSchedule(metric, path, stages, k, eps);
+    return Interruptible([&] { return curricula::ConstantSpeedSchedule(metric, path, stages, k, eps); });
       },
       py::arg("metric"), py::arg("path"), py::arg("stages") = 100, py::arg("kind") = "geodesic",
       py::arg("regularization") = 0.0);
@@ -57,11 +56,8 @@ void BindCurricula(py::module_& m) {
     const Eigen::VectorXd to = ToVector(b, "end", metric.dimension());
     solvers::SolverSummary summary;
     geometry::Path path;
-    curricula::Schedule s;
-    {
-      py::gil_scoped_release release;
-      s = curricula::GeodesicSchedule(metric, from, to, stages, solver, options, &summary, &path);
-    }
+    const curricula::Schedule s = Interruptible(
+        [&] { return curricula::GeodesicSchedule(metric, from, to, stages, solver, options, &summary, &path); });
     return py::make_tuple(s, summary, path);
       },
       py::arg("metric"), py::arg("start"), py::arg("end"), py::arg("stages") = 100, py::arg("solver") = "auto",
@@ -124,8 +120,7 @@ void BindCurricula(py::module_& m) {
     ApplyKeywords(py::cast(&o.friction, py::return_value_policy::reference), kw);
     ApplyMaxEntKeywords(&o.agent.solver, kw);
     RejectLeftover(kw, "evaluate_curriculum");
-    py::gil_scoped_release release;
-    return curricula::EvaluateCurriculum(x, schedule, o);
+    return Interruptible([&] { return curricula::EvaluateCurriculum(x, schedule, o); });
       },
       py::arg("mdp"), py::arg("schedule"), py::arg("alpha") = 0.2, py::arg("agent") = "lag",
       py::arg("method") = "exact", py::arg("horizon") = 2000,
@@ -175,11 +170,8 @@ void BindCurricula(py::module_& m) {
     const Eigen::VectorXd from = ToVector(a, "start", x.num_features());
     const Eigen::VectorXd to = ToVector(b, "end", x.num_features());
     curricula::RegretOptimalScheduleSummary summary;
-    curricula::Schedule s;
-    {
-      py::gil_scoped_release release;
-      s = curricula::RegretOptimalSchedule(x, f, from, to, o, &summary);
-    }
+    const curricula::Schedule s =
+        Interruptible([&] { return curricula::RegretOptimalSchedule(x, f, from, to, o, &summary); });
     return py::make_tuple(s, summary);
       },
       py::arg("mdp"), py::arg("field"), py::arg("start"), py::arg("end"), py::arg("stages") = 100,

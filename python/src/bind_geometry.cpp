@@ -92,10 +92,7 @@ geometry::MetricField SampleInterruptibly(const mdp::Mdp& x, const geometry::Gri
                                           geometry::MetricFieldOptions o, geometry::MetricFieldSummary* summary) {
   const bool blocks = o.checkpoint_dir.empty() && o.chunk_size == 0 && grid.dimension() >= 2;
   geometry::RequireMetricFieldFits(x, grid, o);  // the whole field, before the first block is allocated
-  if (!blocks) {
-    py::gil_scoped_release release;
-    return geometry::SampleMetricField(x, grid, o, summary);
-  }
+  if (!blocks) return Interruptible([&] { return geometry::SampleMetricField(x, grid, o, summary); });
   const int64_t rows = static_cast<int64_t>(grid.axes[0].size());
   const int64_t per_row = grid.num_points() / rows;
   const int threads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
@@ -112,11 +109,7 @@ geometry::MetricField SampleInterruptibly(const mdp::Mdp& x, const geometry::Gri
     geometry::GridAxes block = grid;
     block.axes[0].assign(grid.axes[0].begin() + r0, grid.axes[0].begin() + r1);
     geometry::MetricFieldSummary s;
-    geometry::MetricField part;
-    {
-      py::gil_scoped_release release;
-      part = geometry::SampleMetricField(x, block, o, &s);
-    }
+    const geometry::MetricField part = Interruptible([&] { return geometry::SampleMetricField(x, block, o, &s); });
     if (PyErr_CheckSignals() != 0) throw py::error_already_set();
     if (r0 == 0) {
       field = part;
@@ -529,21 +522,29 @@ void BindGeometry(py::module_& m) {
                                   geometry::PathInterpolationFromString(interpolation));
       },
       py::arg("start"), py::arg("end"), py::arg("n") = 129, py::arg("interpolation") = "cubic");
-  m.def("length", &geometry::Length, py::arg("metric"), py::arg("path"), py::arg("regularization") = 0.0,
-        py::call_guard<py::gil_scoped_release>(), "int sqrt(lambda'^T (g + eps I) lambda') dt");
-  m.def("energy", &geometry::Energy, py::arg("metric"), py::arg("path"), py::arg("regularization") = 0.0,
-        py::call_guard<py::gil_scoped_release>(), "int lambda'^T (g + eps I) lambda' dt");
-  m.def("excess_work", &geometry::ExcessWork, py::arg("metric"), py::arg("path"), py::arg("duration"),
-        py::arg("regularization") = 0.0, py::call_guard<py::gil_scoped_release>(), "energy / duration");
+  m.def(
+      "length",
+      [](const Metric& g, const geometry::Path& p, double eps) {
+    return Interruptible([&] { return geometry::Length(g, p, eps); });
+      },
+      py::arg("metric"), py::arg("path"), py::arg("regularization") = 0.0,
+      "int sqrt(lambda'^T (g + eps I) lambda') dt");
+  m.def(
+      "energy",
+      [](const Metric& g, const geometry::Path& p, double eps) {
+    return Interruptible([&] { return geometry::Energy(g, p, eps); });
+      },
+      py::arg("metric"), py::arg("path"), py::arg("regularization") = 0.0, "int lambda'^T (g + eps I) lambda' dt");
+  m.def(
+      "excess_work",
+      [](const Metric& g, const geometry::Path& p, double duration, double eps) {
+    return Interruptible([&] { return geometry::ExcessWork(g, p, duration, eps); });
+      },
+      py::arg("metric"), py::arg("path"), py::arg("duration"), py::arg("regularization") = 0.0, "energy / duration");
   m.def(
       "cumulative_length",
       [](const Metric& g, const geometry::Path& p, double eps) {
-    Eigen::VectorXd s;
-    {
-      py::gil_scoped_release release;
-      s = geometry::CumulativeLength(g, p, eps);
-    }
-    return FromVector(s);
+    return FromVector(Interruptible([&] { return geometry::CumulativeLength(g, p, eps); }));
       },
       py::arg("metric"), py::arg("path"), py::arg("regularization") = 0.0);
   m.def("reparameterize_constant_speed", &geometry::ReparameterizeConstantSpeed, py::arg("metric"), py::arg("path"),

@@ -218,8 +218,7 @@ void BindMdp(py::module_& m) {
     ApplyMaxEntKeywords(&o, kw);  // here "method" is the MaxEnt method too
     RejectLeftover(kw, "solve");
     const Eigen::VectorXd l = ToVector(lam, "lambda", x.num_features());
-    py::gil_scoped_release release;
-    return mdp::SolveMaxEnt(x, l, o);
+    return Interruptible([&] { return mdp::SolveMaxEnt(x, l, o); });
       },
       py::arg("mdp"), py::arg("lam"), py::arg("alpha") = 0.2,
       "The MaxEnt average-reward solution at lambda; keywords: MaxEntOptions fields (method, tolerance, ...)");
@@ -292,11 +291,12 @@ void BindMdp(py::module_& m) {
     RejectLeftover(kw, "friction");
     RequireValid(o, "friction options");
     const Eigen::VectorXd l = ToVector(lam, "lambda", x.num_features());
-    py::gil_scoped_release release;
-    FrictionResult r;
-    r.solution = mdp::SolveMaxEnt(x, l, mo);
-    r.tensor = geometry::ComputeFriction(x, r.solution, o);
-    return r;
+    return Interruptible([&] {
+      FrictionResult r;
+      r.solution = mdp::SolveMaxEnt(x, l, mo);
+      r.tensor = geometry::ComputeFriction(x, r.solution, o);
+      return r;
+    });
       },
       py::arg("mdp"), py::arg("lam"), py::arg("alpha") = 0.2, py::arg("method") = "exact",
       "The friction tensor zeta at lambda: method exact (T = infinity), truncated (horizon=T) or sampled "

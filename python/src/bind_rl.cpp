@@ -94,8 +94,7 @@ void BindRl(py::module_& m) {
     ApplyMaxEntKeywords(&a.solver, kw);
     RejectLeftover(kw, "anneal");
     const Eigen::VectorXd reward = x.Reward(ToVector(lam, "lambda", x.num_features()));
-    py::gil_scoped_release release;
-    return rl::RunAnnealing(x, reward, a);
+    return Interruptible([&] { return rl::RunAnnealing(x, reward, a); });
       },
       py::arg("mdp"), py::arg("lam"), py::arg("alpha0") = 0.2, py::arg("alpha_final") = 0.02, py::arg("steps") = 100,
       py::arg("schedule") = "mew", py::arg("agent") = "lag", py::arg("convention") = "text",

@@ -161,8 +161,7 @@ void BindSolvers(py::module_& m) {
     const solvers::DistanceMapOptions o =
         options.is_none() ? solvers::DistanceMapOptions{} : options.cast<solvers::DistanceMapOptions>();
     const Eigen::VectorXd s = ToVector(source, "source", metric.dimension());
-    py::gil_scoped_release release;
-    return solvers::ComputeDistanceMap(metric, s, o);
+    return Interruptible([&] { return solvers::ComputeDistanceMap(metric, s, o); });
       },
       py::arg("metric"), py::arg("source"), py::arg("options") = py::none(),
       "The Riemannian distance map from source on a 2-D or 3-D grid (fast marching on Selling stencils; "
@@ -222,8 +221,7 @@ void BindSolvers(py::module_& m) {
     solvers::RequireSolveFits(
         solver, o, metric.dimension(),
         {"points", "ShootingOptions.segments", "SpectralOptions.terms", "LatticeOptions.resolution"});
-    py::gil_scoped_release release;
-    return solvers::MakeSolver(solver, o)->Solve(metric, from, to, initial);
+    return Interruptible([&] { return solvers::MakeSolver(solver, o)->Solve(metric, from, to, initial); });
       },
       py::arg("metric"), py::arg("start"), py::arg("end"), py::arg("solver") = "auto", py::arg("options") = py::none(),
       py::arg("initial") = nullptr,

@@ -1,9 +1,63 @@
 #include "common.h"
 
 #include <cmath>
+#include <csignal>
+#include <mutex>
 #include <sstream>
 
+#include "taskgeo/core/interrupt.h"
+
 namespace taskgeo::python {
+
+namespace {
+
+// The installation InterruptScope shares: how many scopes are alive, and
+// the handler to chain to and restore.
+std::mutex interrupt_mutex;
+int interrupt_scopes = 0;
+bool interrupt_installed = false;
+struct sigaction python_sigint;
+
+void OnSigint(int signal) {
+  RequestInterrupt();
+  if (python_sigint.sa_handler != SIG_DFL && python_sigint.sa_handler != SIG_IGN) python_sigint.sa_handler(signal);
+}
+
+}  // namespace
+
+InterruptScope::InterruptScope() {
+  const std::lock_guard<std::mutex> lock(interrupt_mutex);
+  if (interrupt_scopes++ > 0) return;
+  ClearInterrupt();
+  struct sigaction current;
+  if (::sigaction(SIGINT, nullptr, &current) != 0 || (current.sa_flags & SA_SIGINFO) || current.sa_handler == SIG_DFL ||
+      current.sa_handler == SIG_IGN)
+    return;
+  python_sigint = current;
+  struct sigaction ours = current;
+  ours.sa_handler = OnSigint;
+  interrupt_installed = ::sigaction(SIGINT, &ours, nullptr) == 0;
+}
+
+InterruptScope::~InterruptScope() {
+  const std::lock_guard<std::mutex> lock(interrupt_mutex);
+  if (--interrupt_scopes > 0 || !interrupt_installed) return;
+  ::sigaction(SIGINT, &python_sigint, nullptr);
+  interrupt_installed = false;
+}
+
+void InterruptScope::RaiseIfInterrupted() {
+  {
+    const std::lock_guard<std::mutex> lock(interrupt_mutex);
+    if (!InterruptRequested()) return;
+    if (interrupt_scopes == 0) ClearInterrupt();
+  }
+  // Python's handler was tripped by OnSigint: running it raises its
+  // KeyboardInterrupt (or whatever a user's handler raises).
+  if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+  PyErr_SetNone(PyExc_KeyboardInterrupt);
+  throw py::error_already_set();
+}
 
 namespace {
 std::string ShapeText(const std::vector<py::ssize_t>& shape) {

@@ -8,7 +8,10 @@
 #include <pybind11/stl.h>
 
 #include <Eigen/Dense>
+#include <exception>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "taskgeo/geometry/metric_field.h"
@@ -64,6 +67,44 @@ void DefKeywordInit(py::class_<T, Extra...>& cls) {
           }),
           ("Defaults documented in the C++ header, overridden by keyword: " + name + "(name=value, ...)").c_str());
   cls.def("__repr__", [name](const py::object& self) { return OptionsRepr(self, name); });
+}
+
+// While one is alive, SIGINT also sets taskgeo's interrupt flag
+// (core/interrupt.h) before Python's own handler runs, so a long call with
+// the GIL released ends at its next metric evaluation or MaxEnt solve. Made
+// and destroyed with the GIL held; nested and concurrent calls share one
+// installation. Nothing is installed where SIGINT is not Python's handler
+// (SIG_DFL or SIG_IGN stay as they are).
+class InterruptScope {
+ public:
+  InterruptScope();
+  ~InterruptScope();
+  InterruptScope(const InterruptScope&) = delete;
+  InterruptScope& operator=(const InterruptScope&) = delete;
+  // KeyboardInterrupt (Python's handler's own exception, if it raised one)
+  // when SIGINT arrived during the call.
+  static void RaiseIfInterrupted();
+};
+
+// f() with the GIL released and Ctrl-C honoured: KeyboardInterrupt if a
+// SIGINT arrived while it ran, whatever f did with it; else f's result or
+// exception.
+template <typename F>
+auto Interruptible(F&& f) -> decltype(f()) {
+  std::optional<decltype(f())> result;
+  std::exception_ptr failure;
+  {
+    InterruptScope scope;
+    py::gil_scoped_release release;
+    try {
+      result.emplace(f());
+    } catch (...) {
+      failure = std::current_exception();
+    }
+  }
+  InterruptScope::RaiseIfInterrupted();
+  if (failure) std::rethrow_exception(failure);
+  return std::move(*result);
 }
 
 // The C++ field behind a taskgeo.MetricField (bind_geometry.cpp).

@@ -228,6 +228,12 @@ for schedule in geodesic linear-metric-speed optimal; do
 done
 refused "curriculum --size 3 --slip 0.3 on a --size 3 --slip 0 field (same sizes, other P)" "content CRC-32" \
   "$taskgeo" curriculum --size 3 --slip 0.3 --schedule geodesic --field "$tmp/f3.npy" --stages 10
+# A schedule that reads no field would leave --field unread, another MDP's field unnoticed.
+for schedule in linear "$tmp/f3.csv"; do
+  refused "curriculum --field with --schedule $schedule (a field it would not read)" \
+    "is used by the geodesic, linear-metric-speed and optimal schedules only" \
+    "$taskgeo" curriculum --size 5 --slip 0.3 --schedule "$schedule" --field "$tmp/f3.npy" --stages 10
+done
 /usr/bin/python3 - "$tmp/f3" "$tmp/f3old" <<'PY'
 # The set as an older taskgeo wrote it: F.json without "mdp", its checksum consistent.
 import json, shutil, sys, zlib
@@ -390,6 +396,18 @@ refused "--mdp /dev/zero" "not a regular file" "$taskgeo" solve --env json --mdp
 mkdir -p "$tmp/adir.json"
 refused "--mdp a directory" "is a directory" "$taskgeo" solve --env json --mdp "$tmp/adir.json" --lambda 1
 bad_mdp "unichain" "{\"num_states\": 2, \"num_actions\": 1, \"transitions\": [[0,0,0,1.0],[1,0,1,1.0]], $F}"
+# An MDP file given without --env json would be ignored (the result another MDP's).
+printf '{"num_states": 2, "num_actions": 1, "transitions": [[0,0,1,1.0],[1,0,0,1.0]], "features": [[1.0],[0.0]]}\n' \
+  > "$tmp/swap.json"
+refused "--mdp without --env json (solve)" "is read only with --env json (here --env gridworld)" \
+  "$taskgeo" solve --mdp "$tmp/swap.json" --lambda 0.5,0.5
+refused "--mdp with --env random (metric-field)" "is read only with --env json (here --env random)" \
+  "$taskgeo" metric-field --env random --mdp "$tmp/swap.json" --resolution 3 --out "$tmp/swapf.npy"
+# An exactly periodic chain (a deterministic swap, period 2): named periodic, never blamed on underflow.
+refused "perron on a periodic chain at alpha 1e-3" "is periodic (period 2), on which the Perron iteration can stall" \
+  "$taskgeo" solve --env json --mdp "$tmp/swap.json" --lambda 0.5 --alpha 1e-3 --maxent-method perron
+refused "the friction of a periodic chain" "has period 2; sum_t C(t) does not converge" \
+  "$taskgeo" friction --env json --mdp "$tmp/swap.json" --lambda 0.5
 
 # --- Oversize and out-of-range requests -----------------------------------
 section "oversize and out-of-range requests"

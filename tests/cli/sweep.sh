@@ -43,8 +43,13 @@ sed 's/"processes": 1,/"processes": 1, "order": "by-seed",/' "$tmp/a.json" > "$t
 [ "$(names "$tmp/by-seed.json")" = "const_0.1_seed1 auto_seed1 const_0.1_seed2 auto_seed2 " ] ||
   fail "by-seed order: $(names "$tmp/by-seed.json")"
 sed 's/"processes": 1,/"processes": 1, "order": "seedwise",/' "$tmp/a.json" > "$tmp/bad-order.json"
-expect_error_naming "'order' is 'seedwise'" sweep "$tmp/bad-order.json" --list
+expect_error_naming "'order' is \"seedwise\"" sweep "$tmp/bad-order.json" --list
 echo "ok: by-seed order, and an unknown order refused"
+# Seeds are train's --seed, 64-bit unsigned: the largest is a run of its own.
+printf '{"out": "%s", "methods": ["auto"], "seeds": [0, 18446744073709551615]}' "$tmp/big" > "$tmp/big-seed.json"
+[ "$(names "$tmp/big-seed.json")" = "auto_seed0 auto_seed18446744073709551615 " ] ||
+  fail "seed 2^64 - 1: $(names "$tmp/big-seed.json")"
+echo "ok: seed 2^64 - 1 taken as given"
 expect_error_naming "expected I/N" sweep "$tmp/a.json" --shard 2/2 --list
 last_error=$(OMPI_COMM_WORLD_RANK=0 OMPI_COMM_WORLD_SIZE=2 "$taskgeo" sweep "$tmp/a.json" --shard 0/2 --list 2>&1 >/dev/null) \
   && fail "--shard inside a 2-rank launch accepted"

@@ -200,17 +200,41 @@ bad_model "binary junk" "model.xml" "$(head -c 200 "$tmp/mid/checkpoint.bin" | t
 bad_model "an unknown attribute" "model.xml" "<mujoco><worldbody><body><geom tipe=\"sphere\"/></body></worldbody></mujoco>"
 
 # --- Malformed sweep configs -------------------------------------------------
+# Each refused before anything is made: its 'out' is absent afterwards and the
+# config file is unchanged (besides refused's scan of everything under $tmp).
 section "sweep configs"
+sweep_out="$tmp/sweep-out"
 bad_sweep() {
-  printf '%s' "$3" > "$tmp/sweep.json"
-  refused "$1" "$2" "$taskgeo" sweep "$tmp/sweep.json"
+  local what="$1" word="$2"
+  printf '%s' "${3//OUT/$sweep_out}" > "$tmp/sweep.json"
+  cp "$tmp/sweep.json" "$tmp/sweep.json.before"
+  refused "$what" "$word" "$taskgeo" sweep "$tmp/sweep.json"
+  [ ! -e "$sweep_out" ] || fail "$what: the refused sweep made $sweep_out"
+  diff -r "$tmp/sweep.json" "$tmp/sweep.json.before" > /dev/null || fail "$what: the refused sweep changed its config"
+  rm "$tmp/sweep.json.before"
 }
-bad_sweep "an empty sweep file" "sweep config" ""
-bad_sweep "a truncated sweep config" "sweep config" '{"out": "x", "methods": ["mew"'
-bad_sweep "a sweep config that is a list" "object" '["mew"]'
-bad_sweep "a sweep without out" "out" '{"methods": ["mew"], "seeds": [1]}'
-bad_sweep "a sweep seed that is a string" "seed" '{"out": "x", "methods": ["mew"], "seeds": ["1"]}'
-bad_sweep "a sweep with no methods" "methods" '{"out": "x", "methods": [], "seeds": [1]}'
+ok='"out": "OUT", "methods": ["auto"]'
+bad_sweep "an empty sweep file" "not valid JSON" ""
+bad_sweep "a truncated sweep config" "not valid JSON" '{"out": "OUT", "methods": ["mew"'
+bad_sweep "a sweep config that is a list" "the config is .* it must be a JSON object" '["mew"]'
+bad_sweep "a sweep without out" "required key 'out' is missing" '{"methods": ["mew"], "seeds": [1]}'
+bad_sweep "a sweep without seeds" "required key 'seeds' is missing" "{$ok}"
+bad_sweep "a sweep seed that is a string" "'seeds'\[0\] is \"1\" (string); it must be an integer" "{$ok, \"seeds\": [\"1\"]}"
+bad_sweep "a negative sweep seed" "'seeds'\[1\] is -1 (number); it must be an integer from 0 to 18446744073709551615" "{$ok, \"seeds\": [0, -1]}"
+bad_sweep "a sweep seed of 2^64" "'seeds'\[0\] is 1.8446744073709552e+19" "{$ok, \"seeds\": [18446744073709551616]}"
+bad_sweep "a sweep with no methods" "'methods' is empty" '{"out": "OUT", "methods": [], "seeds": [1]}'
+bad_sweep "methods that are a string" "'methods' is \"mew\" (string); it must be a list" '{"out": "OUT", "methods": "mew", "seeds": [1]}'
+bad_sweep "processes given as a string" "'processes' is \"2\"" "{$ok, \"seeds\": [1], \"processes\": \"2\"}"
+bad_sweep "processes 0" "'processes' is 0 (number); it must be an integer from 1 to 1024" "{$ok, \"seeds\": [1], \"processes\": 0}"
+bad_sweep "a number among the args" "'args'\[1\] is 5 (number); it must be a string" "{$ok, \"seeds\": [1], \"args\": [\"--steps\", 5]}"
+bad_sweep "a negative eta" "'eta'\[0\] is -1.0 (number)" "{$ok, \"seeds\": [1], \"eta\": [-1.0]}"
+bad_sweep "a recency of 1" "'recency'\[0\] is 1 (number); it must be an integer from 2" "{$ok, \"seeds\": [1], \"recency\": [1]}"
+bad_sweep "seeds given twice" "key 'seeds' appears twice" "{$ok, \"seeds\": [1], \"seeds\": [2]}"
+bad_sweep "an unknown key" "unknown key 'seed'" "{$ok, \"seeds\": [1], \"seed\": 3}"
+mkdir "$tmp/sweep-dir.json"
+refused "a directory as the sweep config" "is a directory, not a file" "$taskgeo" sweep "$tmp/sweep-dir.json"
+[ ! -e "$sweep_out" ] || fail "a directory as the sweep config: $sweep_out was made"
+rmdir "$tmp/sweep-dir.json"
 
 [ -z "$(find "$tmp" -name '*.tmp.*')" ] || fail "a temporary file was left behind: $(find "$tmp" -name '*.tmp.*')"
 fault_totals

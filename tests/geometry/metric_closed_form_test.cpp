@@ -3,9 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <exception>
+#include <type_traits>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/interrupt.h"
 #include "taskgeo/geometry/metric.h"
+#include "taskgeo/mdp/builders.h"
+#include "taskgeo/mdp/maxent.h"
 
 namespace {
 
@@ -132,3 +137,23 @@ TEST(CallbackMetric, RefusesAGThatIsNotAMetric) {
 }
 
 }  // namespace
+
+// Cooperative interruption (core/interrupt.h): while the flag is set every
+// metric evaluation and MaxEnt solve throws Interrupted, which is not a
+// taskgeo::Error (nor a std::exception), so no solver takes it for a
+// rejected step; cleared, both give their values again.
+TEST(Interrupt, StopsMetricEvaluationsAndMaxEntSolvesUntilCleared) {
+  static_assert(!std::is_base_of_v<std::exception, Interrupted>);
+  const auto half_plane = geometry::PoincareHalfPlane();
+  const mdp::Mdp chain = mdp::TwoStateChain(1.0);
+  const Eigen::VectorXd p = Eigen::Vector2d(0.3, 2.0), lambda = Eigen::VectorXd::Constant(1, 0.5);
+  const int64_t before = half_plane->evaluations();
+  RequestInterrupt();
+  EXPECT_THROW(half_plane->G(p), Interrupted);
+  EXPECT_THROW(half_plane->SquaredSpeed(p, p), Interrupted);
+  EXPECT_THROW(mdp::SolveMaxEnt(chain, lambda, {}), Interrupted);
+  EXPECT_EQ(half_plane->evaluations(), before);  // refused before it counted
+  ClearInterrupt();
+  EXPECT_DOUBLE_EQ(half_plane->G(p)(0, 0), 1.0 / 4.0);  // 1 / y^2
+  EXPECT_TRUE(std::isfinite(mdp::SolveMaxEnt(chain, lambda, {}).gain));
+}

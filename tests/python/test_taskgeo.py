@@ -449,3 +449,78 @@ def test_distance_map_on_the_half_plane():
     path = d.backtrack([2.0, 2.0])
     assert taskgeo.length(metric, path) == pytest.approx(exact, rel=1e-3)
     assert d.summary.termination == "converged" and d.summary.interpolant == ""
+
+
+def test_an_exactly_periodic_chain_is_solved_or_named_periodic():
+    # Two states swapped by their one action: period 2, gain the mean reward (0.5 + 0.1) / 2
+    # whatever alpha (one action, no entropy), the bias +-(0.5 - 0.1) / 4 up to a constant.
+    P = np.zeros((2, 1, 2))
+    P[0, 0, 1] = P[1, 0, 0] = 1
+    swap = taskgeo.Mdp(P, np.array([[[1.0, 0.0]], [[0.0, 1.0]]]))
+    assert swap.period() == 2
+    for method in ("policy-iteration", "rvi"):
+        for alpha in (0.2, 1e-3):
+            s = taskgeo.solve(swap, [0.5, 0.1], alpha=alpha, method=method)
+            assert abs(s.gain - 0.3) < 1e-15
+            assert abs((s.bias[0] - s.bias[1]) - 0.2) < 1e-15
+    assert abs(taskgeo.solve(swap, [0.5, 0.1], alpha=0.2, method="perron").gain - 0.3) < 1e-15
+    with pytest.raises(taskgeo.Error, match=r"is periodic \(period 2\), on which the Perron iteration can stall") as e:
+        taskgeo.solve(swap, [0.5, 0.1], alpha=1e-3, method="perron")
+    assert "underflow" not in str(e.value)
+    with pytest.raises(taskgeo.Error, match="has period 2; sum_t C"):
+        taskgeo.friction(swap, [0.5, 0.1])
+
+
+# Each long entry point on a C++ metric (or an MDP), run in a child process:
+# the child says "ready" just before the call, gets SIGINT 0.5 s into it and
+# must raise KeyboardInterrupt. Uninterrupted, every call runs for minutes
+# (measured: see docs/python.md), so a child that finishes, or is still
+# running 10 s after the signal (the machine may be loaded), fails the test.
+_SETUP = """
+import numpy as np, taskgeo
+grid = taskgeo.gridworld(size=7)
+exact = taskgeo.MdpMetric(grid, alpha=0.2, lower=[-1, -1], upper=[1, 1])
+sampled = taskgeo.SampledMetric(taskgeo.metric_field(grid, resolution=21, progress=False))
+"""
+_LONG_CALLS = {
+    "lattice on an exact MdpMetric": "taskgeo.geodesic(exact, [-0.5, -0.5], [0.5, 0.25], solver='lattice', "
+    "options=taskgeo.LatticeOptions(resolution=301))",
+    "relax on an exact MdpMetric": "taskgeo.geodesic(exact, [-0.5, -0.5], [0.5, 0.25], solver='relax', "
+    "options=taskgeo.RelaxationOptions(points=4001))",
+    "shooting on an exact MdpMetric": "taskgeo.geodesic(exact, [-0.9, -0.9], [0.9, 0.9], solver='shooting', "
+    "options=taskgeo.ShootingOptions(segments=400))",
+    "lattice on a SampledMetric": "taskgeo.geodesic(sampled, [-0.9, -0.9], [0.9, 0.9], solver='lattice', "
+    "options=taskgeo.LatticeOptions(resolution=3001))",
+    "distance map on an exact MdpMetric": "taskgeo.distance_map(exact, [0.0, 0.0], "
+    "taskgeo.DistanceMapOptions(resolution=401))",
+    "linear metric-speed schedule on an exact MdpMetric": "taskgeo.linear_metric_speed_schedule(exact, "
+    "[-0.9, -0.9], [0.9, 0.9], stages=100, dense_points=1000000)",
+    "curriculum regret": "taskgeo.evaluate_curriculum(grid, taskgeo.linear_schedule([0, 0], [1, 1], stages=200000))",
+    "annealing": "taskgeo.anneal(grid, [0.3, 0.3], alpha_final=0.1, steps=200000)",
+}
+
+
+@pytest.mark.parametrize("call", sorted(_LONG_CALLS))
+def test_ctrl_c_stops_a_long_call_within_seconds(call):
+    import sys
+    import time
+
+    script = _SETUP + (
+        "import sys\nprint('ready', flush=True)\ntry:\n    " + _LONG_CALLS[call] +
+        "\nexcept KeyboardInterrupt:\n    print('interrupted', flush=True)\n    sys.exit(0)\nprint('finished')\n")
+    child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, env=os.environ)
+    try:
+        assert child.stdout.readline().strip() == "ready", child.stderr.read()
+        time.sleep(0.5)
+        sent = time.monotonic()
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=10)
+        stopped = time.monotonic() - sent
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+    assert out.strip() == "interrupted", (out, err)
+    assert child.returncode == 0, err
+    print(f"{call}: stopped {stopped:.2f} s after SIGINT")

@@ -6,9 +6,11 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -18,6 +20,7 @@
 #include "directory_lock.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/files.h"
+#include "taskgeo/core/json.h"
 
 namespace taskgeo::asac {
 namespace {
@@ -35,58 +38,113 @@ bool SweepConfig::IsValid(std::string* why) const {
     if (why) *why = m;
     return false;
   };
-  if (out.empty()) return fail("sweep 'out' is empty");
-  if (processes < 1) return fail("sweep 'processes' " + std::to_string(processes) + " is below 1");
-  if (methods.empty()) return fail("sweep 'methods' is empty");
-  if (seeds.empty()) return fail("sweep 'seeds' is empty");
-  if (eta.empty() || recency.empty()) return fail("sweep 'eta' and 'recency' need at least one value each");
+  if (out.empty()) return fail("'out' is empty");
+  if (processes < 1) return fail("'processes' " + std::to_string(processes) + " is below 1");
+  if (methods.empty()) return fail("'methods' is empty");
+  if (seeds.empty()) return fail("'seeds' is empty");
+  if (eta.empty() || recency.empty()) return fail("'eta' and 'recency' need at least one value each");
   for (const std::string& a : args)
     for (const char* reserved : {"--seed", "--run-dir", "--temperature", "--eta", "--recency", "--resume"})
-      if (a == reserved) return fail("sweep 'args' may not contain " + a + " (the sweep sets it)");
+      if (a == reserved) return fail("'args' may not contain " + a + " (the sweep sets it)");
   // A method becomes part of a directory name: no path separators, no
   // leading dot (".." would leave 'out').
   for (const std::string& m : methods)
     if (m.empty() || m.find('/') != std::string::npos || m[0] == '.' || m.find('\0') != std::string::npos)
-      return fail("sweep method '" + m + "' cannot name a run directory (no '/', no leading '.')");
-  for (int64_t seed : seeds)
-    if (seed < 0) return fail("sweep seed " + std::to_string(seed) + " is negative");
+      return fail("method '" + m + "' cannot name a run directory (no '/', no leading '.')");
   std::set<std::string> names;
   for (const SweepRun& r : Expand())
-    if (!names.insert(r.name).second) return fail("sweep lists run '" + r.name + "' twice");
+    if (!names.insert(r.name).second) return fail("it lists run '" + r.name + "' twice");
   return true;
 }
 
-SweepConfig SweepConfig::FromJson(const std::string& text) {
+namespace {
+
+using Json = nlohmann::json;
+
+// Reads one config entry, naming it in every refusal: "<source>: 'seeds'[2]
+// is -1 (number); it must be an integer from 0 to 18446744073709551615".
+class ConfigReader {
+ public:
+  explicit ConfigReader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void Refuse(const std::string& where, const Json& value, const std::string& expected) const {
+    throw Error(source_ + ": " + where + " is " + value.dump() + " (" + value.type_name() + "); it must be " +
+                expected);
+  }
+  std::string String(const Json& value, const std::string& where) const {
+    if (!value.is_string()) Refuse(where, value, "a string");
+    return value.get<std::string>();
+  }
+  // An integer from lo to hi (a number with a fraction, or out of range, refused).
+  uint64_t Unsigned(const Json& value, const std::string& where, uint64_t lo, uint64_t hi) const {
+    const std::string expected = "an integer from " + std::to_string(lo) + " to " + std::to_string(hi);
+    if (!value.is_number_unsigned()) Refuse(where, value, expected);
+    const uint64_t v = value.get<uint64_t>();
+    if (v < lo || v > hi) Refuse(where, value, expected);
+    return v;
+  }
+  double Finite(const Json& value, const std::string& where) const {
+    if (!value.is_number() || !std::isfinite(value.get<double>())) Refuse(where, value, "a finite number");
+    return value.get<double>();
+  }
+  // A list, each element read by element(json, "'key'[i]").
+  template <typename T, typename Element>
+  std::vector<T> List(const Json& value, const std::string& key, Element element) const {
+    const std::string where = "'" + key + "'";
+    if (!value.is_array()) Refuse(where, value, "a list");
+    std::vector<T> out;
+    for (size_t i = 0; i < value.size(); ++i) out.push_back(element(value[i], where + "[" + std::to_string(i) + "]"));
+    return out;
+  }
+  const Json& Required(const Json& j, const std::string& key, const std::string& what) const {
+    if (!j.contains(key)) throw Error(source_ + ": the required key '" + key + "' is missing (" + what + ")");
+    return j.at(key);
+  }
+
+ private:
+  std::string source_;
+};
+
+}  // namespace
+
+SweepConfig SweepConfig::FromJson(const std::string& text, const std::string& source) {
+  const ConfigReader read(source);
+  const Json j = ParseStrictJson(text, source);
+  if (!j.is_object()) read.Refuse("the config", j, "a JSON object");
+  for (const auto& [key, value] : j.items())
+    if (key != "out" && key != "processes" && key != "args" && key != "methods" && key != "seeds" && key != "eta" &&
+        key != "recency" && key != "order")
+      throw Error(source + ": unknown key '" + key + "'");
+  auto string = [&](const Json& v, const std::string& where) { return read.String(v, where); };
   SweepConfig c;
-  try {
-    const nlohmann::json j = nlohmann::json::parse(text);
-    if (!j.is_object()) throw Error("sweep config is not a JSON object (it is " + std::string(j.type_name()) + ")");
-    for (const auto& [key, value] : j.items())
-      if (key != "out" && key != "processes" && key != "args" && key != "methods" && key != "seeds" && key != "eta" &&
-          key != "recency" && key != "order")
-        throw Error("sweep config has an unknown field '" + key + "'");
-    if (!j.contains("out")) throw Error("sweep config has no 'out' (the directory of its runs)");
-    c.out = j.at("out").get<std::string>();
-    if (j.contains("processes")) c.processes = j.at("processes").get<int>();
-    if (j.contains("args")) c.args = j.at("args").get<std::vector<std::string>>();
-    c.methods = j.at("methods").get<std::vector<std::string>>();
-    for (const nlohmann::json& seed : j.at("seeds")) {
-      if (!seed.is_number_integer()) throw Error("sweep seed " + seed.dump() + " is not an integer");
-      c.seeds.push_back(seed.get<int64_t>());
-    }
-    if (j.contains("eta")) c.eta = j.at("eta").get<std::vector<double>>();
-    if (j.contains("recency")) c.recency = j.at("recency").get<std::vector<int64_t>>();
-    if (j.contains("order")) {
-      const std::string order = j.at("order").get<std::string>();
-      if (order != "by-method" && order != "by-seed")
-        throw Error("sweep 'order' is '" + order + "'; it is 'by-method' or 'by-seed'");
-      c.by_seed = order == "by-seed";
-    }
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(std::string("sweep config: ") + e.what());
+  c.out = read.String(read.Required(j, "out", "the directory of its runs"), "'out'");
+  if (j.contains("processes")) c.processes = static_cast<int>(read.Unsigned(j.at("processes"), "'processes'", 1, 1024));
+  if (j.contains("args")) c.args = read.List<std::string>(j.at("args"), "args", string);
+  c.methods = read.List<std::string>(read.Required(j, "methods", "the temperature methods, e.g. [\"mew\", \"auto\"]"),
+                                     "methods", string);
+  // train's --seed is a 64-bit unsigned integer.
+  c.seeds = read.List<uint64_t>(read.Required(j, "seeds", "the training seeds, e.g. [0, 1]"), "seeds",
+                                [&](const Json& v, const std::string& where) {
+    return read.Unsigned(v, where, 0, std::numeric_limits<uint64_t>::max());
+  });
+  if (j.contains("eta"))
+    c.eta = read.List<double>(j.at("eta"), "eta", [&](const Json& v, const std::string& where) {
+      const double eta = read.Finite(v, where);
+      if (eta < 0) read.Refuse(where, v, "a finite number >= 0");
+      return eta;
+    });
+  if (j.contains("recency"))
+    c.recency = read.List<int64_t>(j.at("recency"), "recency", [&](const Json& v, const std::string& where) {
+      return static_cast<int64_t>(read.Unsigned(v, where, 2, std::numeric_limits<int64_t>::max()));
+    });
+  if (j.contains("order")) {
+    const Json& order = j.at("order");
+    const std::string name = read.String(order, "'order'");
+    if (name != "by-method" && name != "by-seed") read.Refuse("'order'", order, "\"by-method\" or \"by-seed\"");
+    c.by_seed = name == "by-seed";
   }
   std::string why;
-  if (!c.IsValid(&why)) throw Error(why);
+  if (!c.IsValid(&why)) throw Error(source + ": " + why);
   return c;
 }
 
@@ -98,7 +156,7 @@ std::vector<SweepRun> SweepConfig::Expand() const {
     const std::vector<int64_t> recencies = mew ? recency : std::vector<int64_t>{0};
     for (double e : etas)
       for (int64_t n : recencies)
-        for (int64_t seed : seeds) {
+        for (uint64_t seed : seeds) {
           SweepRun r;
           std::string label = method;
           for (char& ch : label)
@@ -165,7 +223,7 @@ pid_t Spawn(const std::string& executable, std::vector<std::string> argv, const 
 
 SweepSummary RunSweep(const SweepConfig& config, const std::string& executable, const Shard& shard) {
   std::string why;
-  if (!config.IsValid(&why)) throw Error(why);
+  if (!config.IsValid(&why)) throw Error("sweep: " + why);
   Require(shard.count >= 1 && shard.index >= 0 && shard.index < shard.count,
           "sweep: shard " + shard.ToString() + " is not I/N with 0 <= I < N");
   SweepSummary summary;

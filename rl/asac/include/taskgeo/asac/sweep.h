@@ -34,7 +34,7 @@ struct SweepConfig {
   int processes = 1;
   std::vector<std::string> args;
   std::vector<std::string> methods;
-  std::vector<int64_t> seeds;
+  std::vector<uint64_t> seeds;  // train --seed values
   std::vector<double> eta{1e-5};
   std::vector<int64_t> recency{5000};
   // The order of Expand()'s runs, in which the sweep starts them: by method
@@ -44,7 +44,9 @@ struct SweepConfig {
   bool by_seed = false;
 
   bool IsValid(std::string* why) const;
-  static SweepConfig FromJson(const std::string& text);  // throws Error naming a bad field
+  // Throws Error "<source>: ..." naming the key (and the list index) and
+  // the value of a bad entry, a missing required key or a key given twice.
+  static SweepConfig FromJson(const std::string& text, const std::string& source = "sweep config");
   std::vector<SweepRun> Expand() const;
 };
 
@@ -67,8 +69,8 @@ std::vector<SweepRun> ShardRuns(const SweepConfig& config, const Shard& shard);
 // and locks out/.sweep.shard-I-of-N.lock exclusively, so no shard runs
 // twice at once (every run directory has its own lock as well, held by its
 // train process). Throws Error if a run cannot be started. A config is refused when it lists a run twice, a method that
-// would leave `out` ('/' or a leading '.'), or a seed that is not a
-// non-negative integer.
+// would leave `out` ('/' or a leading '.'), or (FromJson) a seed that is
+// not an integer from 0 to 2^64 - 1.
 SweepSummary RunSweep(const SweepConfig& config, const std::string& executable, const Shard& shard = {});
 
 }  // namespace taskgeo::asac
