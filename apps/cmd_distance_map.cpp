@@ -11,6 +11,7 @@
 #include "taskgeo/core/parse.h"
 #include "taskgeo/geometry/path.h"
 #include "taskgeo/solvers/distance_map.h"
+#include "taskgeo/solvers/registry.h"
 
 namespace taskgeo::apps {
 namespace {
@@ -83,6 +84,9 @@ Registration distance_map_command(
     } else {
       o.axes = source->field_axes;
     }
+    solvers::GeodesicOptions fits;  // the grid's nodes estimated before they are allocated
+    fits.eikonal.map = o;
+    solvers::RequireSolveFits("eikonal", fits, L);
     const solvers::DistanceMap map = solvers::ComputeDistanceMap(*metric, va, o);
     double target_distance = NAN;
     geometry::Path path;

@@ -155,9 +155,7 @@ Registration metric_field_command(
        app.add_option("--threads", *threads, "worker threads (0: all cores, shared among the MPI ranks on a machine)")
            ->capture_default_str()
            ->check(CLI::Range(0, kMaxThreads));
-       app.add_option("--chunk", *chunk, "points per chunk (0: one row of the last axis)")
-           ->capture_default_str()
-           ->check(CLI::NonNegativeNumber);
+       app.add_option("--chunk", *chunk, "points per chunk (0: one row of the last axis)")->capture_default_str();
        app.add_option("--checkpoint", *resume_dir, "directory for chunk files; rerun with the same to resume");
        app.add_option("--shard", *shard_text,
                       "I/N or 'array' (a Slurm job array's task): compute only chunks c with c mod N = I into "
@@ -206,6 +204,7 @@ Registration metric_field_command(
            o.threads = *threads;
            if (o.threads == 0 && ranks.local_size() > 1)
              o.threads = std::max(1, int(std::thread::hardware_concurrency()) / ranks.local_size());
+           Require(*chunk >= 0, "--chunk must be >= 0 (0: one row of the last axis), got " + std::to_string(*chunk));
            o.chunk_size = *chunk;
            o.checkpoint_dir = *resume_dir;
            o.shard = shard;

@@ -10,6 +10,7 @@
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/layered_path.h"
 #include "taskgeo/core/parse.h"
+#include "taskgeo/core/resources.h"
 
 namespace taskgeo::curricula {
 namespace {
@@ -352,6 +353,18 @@ Schedule RegretOptimalSchedule(const mdp::Mdp& mdp, const geometry::MetricField&
                                RegretOptimalScheduleSummary* summary) {
   // The refinement evaluates the regret on mdp: the field must be of the same MDP.
   geometry::RequireFieldOfMdp(field, mdp, "regret-optimal schedule: the field");
+  // The DP visits (2 radius + 1)^L moves per node and stage; the refinement
+  // evaluates the regret (every stage's MaxEnt solve) per iteration (the
+  // CLI's --radius and --refine-iterations estimates).
+  const double K = options.stages, L = field.grid.dimension(), pairs = mdp.num_pairs();
+  Require(std::isfinite(options.radius) && options.radius > 0,
+          "regret-optimal schedule: radius must be a finite number > 0, got " + FormatNumber(options.radius));
+  RequireResources(K * (2 * L + 8) * 8.0, K * double(field.grid.num_points()) * std::pow(2 * options.radius + 1, L),
+                   "regret-optimal schedule: radius " + FormatNumber(options.radius) + " with stages " +
+                       std::to_string(options.stages));
+  if (options.refine)
+    RequireResources(0, K * pairs * 1000 * options.max_iterations,
+                     "regret-optimal schedule: max_iterations " + std::to_string(options.max_iterations));
   const Schedule lattice = LatticeOptimalSchedule(field, from, to, options, summary);
   if (!options.refine) return lattice;
   // The refinement is local: it is run from the lattice schedule and from the

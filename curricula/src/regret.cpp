@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/resources.h"
 
 namespace taskgeo::curricula {
 
@@ -59,6 +60,10 @@ CurriculumEvaluation EvaluateCurriculum(const mdp::Mdp& mdp, const Schedule& sch
   const auto start = std::chrono::steady_clock::now();
   RequireValid(options, "curriculum options");
   RequireValid(schedule, "curriculum schedule");
+  // Every stage solves the MDP and keeps its outcome (the CLI's --stages estimate).
+  const double K = schedule.stages(), pairs = mdp.num_pairs();
+  RequireResources(K * (2.0 * mdp.num_features() + 8 + pairs) * 8.0, K * pairs * 1000,
+                   "curriculum: a schedule of " + std::to_string(schedule.stages()) + " stages");
   Require(schedule.dimension() == mdp.num_features(), "curriculum: the schedule has dimension " +
                                                           std::to_string(schedule.dimension()) + ", the MDP " +
                                                           std::to_string(mdp.num_features()) + " features");

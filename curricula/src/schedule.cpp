@@ -4,6 +4,7 @@
 
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/parse.h"
+#include "taskgeo/core/resources.h"
 
 namespace taskgeo::curricula {
 
@@ -50,8 +51,20 @@ bool Schedule::IsValid(std::string* why) const {
   return true;
 }
 
+namespace {
+
+// A schedule's (or its dense path's) points, count rows of dimension
+// numbers, held twice on the way (path and schedule) and each placed by a
+// few metric evaluations: estimated before they are allocated.
+void RequirePointsFit(double count, double dimension, const std::string& what) {
+  RequireResources(2 * count * dimension * 8.0, count * 1000.0, what);
+}
+
+}  // namespace
+
 Schedule LinearSchedule(const Eigen::VectorXd& from, const Eigen::VectorXd& to, int stages) {
   Require(stages >= 1, "linear schedule: stages must be >= 1, got " + std::to_string(stages));
+  RequirePointsFit(stages + 1.0, double(from.size()), "linear schedule: stages " + std::to_string(stages));
   Require(from.size() == to.size() && from.size() > 0 && from.allFinite() && to.allFinite(),
           "linear schedule: from and to must be finite points of one dimension");
   Schedule s;
@@ -64,6 +77,7 @@ Schedule LinearSchedule(const Eigen::VectorXd& from, const Eigen::VectorXd& to, 
 Schedule ConstantSpeedSchedule(const geometry::Metric& metric, const geometry::Path& path, int stages,
                                ScheduleKind kind, double regularization) {
   Require(stages >= 1, "constant-speed schedule: stages must be >= 1, got " + std::to_string(stages));
+  RequirePointsFit(stages + 1.0, metric.dimension(), "constant-speed schedule: stages " + std::to_string(stages));
   const geometry::Path p = geometry::ReparameterizeConstantSpeed(metric, path, stages + 1, regularization);
   Schedule s;
   s.kind = kind;
@@ -78,6 +92,9 @@ Schedule LinearMetricSpeedSchedule(const geometry::Metric& metric, const Eigen::
                                    const Eigen::VectorXd& to, int stages, double regularization, int dense_points) {
   Require(dense_points >= 2,
           "linear-metric-speed schedule: dense_points must be >= 2, got " + std::to_string(dense_points));
+  RequirePointsFit(dense_points, metric.dimension(),
+                   "linear-metric-speed schedule: dense_points " + std::to_string(dense_points));
+  RequirePointsFit(stages + 1.0, metric.dimension(), "linear-metric-speed schedule: stages " + std::to_string(stages));
   const geometry::Path line = geometry::StraightPath(from, to, dense_points, geometry::PathInterpolation::kLinear);
   return ConstantSpeedSchedule(metric, line, stages, ScheduleKind::kLinearMetricSpeed, regularization);
 }
@@ -85,6 +102,7 @@ Schedule LinearMetricSpeedSchedule(const geometry::Metric& metric, const Eigen::
 Schedule GeodesicSchedule(const geometry::Metric& metric, const Eigen::VectorXd& from, const Eigen::VectorXd& to,
                           int stages, const std::string& solver, const solvers::GeodesicOptions& options,
                           solvers::SolverSummary* summary, geometry::Path* path) {
+  RequirePointsFit(stages + 1.0, metric.dimension(), "geodesic schedule: stages " + std::to_string(stages));
   const solvers::GeodesicResult r = solvers::MakeSolver(solver, options)->Solve(metric, from, to);
   if (summary) *summary = r.summary;
   if (path) *path = r.path;

@@ -8,6 +8,7 @@
 #include "taskgeo/core/bisection.h"
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/parse.h"
+#include "taskgeo/core/resources.h"
 #include "taskgeo/core/roots.h"
 
 namespace taskgeo::geometry {
@@ -173,6 +174,7 @@ double SegmentIntegral(const Metric& metric, const Segments& seg, int k, double 
 
 Path StraightPath(const Eigen::VectorXd& from, const Eigen::VectorXd& to, int n, PathInterpolation interpolation) {
   Require(n >= 2, "straight path: needs at least 2 points");
+  RequireResources(2.0 * n * double(from.size()) * 8, 0, "straight path: n " + std::to_string(n));
   Require(from.size() == to.size() && from.size() >= 1, "straight path: endpoints must have the same dimension");
   Path p;
   p.interpolation = interpolation;
@@ -242,6 +244,9 @@ double ExcessWork(const Metric& metric, const Path& path, double duration, doubl
 Path ReparameterizeConstantSpeed(const Metric& metric, const Path& path, int points, double regularization) {
   Check(path);
   Require(path.dimension() == metric.dimension(), "path: dimension does not match the metric");
+  // Each output point is found by a root search of a few metric evaluations.
+  RequireResources(2.0 * points * (path.dimension() + 1) * 8, points * 1000.0,
+                   "constant-speed reparameterisation: points " + std::to_string(points));
   const Segments seg(path);
   // Each segment's adaptive pieces, once: they give the cumulative length,
   // and a target length falls in one piece, where the 4-point rule on

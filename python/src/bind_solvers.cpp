@@ -161,6 +161,10 @@ void BindSolvers(py::module_& m) {
     const solvers::DistanceMapOptions o =
         options.is_none() ? solvers::DistanceMapOptions{} : options.cast<solvers::DistanceMapOptions>();
     const Eigen::VectorXd s = ToVector(source, "source", metric.dimension());
+    solvers::GeodesicOptions fits;  // the grid's nodes estimated before they are allocated
+    fits.eikonal.map = o;
+    solvers::RequireSolveFits("eikonal", fits, metric.dimension(),
+                              {"points", "segments", "terms", "DistanceMapOptions.resolution"});
     return Interruptible([&] { return solvers::ComputeDistanceMap(metric, s, o); });
       },
       py::arg("metric"), py::arg("source"), py::arg("options") = py::none(),

@@ -8,6 +8,7 @@
 
 #include "taskgeo/core/error.h"
 #include "taskgeo/core/layered_path.h"
+#include "taskgeo/core/resources.h"
 #include "taskgeo/core/roots.h"
 #include "taskgeo/geometry/friction.h"
 
@@ -625,6 +626,14 @@ AnnealResult RunAnnealing(const Mdp& mdp, const Eigen::VectorXd& reward, const A
   const auto start = std::chrono::steady_clock::now();
   RequireValid(options, "anneal options");
   Require(reward.size() == mdp.num_pairs() && reward.allFinite(), "anneal: reward must be finite with S*A entries");
+  // Every stage solves the MDP and keeps its outcome; the optimal schedule's
+  // DP spans grid_points^2 per stage (the CLI's --steps and --grid-points estimates).
+  const double stages = options.steps, pairs = mdp.num_pairs();
+  RequireResources(stages * (pairs + 16) * 8.0, stages * pairs * 1000,
+                   "anneal: steps " + std::to_string(options.steps));
+  RequireResources(0, stages * double(options.optimal.grid_points) * options.optimal.grid_points,
+                   "anneal: grid_points " + std::to_string(options.optimal.grid_points) + " with steps " +
+                       std::to_string(options.steps));
   AnnealResult res;
   res.options = options;
   curricula::AgentOptions agent;

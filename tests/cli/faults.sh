@@ -177,7 +177,10 @@ refused "stale checkpoint: same MDP file name, other probabilities" content_crc3
 
 # --- Field sets: flips, truncations and mixes of every file read back ------
 section "field sets"
-read_field=("$taskgeo" geodesic --metric "$tmp/fs.npy" --from -0.5,-0.5 --to 0.5,0.25 --solver relax --out "$tmp/g.csv")
+# Monotone patches: on this 9 x 9 field relax on the limited default stops at residual 8.8e-6
+# (tolerance 1e-6) after its 100 Newton steps; the cases below are about reading the set.
+read_field=("$taskgeo" geodesic --metric "$tmp/fs.npy" --from -0.5,-0.5 --to 0.5,0.25 --solver relax
+            --interpolation monotone --out "$tmp/g.csv")
 fresh_set() { for f in "$tmp"/ref.*; do cp "$f" "$tmp/fs.${f#"$tmp"/ref.}"; done; }
 fresh_set
 "${read_field[@]}" > /dev/null || fail "the reference field does not load"
@@ -262,6 +265,8 @@ refused "curriculum --stages 2000000000" "--stages 2000000000" "$taskgeo" curric
 refused "curriculum --radius 1e6 (optimal)" "--radius 1e+06" "$taskgeo" curriculum --size 3 --schedule optimal \
   --field "$tmp/f3.npy" --radius 1e6
 refused "geodesic --points 1000000000 (relax)" "--points 1000000000" "${geo[@]}" --solver relax --points 1000000000
+refused "distance-map --resolution 100000" "--resolution 100000 (1e+10 distance-map nodes) needs about" \
+  "$taskgeo" distance-map --metric "$tmp/f3.npy" --from 0,0 --resolution 100000 --out "$tmp/dm.npy"
 refused "geodesic --terms 1000000 (spectral)" "--terms 1000000" "${geo[@]}" --solver spectral --terms 1000000
 refused "geodesic --segments 1000000 (shooting)" "--segments 1000000" "${geo[@]}" --solver shooting --segments 1000000
 refused "geodesic --resolution 100000 (lattice)" "--resolution 100000" "${geo[@]}" --solver lattice --resolution 100000
@@ -412,6 +417,8 @@ refused "the friction of a periodic chain" "has period 2; sum_t C(t) does not co
 # --- Oversize and out-of-range requests -----------------------------------
 section "oversize and out-of-range requests"
 refused "--size 30000" "30000" "$taskgeo" solve --size 30000
+refused "metric-field --chunk -1" "--chunk must be >= 0 (0: one row of the last axis), got -1" \
+  "$taskgeo" metric-field --size 3 --resolution 3 --chunk -1 --out "$tmp/chunk.npy"
 refused "--size 100000" "100000" "$taskgeo" solve --size 100000
 refused "--size 1000 (dense chain)" "memory" "$taskgeo" solve --size 1000 --chain state-reduction
 refused "--size 1500 (sparse LU)" "memory" "$taskgeo" solve --size 1500

@@ -400,6 +400,29 @@ def test_sizes_are_estimated_before_anything_is_allocated():
     # The same flat metric with the default sizes: the Euclidean length.
     r = taskgeo.geodesic(flat, [-0.5, -0.5], [0.5, 0.25], solver="relax")
     assert r.summary.length == pytest.approx(np.hypot(1.0, 0.75), rel=1e-10)
+    # Schedules, paths, maps, curricula and annealing: refused naming the size, not MemoryError
+    # (std::bad_alloc) or an allocation of tens of GB.
+    f = taskgeo.metric_field(m, resolution=5, progress=False)
+    line = taskgeo.straight_path([-0.5, -0.5], [0.5, 0.25])
+    sized = [
+        (lambda: taskgeo.linear_schedule([0, 0], [1, 1], stages=10**9), "stages 1000000000"),
+        (lambda: taskgeo.linear_metric_speed_schedule(flat, [0, 0], [0.5, 0.5], dense_points=10**9),
+         "dense_points 1000000000"),
+        (lambda: taskgeo.linear_metric_speed_schedule(flat, [0, 0], [0.5, 0.5], stages=10**9), "stages 1000000000"),
+        (lambda: taskgeo.constant_speed_schedule(flat, line, stages=10**9), "stages 1000000000"),
+        (lambda: taskgeo.geodesic_schedule(flat, [0, 0], [0.5, 0.5], stages=10**9), "stages 1000000000"),
+        (lambda: taskgeo.straight_path([0, 0], [1, 1], n=10**9), "n 1000000000"),
+        (lambda: taskgeo.reparameterize_constant_speed(flat, line, points=10**9), "points 1000000000"),
+        (lambda: taskgeo.distance_map(flat, [0.0, 0.0], taskgeo.DistanceMapOptions(resolution=100000)),
+         "DistanceMapOptions.resolution 100000"),
+        (lambda: taskgeo.anneal(m, [0.3, 0.3], steps=2**31 - 1), "steps 2147483647"),
+        (lambda: taskgeo.anneal(m, [0.3, 0.3], steps=10, grid_points=10**9), "grid_points 1000000000"),
+        (lambda: taskgeo.optimal_schedule(m, f, [0, 0], [0.5, 0.5], stages=10**9), "stages 1000000000"),
+        (lambda: taskgeo.optimal_schedule(m, f, [0, 0], [0.5, 0.5], stages=10, radius=1e6), "radius 1e\\+06"),
+    ]
+    for call, name in sized:
+        with pytest.raises(taskgeo.Error, match=name):
+            call()
 
 
 def test_a_field_of_another_mdp_is_refused_by_the_optimal_schedule():
