@@ -400,6 +400,29 @@ def test_sizes_are_estimated_before_anything_is_allocated():
     # The same flat metric with the default sizes: the Euclidean length.
     r = taskgeo.geodesic(flat, [-0.5, -0.5], [0.5, 0.25], solver="relax")
     assert r.summary.length == pytest.approx(np.hypot(1.0, 0.75), rel=1e-10)
+    # Schedules, paths, maps, curricula and annealing: refused naming the size, not MemoryError
+    # (std::bad_alloc) or an allocation of tens of GB.
+    f = taskgeo.metric_field(m, resolution=5, progress=False)
+    line = taskgeo.straight_path([-0.5, -0.5], [0.5, 0.25])
+    sized = [
+        (lambda: taskgeo.linear_schedule([0, 0], [1, 1], stages=10**9), "stages 1000000000"),
+        (lambda: taskgeo.linear_metric_speed_schedule(flat, [0, 0], [0.5, 0.5], dense_points=10**9),
+         "dense_points 1000000000"),
+        (lambda: taskgeo.linear_metric_speed_schedule(flat, [0, 0], [0.5, 0.5], stages=10**9), "stages 1000000000"),
+        (lambda: taskgeo.constant_speed_schedule(flat, line, stages=10**9), "stages 1000000000"),
+        (lambda: taskgeo.geodesic_schedule(flat, [0, 0], [0.5, 0.5], stages=10**9), "stages 1000000000"),
+        (lambda: taskgeo.straight_path([0, 0], [1, 1], n=10**9), "n 1000000000"),
+        (lambda: taskgeo.reparameterize_constant_speed(flat, line, points=10**9), "points 1000000000"),
+        (lambda: taskgeo.distance_map(flat, [0.0, 0.0], taskgeo.DistanceMapOptions(resolution=100000)),
+         "DistanceMapOptions.resolution 100000"),
+        (lambda: taskgeo.anneal(m, [0.3, 0.3], steps=2**31 - 1), "steps 2147483647"),
+        (lambda: taskgeo.anneal(m, [0.3, 0.3], steps=10, grid_points=10**9), "grid_points 1000000000"),
+        (lambda: taskgeo.optimal_schedule(m, f, [0, 0], [0.5, 0.5], stages=10**9), "stages 1000000000"),
+        (lambda: taskgeo.optimal_schedule(m, f, [0, 0], [0.5, 0.5], stages=10, radius=1e6), "radius 1e\\+06"),
+    ]
+    for call, name in sized:
+        with pytest.raises(taskgeo.Error, match=name):
+            call()
 
 
 def test_a_field_of_another_mdp_is_refused_by_the_optimal_schedule():
@@ -449,3 +472,78 @@ def test_distance_map_on_the_half_plane():
     path = d.backtrack([2.0, 2.0])
     assert taskgeo.length(metric, path) == pytest.approx(exact, rel=1e-3)
     assert d.summary.termination == "converged" and d.summary.interpolant == ""
+
+
+def test_an_exactly_periodic_chain_is_solved_or_named_periodic():
+    # Two states swapped by their one action: period 2, gain the mean reward (0.5 + 0.1) / 2
+    # whatever alpha (one action, no entropy), the bias +-(0.5 - 0.1) / 4 up to a constant.
+    P = np.zeros((2, 1, 2))
+    P[0, 0, 1] = P[1, 0, 0] = 1
+    swap = taskgeo.Mdp(P, np.array([[[1.0, 0.0]], [[0.0, 1.0]]]))
+    assert swap.period() == 2
+    for method in ("policy-iteration", "rvi"):
+        for alpha in (0.2, 1e-3):
+            s = taskgeo.solve(swap, [0.5, 0.1], alpha=alpha, method=method)
+            assert abs(s.gain - 0.3) < 1e-15
+            assert abs((s.bias[0] - s.bias[1]) - 0.2) < 1e-15
+    assert abs(taskgeo.solve(swap, [0.5, 0.1], alpha=0.2, method="perron").gain - 0.3) < 1e-15
+    with pytest.raises(taskgeo.Error, match=r"is periodic \(period 2\), on which the Perron iteration can stall") as e:
+        taskgeo.solve(swap, [0.5, 0.1], alpha=1e-3, method="perron")
+    assert "underflow" not in str(e.value)
+    with pytest.raises(taskgeo.Error, match="has period 2; sum_t C"):
+        taskgeo.friction(swap, [0.5, 0.1])
+
+
+# Each long entry point on a C++ metric (or an MDP), run in a child process:
+# the child says "ready" just before the call, gets SIGINT 0.5 s into it and
+# must raise KeyboardInterrupt. Uninterrupted, every call runs for minutes
+# (measured: see docs/python.md), so a child that finishes, or is still
+# running 10 s after the signal (the machine may be loaded), fails the test.
+_SETUP = """
+import numpy as np, taskgeo
+grid = taskgeo.gridworld(size=7)
+exact = taskgeo.MdpMetric(grid, alpha=0.2, lower=[-1, -1], upper=[1, 1])
+sampled = taskgeo.SampledMetric(taskgeo.metric_field(grid, resolution=21, progress=False))
+"""
+_LONG_CALLS = {
+    "lattice on an exact MdpMetric": "taskgeo.geodesic(exact, [-0.5, -0.5], [0.5, 0.25], solver='lattice', "
+    "options=taskgeo.LatticeOptions(resolution=301))",
+    "relax on an exact MdpMetric": "taskgeo.geodesic(exact, [-0.5, -0.5], [0.5, 0.25], solver='relax', "
+    "options=taskgeo.RelaxationOptions(points=4001))",
+    "shooting on an exact MdpMetric": "taskgeo.geodesic(exact, [-0.9, -0.9], [0.9, 0.9], solver='shooting', "
+    "options=taskgeo.ShootingOptions(segments=400))",
+    "lattice on a SampledMetric": "taskgeo.geodesic(sampled, [-0.9, -0.9], [0.9, 0.9], solver='lattice', "
+    "options=taskgeo.LatticeOptions(resolution=3001))",
+    "distance map on an exact MdpMetric": "taskgeo.distance_map(exact, [0.0, 0.0], "
+    "taskgeo.DistanceMapOptions(resolution=401))",
+    "linear metric-speed schedule on an exact MdpMetric": "taskgeo.linear_metric_speed_schedule(exact, "
+    "[-0.9, -0.9], [0.9, 0.9], stages=100, dense_points=1000000)",
+    "curriculum regret": "taskgeo.evaluate_curriculum(grid, taskgeo.linear_schedule([0, 0], [1, 1], stages=200000))",
+    "annealing": "taskgeo.anneal(grid, [0.3, 0.3], alpha_final=0.1, steps=200000)",
+}
+
+
+@pytest.mark.parametrize("call", sorted(_LONG_CALLS))
+def test_ctrl_c_stops_a_long_call_within_seconds(call):
+    import sys
+    import time
+
+    script = _SETUP + (
+        "import sys\nprint('ready', flush=True)\ntry:\n    " + _LONG_CALLS[call] +
+        "\nexcept KeyboardInterrupt:\n    print('interrupted', flush=True)\n    sys.exit(0)\nprint('finished')\n")
+    child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, env=os.environ)
+    try:
+        assert child.stdout.readline().strip() == "ready", child.stderr.read()
+        time.sleep(0.5)
+        sent = time.monotonic()
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=10)
+        stopped = time.monotonic() - sent
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+    assert out.strip() == "interrupted", (out, err)
+    assert child.returncode == 0, err
+    print(f"{call}: stopped {stopped:.2f} s after SIGINT")
