@@ -94,11 +94,11 @@ Registration anneal_command(
     a.alpha0 = o->alpha0;
     a.alpha_final = o->alpha_final;
     a.steps = o->steps;
-    a.schedule = rl::TemperatureScheduleFromString(o->schedule);
-    a.convention = rl::MewConventionFromString(o->convention);
-    a.friction = rl::FrictionSourceFromString(o->friction);
+    a.schedule = FromString<rl::TemperatureSchedule>(o->schedule);
+    a.convention = FromString<rl::MewConvention>(o->convention);
+    a.friction = FromString<rl::FrictionSource>(o->friction);
     a.samples = o->samples;
-    a.window = rl::FrictionWindowFromString(o->window);
+    a.window = FromString<rl::FrictionWindow>(o->window);
     a.seed = o->seed;
     a.sokal_c = o->sokal_c;
     a.eps = o->eps;

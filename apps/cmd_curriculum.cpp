@@ -66,7 +66,7 @@ curricula::ScheduleKind KindOf(const CurriculumCli& c) {
     Require(FileExists(c.schedule), "--schedule '" + c.schedule +
                                         "' is neither linear, geodesic, linear-metric-speed, optimal nor a "
                                         "readable CSV file");
-  return named ? curricula::ScheduleKindFromString(c.schedule) : curricula::ScheduleKind::kFile;
+  return named ? FromString<curricula::ScheduleKind>(c.schedule) : curricula::ScheduleKind::kFile;
 }
 
 void CheckSmoothing(const CurriculumCli& c, curricula::ScheduleKind kind) {

@@ -65,10 +65,10 @@ mdp::MaxEntOptions EnvOptions::MaxEnt() const {
   mdp::MaxEntOptions o;
   o.alpha = alpha;
   o.tolerance = tolerance;
-  o.method = mdp::MaxEntMethodFromString(maxent_method);
-  o.chain.solver = mdp::ChainSolverFromString(chain_solver);
+  o.method = FromString<mdp::MaxEntMethod>(maxent_method);
+  o.chain.solver = FromString<mdp::ChainSolver>(chain_solver);
   try {
-    o.precision = mdp::MaxEntPrecisionFromString(precision);
+    o.precision = FromString<mdp::MaxEntPrecision>(precision);
   } catch (const Error& e) {
     throw Error(std::string("--precision: ") + e.what());
   }

@@ -29,7 +29,7 @@ struct FrictionCliOptions {
   }
   geometry::FrictionOptions Build() const {
     geometry::FrictionOptions o;
-    o.method = geometry::FrictionMethodFromString(method);
+    o.method = FromString<geometry::FrictionMethod>(method);
     o.horizon = horizon;
     Require(stationary == "power" || stationary == "exact",
             "--stationary must be power or exact, got '" + stationary + "'");
@@ -37,7 +37,7 @@ struct FrictionCliOptions {
     o.trajectory_length = samples;
     o.replicas = replicas;
     o.seed = seed;
-    o.lags.window = geometry::LagWindowFromString(window);
+    o.lags.window = FromString<geometry::LagWindow>(window);
     RequireValid(o, "friction options");
     return o;
   }

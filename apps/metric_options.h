@@ -85,7 +85,7 @@ struct MetricCliOptions {
                                     "' is neither a metric field file nor one of poincare, sphere, "
                                     "warped-flat, exact, gridworld-exact");
     geometry::SampledMetricOptions so;
-    so.interpolation = geometry::SampledInterpolationFromString(interpolation);
+    so.interpolation = FromString<geometry::SampledInterpolation>(interpolation);
     auto sampled = smooth.Apply(geometry::LoadMetricField(metric), so, metric);
     field_axes = sampled->grid().axes;
     return sampled;

@@ -102,7 +102,7 @@ int main(int argc, char** argv) {
               std::thread::hardware_concurrency(), LoadAverage().c_str());
   for (const std::string& task : tasks) {
     EnvOptions env_options;
-    env_options.task = TaskKindFromString(task);
+    env_options.task = FromString<TaskKind>(task);
     Env env(env_options);
     std::printf("\n%s\n", env.Describe().c_str());
     std::printf("update: batch 256, 256-256 MLPs, one gradient step per env step; scheduler %s\n", mode.c_str());
@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
       ao.threads = t;
       Agent agent(obs_dim, act_dim, ao, 1);
       rl::TemperatureOptions to;
-      to.mode = rl::TemperatureScheduleFromString(mode);
+      to.mode = FromString<rl::TemperatureSchedule>(mode);
       to.target_entropy = -act_dim;
       auto scheduler = rl::MakeTemperatureScheduler(to);
       ReplayBatch batch;

@@ -61,7 +61,7 @@ int main() {
     for (const char* window : {"reference-code", "sokal"}) {
       TemperatureOptions o;
       o.recency = N;
-      o.window = FrictionWindowFromString(window);
+      o.window = taskgeo::FromString<FrictionWindow>(window);
       MewScheduler s(o);
       size_t offset = 0;
       const double t = MedianSeconds(N >= 50000 ? 300 : 2000, [&] {

@@ -1,5 +1,6 @@
 #include "taskgeo/curricula/agent.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -26,16 +27,10 @@ std::vector<Stage> TemperatureStages(const Eigen::VectorXd& reward, const std::v
   return stages;
 }
 
-std::string ToString(AgentKind kind) {
-  switch (kind) {
-    case AgentKind::kLag:
-      return "lag";
-    case AgentKind::kValueIteration:
-      return "vi";
-    case AgentKind::kQAveraging:
-      return "q";
-  }
-  return "unknown";
+const SpellingTable<AgentKind>& Spellings(AgentKind) {
+  static const SpellingTable<AgentKind> table{
+      "agent model", {{AgentKind::kLag, "lag"}, {AgentKind::kValueIteration, "vi"}, {AgentKind::kQAveraging, "q"}}};
+  return table;
 }
 
 bool AgentModel::IsValid(std::string* why) const {
@@ -63,18 +58,18 @@ AgentModel AgentModelFromString(const std::string& text) {
   const size_t colon = text.find(':');
   const std::string head = text.substr(0, colon), arg = colon == std::string::npos ? "" : text.substr(colon + 1);
   const std::string what = "agent model '" + text + "'";
-  if (head == "lag" && colon == std::string::npos) {
-    m.kind = AgentKind::kLag;
-  } else if (head == "vi" && !arg.empty()) {
-    m.kind = AgentKind::kValueIteration;
+  const std::vector<AgentKind> kinds = Values<AgentKind>();
+  const auto kind = std::find_if(kinds.begin(), kinds.end(), [&](AgentKind k) { return ToString(k) == head; });
+  // lag takes no argument, vi and q one each.
+  if (kind == kinds.end() || (*kind == AgentKind::kLag ? colon != std::string::npos : arg.empty()))
+    throw Error("unknown " + what + " (expected lag, vi:M or q:ETA)");
+  m.kind = *kind;
+  if (m.kind == AgentKind::kValueIteration) {
     const double M = ParseFinite(arg, what);
     Require(M == std::floor(M) && M >= 1 && M <= 1e9, what + ": M must be a whole number >= 1");
     m.sweeps = static_cast<int>(M);
-  } else if (head == "q" && !arg.empty()) {
-    m.kind = AgentKind::kQAveraging;
+  } else if (m.kind == AgentKind::kQAveraging) {
     m.rate = ParseFinite(arg, what);
-  } else {
-    throw Error("unknown " + what + " (expected lag, vi:M or q:ETA)");
   }
   RequireValid(m, what);
   return m;

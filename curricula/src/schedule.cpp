@@ -7,27 +7,14 @@
 
 namespace taskgeo::curricula {
 
-std::string ToString(ScheduleKind kind) {
-  switch (kind) {
-    case ScheduleKind::kLinear:
-      return "linear";
-    case ScheduleKind::kGeodesic:
-      return "geodesic";
-    case ScheduleKind::kLinearMetricSpeed:
-      return "linear-metric-speed";
-    case ScheduleKind::kOptimal:
-      return "optimal";
-    case ScheduleKind::kFile:
-      return "file";
-  }
-  return "unknown";
-}
-
-ScheduleKind ScheduleKindFromString(const std::string& name) {
-  for (ScheduleKind k : {ScheduleKind::kLinear, ScheduleKind::kGeodesic, ScheduleKind::kLinearMetricSpeed,
-                         ScheduleKind::kOptimal, ScheduleKind::kFile})
-    if (ToString(k) == name) return k;
-  throw Error("unknown schedule '" + name + "' (expected linear, geodesic, linear-metric-speed, optimal or file)");
+const SpellingTable<ScheduleKind>& Spellings(ScheduleKind) {
+  static const SpellingTable<ScheduleKind> table{"schedule",
+                                                 {{ScheduleKind::kLinear, "linear"},
+                                                  {ScheduleKind::kGeodesic, "geodesic"},
+                                                  {ScheduleKind::kLinearMetricSpeed, "linear-metric-speed"},
+                                                  {ScheduleKind::kOptimal, "optimal"},
+                                                  {ScheduleKind::kFile, "file"}}};
+  return table;
 }
 
 std::vector<Eigen::VectorXd> Schedule::Lambdas() const {

@@ -10,12 +10,9 @@
 
 namespace taskgeo::geometry {
 
-std::string ToString(LagWindow window) { return window == LagWindow::kFull ? "full" : "sokal"; }
-
-LagWindow LagWindowFromString(const std::string& name) {
-  if (name == "full") return LagWindow::kFull;
-  if (name == "sokal") return LagWindow::kSokal;
-  throw Error("unknown lag window '" + name + "' (expected full or sokal)");
+const SpellingTable<LagWindow>& Spellings(LagWindow) {
+  static const SpellingTable<LagWindow> table{"lag window", {{LagWindow::kFull, "full"}, {LagWindow::kSokal, "sokal"}}};
+  return table;
 }
 
 namespace {

@@ -14,23 +14,13 @@ namespace taskgeo::geometry {
 using mdp::MaxEntSolution;
 using mdp::Mdp;
 
-std::string ToString(FrictionMethod method) {
-  switch (method) {
-    case FrictionMethod::kExact:
-      return "exact";
-    case FrictionMethod::kTruncated:
-      return "truncated";
-    case FrictionMethod::kSampled:
-      return "sampled";
-  }
-  return "unknown";
-}
-
-FrictionMethod FrictionMethodFromString(const std::string& name) {
-  if (name == "exact") return FrictionMethod::kExact;
-  if (name == "truncated") return FrictionMethod::kTruncated;
-  if (name == "sampled" || name == "fft") return FrictionMethod::kSampled;
-  throw Error("unknown friction method '" + name + "' (expected exact, truncated or sampled)");
+const SpellingTable<FrictionMethod>& Spellings(FrictionMethod) {
+  static const SpellingTable<FrictionMethod> table{"friction method",
+                                                   {{FrictionMethod::kExact, "exact"},
+                                                    {FrictionMethod::kTruncated, "truncated"},
+                                                    {FrictionMethod::kSampled, "sampled"},
+                                                    {FrictionMethod::kSampled, "fft"}}};
+  return table;
 }
 
 bool FrictionOptions::IsValid(std::string* why) const {

@@ -176,14 +176,6 @@ std::vector<Eigen::MatrixXd> ChristoffelSymbols(const Metric& metric, const Eige
   return Christoffel(Regularized(g, regularization), dg);
 }
 
-Eigen::VectorXd GeodesicAcceleration(const Eigen::MatrixXd& g, const std::vector<Eigen::MatrixXd>& dg,
-                                     const Eigen::VectorXd& v) {
-  const std::vector<Eigen::MatrixXd> gamma = Christoffel(g, dg);
-  Eigen::VectorXd a(v.size());
-  for (Eigen::Index k = 0; k < v.size(); ++k) a[k] = -v.dot(gamma[static_cast<size_t>(k)] * v);
-  return a;
-}
-
 double GaussianCurvature(const Metric& metric, const Eigen::VectorXd& lambda, double regularization, double step) {
   Require(metric.dimension() == 2, "Gaussian curvature is defined for 2-D metrics; " + metric.name() +
                                        " has dimension " + std::to_string(metric.dimension()));

@@ -96,20 +96,14 @@ bool MetricFieldOptions::IsValid(std::string* why) const {
   return true;
 }
 
-std::string ToString(PointStatus status) {
-  switch (status) {
-    case PointStatus::kFailed:
-      return "failed";
-    case PointStatus::kConverged:
-      return "converged";
-    case PointStatus::kConvergedColdStart:
-      return "converged-cold-start";
-    case PointStatus::kConvergedStateReduction:
-      return "converged-state-reduction";
-    case PointStatus::kConvergedExtended:
-      return "converged-extended";
-  }
-  return "unknown";
+const SpellingTable<PointStatus>& Spellings(PointStatus) {
+  static const SpellingTable<PointStatus> table{"point status",
+                                                {{PointStatus::kFailed, "failed"},
+                                                 {PointStatus::kConverged, "converged"},
+                                                 {PointStatus::kConvergedColdStart, "converged-cold-start"},
+                                                 {PointStatus::kConvergedStateReduction, "converged-state-reduction"},
+                                                 {PointStatus::kConvergedExtended, "converged-extended"}}};
+  return table;
 }
 
 int64_t MetricField::NumFailed() const { return std::count(status.begin(), status.end(), PointStatus::kFailed); }
@@ -872,7 +866,7 @@ MetricField LoadMetricField(const std::string& path) {
                                                           "), a point not marked failed");
   try {
     f.alpha = meta.at("alpha").get<double>();
-    f.method = FrictionMethodFromString(meta.at("method").get<std::string>());
+    f.method = FromString<FrictionMethod>(meta.at("method").get<std::string>());
     if (meta.contains("mdp")) {
       const nlohmann::json& m = meta["mdp"];
       f.mdp = {m.at("name").get<std::string>(),          m.at("num_states").get<int>(),

@@ -10,23 +10,12 @@
 
 namespace taskgeo::geometry {
 
-std::string ToString(SampledInterpolation interpolation) {
-  switch (interpolation) {
-    case SampledInterpolation::kMonotone:
-      return "monotone";
-    case SampledInterpolation::kSpline:
-      return "spline";
-    case SampledInterpolation::kLimited:
-      return "limited";
-  }
-  return "unknown";
-}
-
-SampledInterpolation SampledInterpolationFromString(const std::string& name) {
-  if (name == "monotone") return SampledInterpolation::kMonotone;
-  if (name == "spline") return SampledInterpolation::kSpline;
-  if (name == "limited") return SampledInterpolation::kLimited;
-  throw Error("unknown interpolation '" + name + "' (expected limited, monotone or spline)");
+const SpellingTable<SampledInterpolation>& Spellings(SampledInterpolation) {
+  static const SpellingTable<SampledInterpolation> table{"interpolation",
+                                                         {{SampledInterpolation::kLimited, "limited"},
+                                                          {SampledInterpolation::kMonotone, "monotone"},
+                                                          {SampledInterpolation::kSpline, "spline"}}};
+  return table;
 }
 
 bool SampledMetricOptions::IsValid(std::string* why) const {

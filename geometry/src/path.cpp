@@ -12,20 +12,10 @@
 
 namespace taskgeo::geometry {
 
-std::string ToString(PathInterpolation interpolation) {
-  switch (interpolation) {
-    case PathInterpolation::kLinear:
-      return "linear";
-    case PathInterpolation::kCubic:
-      return "cubic";
-  }
-  return "unknown";
-}
-
-PathInterpolation PathInterpolationFromString(const std::string& name) {
-  if (name == "linear") return PathInterpolation::kLinear;
-  if (name == "cubic") return PathInterpolation::kCubic;
-  throw Error("unknown path interpolation '" + name + "' (expected linear or cubic)");
+const SpellingTable<PathInterpolation>& Spellings(PathInterpolation) {
+  static const SpellingTable<PathInterpolation> table{
+      "path interpolation", {{PathInterpolation::kLinear, "linear"}, {PathInterpolation::kCubic, "cubic"}}};
+  return table;
 }
 
 bool Path::IsValid(std::string* why) const {

@@ -13,25 +13,15 @@
 
 namespace taskgeo::mdp {
 
-std::string ToString(ChainSolver solver) {
-  switch (solver) {
-    case ChainSolver::kAuto:
-      return "auto";
-    case ChainSolver::kStateReduction:
-      return "state-reduction";
-    case ChainSolver::kSparseLU:
-      return "sparse-lu";
-    case ChainSolver::kExtended:
-      return "extended-precision";
-  }
-  return "unknown";
-}
-
-ChainSolver ChainSolverFromString(const std::string& name) {
-  if (name == "auto") return ChainSolver::kAuto;
-  if (name == "state-reduction" || name == "gth") return ChainSolver::kStateReduction;
-  if (name == "sparse-lu") return ChainSolver::kSparseLU;
-  throw Error("unknown chain solver '" + name + "' (expected auto, state-reduction or sparse-lu)");
+const SpellingTable<ChainSolver>& Spellings(ChainSolver) {
+  static const SpellingTable<ChainSolver> table{"chain solver",
+                                                {{ChainSolver::kAuto, "auto"},
+                                                 {ChainSolver::kStateReduction, "state-reduction"},
+                                                 {ChainSolver::kStateReduction, "gth"},
+                                                 {ChainSolver::kSparseLU, "sparse-lu"},
+                                                 {ChainSolver::kExtended, "extended-precision"}},
+                                                [](ChainSolver s) { return s != ChainSolver::kExtended; }};
+  return table;
 }
 
 bool ChainOptions::IsValid(std::string* why) const {

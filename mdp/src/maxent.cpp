@@ -13,42 +13,24 @@
 
 namespace taskgeo::mdp {
 
-std::string ToString(MaxEntMethod method) {
-  switch (method) {
-    case MaxEntMethod::kPolicyIteration:
-      return "policy-iteration";
-    case MaxEntMethod::kRelativeValueIteration:
-      return "rvi";
-    case MaxEntMethod::kPerron:
-      return "perron";
-  }
-  return "unknown";
+const SpellingTable<MaxEntMethod>& Spellings(MaxEntMethod) {
+  static const SpellingTable<MaxEntMethod> table{"MaxEnt method",
+                                                 {{MaxEntMethod::kPolicyIteration, "policy-iteration"},
+                                                  {MaxEntMethod::kPolicyIteration, "pi"},
+                                                  {MaxEntMethod::kPolicyIteration, "newton"},
+                                                  {MaxEntMethod::kRelativeValueIteration, "rvi"},
+                                                  {MaxEntMethod::kRelativeValueIteration, "value-iteration"},
+                                                  {MaxEntMethod::kPerron, "perron"}}};
+  return table;
 }
 
-MaxEntMethod MaxEntMethodFromString(const std::string& name) {
-  if (name == "policy-iteration" || name == "pi" || name == "newton") return MaxEntMethod::kPolicyIteration;
-  if (name == "rvi" || name == "value-iteration") return MaxEntMethod::kRelativeValueIteration;
-  if (name == "perron") return MaxEntMethod::kPerron;
-  throw Error("unknown MaxEnt method '" + name + "' (expected policy-iteration, rvi or perron)");
-}
-
-std::string ToString(MaxEntPrecision precision) {
-  switch (precision) {
-    case MaxEntPrecision::kAuto:
-      return "auto";
-    case MaxEntPrecision::kDouble:
-      return "double";
-    case MaxEntPrecision::kExtended:
-      return "extended";
-  }
-  return "unknown";
-}
-
-MaxEntPrecision MaxEntPrecisionFromString(const std::string& name) {
-  if (name == "auto") return MaxEntPrecision::kAuto;
-  if (name == "double") return MaxEntPrecision::kDouble;
-  if (name == "extended" || name == "mpfr") return MaxEntPrecision::kExtended;
-  throw Error("unknown MaxEnt precision '" + name + "' (expected auto, double or extended)");
+const SpellingTable<MaxEntPrecision>& Spellings(MaxEntPrecision) {
+  static const SpellingTable<MaxEntPrecision> table{"MaxEnt precision",
+                                                    {{MaxEntPrecision::kAuto, "auto"},
+                                                     {MaxEntPrecision::kDouble, "double"},
+                                                     {MaxEntPrecision::kExtended, "extended"},
+                                                     {MaxEntPrecision::kExtended, "mpfr"}}};
+  return table;
 }
 
 bool MaxEntOptions::IsValid(std::string* why) const {

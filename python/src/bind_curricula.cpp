@@ -12,7 +12,7 @@ void BindCurricula(py::module_& m) {
       .def(py::init([](const py::object& points, const std::string& kind) {
              curricula::Schedule s;
              s.points = ToMatrix(points, "schedule points (K + 1, L)");
-             s.kind = curricula::ScheduleKindFromString(kind);
+             s.kind = FromString<curricula::ScheduleKind>(kind);
              RequireValid(s, "schedule");
              return s;
            }),
@@ -43,7 +43,7 @@ void BindCurricula(py::module_& m) {
   m.def(
       "constant_speed_schedule",
       [](const geometry::Metric& metric, const geometry::Path& path, int stages, const std::string& kind, double eps) {
-    const curricula::ScheduleKind k = curricula::ScheduleKindFromString(kind);
+    const curricula::ScheduleKind k = FromString<curricula::ScheduleKind>(kind);
     py::gil_scoped_release release;
     return curricula::ConstantSpeedSchedule(metric, path, stages, k, eps);
       },
@@ -119,7 +119,7 @@ void BindCurricula(py::module_& m) {
     o.alpha = alpha;
     o.agent.model = curricula::AgentModelFromString(agent);
     o.agent.solver.alpha = alpha;
-    o.friction.method = geometry::FrictionMethodFromString(method);
+    o.friction.method = FromString<geometry::FrictionMethod>(method);
     o.friction.horizon = horizon;
     ApplyKeywords(py::cast(&o.friction, py::return_value_policy::reference), kw);
     ApplyMaxEntKeywords(&o.agent.solver, kw);

@@ -311,7 +311,7 @@ void BindGeometry(py::module_& m) {
     py::dict kw(kwargs);
     geometry::MetricFieldOptions o;
     o.maxent.alpha = alpha;
-    o.friction.method = geometry::FrictionMethodFromString(method);
+    o.friction.method = FromString<geometry::FrictionMethod>(method);
     o.threads = threads;
     o.chunk_size = chunk_size;
     o.progress = progress;
@@ -396,7 +396,7 @@ void BindGeometry(py::module_& m) {
       .def(py::init([](const Field& f, const std::string& interpolation, double smooth, const std::string& smooth_of,
                        double relative_floor, double absolute_floor, const std::string& name) {
              geometry::SampledMetricOptions o;
-             o.interpolation = geometry::SampledInterpolationFromString(interpolation);
+             o.interpolation = FromString<geometry::SampledInterpolation>(interpolation);
              o.relative_floor = relative_floor;
              o.absolute_floor = absolute_floor;
              return geometry::SmoothedFieldMetric(f.field, o, smooth, smooth_of, name);
@@ -505,7 +505,7 @@ void BindGeometry(py::module_& m) {
              p.points = ToMatrix(points, "points (n, L)");
              p.times = times.is_none() ? Eigen::VectorXd::LinSpaced(p.points.rows(), 0, 1)
                                        : ToVector(times, "times (n,)", p.points.rows());
-             p.interpolation = geometry::PathInterpolationFromString(interpolation);
+             p.interpolation = FromString<geometry::PathInterpolation>(interpolation);
              RequireValid(p, "path");
              return p;
            }),
@@ -526,7 +526,7 @@ void BindGeometry(py::module_& m) {
       [](const py::object& a, const py::object& b, int n, const std::string& interpolation) {
     const Eigen::VectorXd from = ToVector(a, "start");
     return geometry::StraightPath(from, ToVector(b, "end", from.size()), n,
-                                  geometry::PathInterpolationFromString(interpolation));
+                                  FromString<geometry::PathInterpolation>(interpolation));
       },
       py::arg("start"), py::arg("end"), py::arg("n") = 129, py::arg("interpolation") = "cubic");
   m.def("length", &geometry::Length, py::arg("metric"), py::arg("path"), py::arg("regularization") = 0.0,

@@ -182,7 +182,7 @@ void BindMdp(py::module_& m) {
   maxent.def_readwrite("alpha", &mdp::MaxEntOptions::alpha)
       .def_property(
           "method", [](const mdp::MaxEntOptions& o) { return mdp::ToString(o.method); },
-          [](mdp::MaxEntOptions& o, const std::string& s) { o.method = mdp::MaxEntMethodFromString(s); })
+          [](mdp::MaxEntOptions& o, const std::string& s) { o.method = FromString<mdp::MaxEntMethod>(s); })
       .def_readwrite("tolerance", &mdp::MaxEntOptions::tolerance)
       .def_readwrite("max_iterations", &mdp::MaxEntOptions::max_iterations)
       .def_readwrite("initial_bias", &mdp::MaxEntOptions::initial_bias)
@@ -191,7 +191,7 @@ void BindMdp(py::module_& m) {
           [](mdp::MaxEntOptions& o, bool on) { o.chain.extended_precision = on; })
       .def_property(
           "chain_solver", [](const mdp::MaxEntOptions& o) { return mdp::ToString(o.chain.solver); },
-          [](mdp::MaxEntOptions& o, const std::string& s) { o.chain.solver = mdp::ChainSolverFromString(s); });
+          [](mdp::MaxEntOptions& o, const std::string& s) { o.chain.solver = FromString<mdp::ChainSolver>(s); });
 
   py::class_<mdp::MaxEntSolution>(m, "MaxEntSolution")
       .def_readonly("gain", &mdp::MaxEntSolution::gain)
@@ -241,7 +241,7 @@ void BindMdp(py::module_& m) {
   DefKeywordInit(fo);
   fo.def_property(
         "method", [](const geometry::FrictionOptions& o) { return geometry::ToString(o.method); },
-        [](geometry::FrictionOptions& o, const std::string& s) { o.method = geometry::FrictionMethodFromString(s); })
+        [](geometry::FrictionOptions& o, const std::string& s) { o.method = FromString<geometry::FrictionMethod>(s); })
       .def_readwrite("horizon", &geometry::FrictionOptions::horizon)
       .def_readwrite("power_iteration_stationary", &geometry::FrictionOptions::power_iteration_stationary)
       .def_readwrite("power_tolerance", &geometry::FrictionOptions::power_tolerance)
@@ -251,7 +251,9 @@ void BindMdp(py::module_& m) {
       .def_readwrite("seed", &geometry::FrictionOptions::seed)
       .def_property(
           "window", [](const geometry::FrictionOptions& o) { return geometry::ToString(o.lags.window); },
-          [](geometry::FrictionOptions& o, const std::string& s) { o.lags.window = geometry::LagWindowFromString(s); })
+          [](geometry::FrictionOptions& o, const std::string& s) {
+    o.lags.window = FromString<geometry::LagWindow>(s);
+          })
       .def_property(
           "sokal_c", [](const geometry::FrictionOptions& o) { return o.lags.sokal_c; },
           [](geometry::FrictionOptions& o, double c) { o.lags.sokal_c = c; });
@@ -287,7 +289,7 @@ void BindMdp(py::module_& m) {
     mo.alpha = alpha;
     ApplyMaxEntKeywords(&mo, kw);
     geometry::FrictionOptions o;
-    o.method = geometry::FrictionMethodFromString(method);
+    o.method = FromString<geometry::FrictionMethod>(method);
     ApplyKeywords(py::cast(&o, py::return_value_policy::reference), kw);
     RejectLeftover(kw, "friction");
     RequireValid(o, "friction options");

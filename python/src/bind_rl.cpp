@@ -81,11 +81,11 @@ void BindRl(py::module_& m) {
     a.alpha0 = alpha0;
     a.alpha_final = alpha_final;
     a.steps = steps;
-    a.schedule = rl::TemperatureScheduleFromString(schedule);
+    a.schedule = FromString<rl::TemperatureSchedule>(schedule);
     a.agent = curricula::AgentModelFromString(agent);
-    a.convention = rl::MewConventionFromString(convention);
-    a.friction = rl::FrictionSourceFromString(friction);
-    a.window = rl::FrictionWindowFromString(window);
+    a.convention = FromString<rl::MewConvention>(convention);
+    a.friction = FromString<rl::FrictionSource>(friction);
+    a.window = FromString<rl::FrictionWindow>(window);
     a.samples = samples;
     a.seed = seed;
     a.eps = eps;
@@ -104,34 +104,7 @@ void BindRl(py::module_& m) {
 
   py::class_<rl::TemperatureOptions> to(m, "TemperatureOptions", "rl/temperature.h");
   DefKeywordInit(to);
-  // The named choices read and take their spellings (rl/types.h).
-  auto named = [&](const char* field, auto member, auto from_string) {
-    to.def_property(
-        field, [member](const rl::TemperatureOptions& o) { return rl::ToString(o.*member); },
-        [member, from_string](rl::TemperatureOptions& o, const std::string& s) { o.*member = from_string(s); });
-  };
-  named("mode", &rl::TemperatureOptions::mode, rl::TemperatureScheduleFromString);
-  named("convention", &rl::TemperatureOptions::convention, rl::MewConventionFromString);
-  to.def_readwrite("alpha0", &rl::TemperatureOptions::alpha0)
-      .def_readwrite("eta", &rl::TemperatureOptions::eta)
-      .def_readwrite("recency", &rl::TemperatureOptions::recency)
-      .def_readwrite("eps", &rl::TemperatureOptions::eps)
-      .def_readwrite("warmup", &rl::TemperatureOptions::warmup)
-      .def_readwrite("alpha_min", &rl::TemperatureOptions::alpha_min);
-  named("window", &rl::TemperatureOptions::window, rl::FrictionWindowFromString);
-  to.def_readwrite("hold_unresolved", &rl::TemperatureOptions::hold_unresolved)
-      .def_readwrite("max_relative_stderr", &rl::TemperatureOptions::max_relative_stderr)
-      .def_readwrite("max_relative_step", &rl::TemperatureOptions::max_relative_step)
-      .def_readwrite("target_entropy", &rl::TemperatureOptions::target_entropy)
-      .def_readwrite("learning_rate", &rl::TemperatureOptions::learning_rate)
-      .def_readwrite("total_steps", &rl::TemperatureOptions::total_steps)
-      .def_readwrite("alpha_final", &rl::TemperatureOptions::alpha_final);
-  named("estimator", &rl::TemperatureOptions::estimator, rl::FrictionEstimatorKindFromString);
-  to.def_readwrite("max_lag", &rl::TemperatureOptions::max_lag)
-      .def_readwrite("sokal_c", &rl::TemperatureOptions::sokal_c)
-      .def_readwrite("adam_beta1", &rl::TemperatureOptions::adam_beta1)
-      .def_readwrite("adam_beta2", &rl::TemperatureOptions::adam_beta2)
-      .def_readwrite("adam_epsilon", &rl::TemperatureOptions::adam_epsilon);
+  DefSchemaProperties(to);
 
   py::class_<rl::SchedulerReport>(m, "SchedulerReport")
       .def_readonly("alpha", &rl::SchedulerReport::alpha)

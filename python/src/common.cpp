@@ -99,7 +99,7 @@ void ApplyKeywords(py::object options, py::dict& keywords) {
 
 void ApplyMaxEntKeywords(mdp::MaxEntOptions* options, py::dict& keywords) {
   if (keywords.contains("maxent_method")) {
-    options->method = mdp::MaxEntMethodFromString(py::str(keywords["maxent_method"]));
+    options->method = FromString<mdp::MaxEntMethod>(py::str(keywords["maxent_method"]));
     PyDict_DelItemString(keywords.ptr(), "maxent_method");
   }
   ApplyKeywords(py::cast(options, py::return_value_policy::reference), keywords);

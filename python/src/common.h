@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "taskgeo/core/schema.h"
 #include "taskgeo/geometry/metric_field.h"
 #include "taskgeo/mdp/maxent.h"
 
@@ -64,6 +65,25 @@ void DefKeywordInit(py::class_<T, Extra...>& cls) {
           }),
           ("Defaults documented in the C++ header, overridden by keyword: " + name + "(name=value, ...)").c_str());
   cls.def("__repr__", [name](const py::object& self) { return OptionsRepr(self, name); });
+}
+
+// A property per field of T's schema (core/schema.h), documented by the
+// field's description: enums read and take their spellings, nested structs
+// are left to their own class.
+template <class T, class... Extra>
+void DefSchemaProperties(py::class_<T, Extra...>& cls) {
+  ForEachField<T>([&](const auto& f) {
+    using V = typename std::decay_t<decltype(f)>::Type;
+    const auto member = f.member;
+    if constexpr (HasSpellings<V>::value) {
+      cls.def_property(
+          f.key, [member](const T& o) { return ToString(o.*member); },
+          [member](T& o, const std::string& s) { o.*member = FromString<V>(s); },
+          (std::string(f.doc) + ": " + Names<V>()).c_str());
+    } else if constexpr (!HasSchema<V>::value) {
+      cls.def_readwrite(f.key, member, f.doc);
+    }
+  });
 }
 
 // The C++ field behind a taskgeo.MetricField (bind_geometry.cpp).

@@ -273,9 +273,9 @@ TEST(Env, BadInputNamesTheValue) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/robot.xml"), std::string::npos);
   }
-  EXPECT_THROW(TaskKindFromString("walker"), Error);
-  EXPECT_EQ(TaskKindFromString("half-cheetah"), TaskKind::kHalfCheetah);
-  EXPECT_EQ(TaskKindFromString("hopper"), TaskKind::kHopper);
+  EXPECT_THROW(FromString<TaskKind>("walker"), Error);
+  EXPECT_EQ(FromString<TaskKind>("half-cheetah"), TaskKind::kHalfCheetah);
+  EXPECT_EQ(FromString<TaskKind>("hopper"), TaskKind::kHopper);
 }
 
 TEST(Env, AnyMjcfFileAsGenericTask) {

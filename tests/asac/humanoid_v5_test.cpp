@@ -50,7 +50,7 @@ TEST(HumanoidV5Env, SizesAreGymnasiumV5) {
   EXPECT_NE(env.Describe().find("built-in humanoid-v5.xml: obs 348, act 17, nq 24, nv 23, frame skip 5 x 0.003 s"),
             std::string::npos)
       << env.Describe();
-  EXPECT_EQ(TaskKindFromString("humanoid-v5"), TaskKind::kHumanoidV5);
+  EXPECT_EQ(FromString<TaskKind>("humanoid-v5"), TaskKind::kHumanoidV5);
   EXPECT_EQ(ToString(TaskKind::kHumanoidV5), "humanoid-v5");
 }
 

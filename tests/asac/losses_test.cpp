@@ -188,7 +188,7 @@ TEST(Agent, BadOptionsAreRejected) {
   std::string why;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("gamma"), std::string::npos);
-  EXPECT_THROW(VariantFromString("episodic"), taskgeo::Error);
+  EXPECT_THROW(taskgeo::FromString<Variant>("episodic"), taskgeo::Error);
 }
 
 }  // namespace

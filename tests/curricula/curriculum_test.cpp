@@ -139,8 +139,8 @@ TEST(Curriculum, ScheduleCsvRoundTripsAndNamesBadValues) {
   }
   EXPECT_THROW(ScheduleFromCsv("lambda_1\n0.1\n0.2\n", 2), Error);
   EXPECT_THROW(ScheduleFromCsv("lambda_1,lambda_2\n0.1,0.2\n", 2), Error);
-  EXPECT_THROW(ScheduleKindFromString("straight"), Error);
-  EXPECT_EQ(ScheduleKindFromString("linear-metric-speed"), ScheduleKind::kLinearMetricSpeed);
+  EXPECT_THROW(FromString<ScheduleKind>("straight"), Error);
+  EXPECT_EQ(FromString<ScheduleKind>("linear-metric-speed"), ScheduleKind::kLinearMetricSpeed);
 }
 
 // The regret-optimal lag schedule on a small grid world's lattice.

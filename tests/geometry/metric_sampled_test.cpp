@@ -281,5 +281,5 @@ TEST(SampledMetricSpline, SecondDerivativesAreContinuousAcrossCellEdges) {
   std::vector<std::vector<Eigen::MatrixXd>> d2g;
   s.EvaluateSecond(Eigen::Vector2d(1.5, 2.2), &g, &dg, &d2g);
   EXPECT_EQ(s.evaluations() - before, 1);
-  EXPECT_THROW(geometry::SampledInterpolationFromString("bicubic"), Error);
+  EXPECT_THROW(FromString<geometry::SampledInterpolation>("bicubic"), Error);
 }

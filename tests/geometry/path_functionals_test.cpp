@@ -65,9 +65,9 @@ TEST(PathFunctionals, RejectInvalidPaths) {
   geometry::Path p = geometry::StraightPath(Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 1), 4);
   p.times[2] = p.times[1];
   EXPECT_THROW(geometry::Length(*m, p), Error);
-  EXPECT_EQ(geometry::PathInterpolationFromString(geometry::ToString(geometry::PathInterpolation::kLinear)),
+  EXPECT_EQ(FromString<geometry::PathInterpolation>(geometry::ToString(geometry::PathInterpolation::kLinear)),
             geometry::PathInterpolation::kLinear);
-  EXPECT_THROW(geometry::PathInterpolationFromString("spline"), Error);
+  EXPECT_THROW(FromString<geometry::PathInterpolation>("spline"), Error);
 }
 
 }  // namespace

@@ -96,8 +96,8 @@ TEST(SparseChain, OptionsAreValidated) {
   mdp::ChainOptions o;
   o.sparse_tolerance = 0;
   EXPECT_THROW(mdp::ChainReduction(RandomSparseChain(10, 2, 1), o), Error);
-  EXPECT_EQ(mdp::ChainSolverFromString("sparse-lu"), mdp::ChainSolver::kSparseLU);
-  EXPECT_THROW(mdp::ChainSolverFromString("cholesky"), Error);
+  EXPECT_EQ(FromString<mdp::ChainSolver>("sparse-lu"), mdp::ChainSolver::kSparseLU);
+  EXPECT_THROW(FromString<mdp::ChainSolver>("cholesky"), Error);
 }
 
 }  // namespace

@@ -220,8 +220,8 @@ TEST(Annealing, RejectsBadOptionsByName) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("alpha_final"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(TemperatureScheduleFromString("cosine"), Error);
-  EXPECT_EQ(TemperatureScheduleFromString(ToString(TemperatureSchedule::kEntropyTarget)),
+  EXPECT_THROW(FromString<TemperatureSchedule>("cosine"), Error);
+  EXPECT_EQ(FromString<TemperatureSchedule>(ToString(TemperatureSchedule::kEntropyTarget)),
             TemperatureSchedule::kEntropyTarget);
 }
 
@@ -237,7 +237,7 @@ TEST(ScheduleNames, ListTheTableAndEachRunnersSchedules) {
     for (size_t at; (at = all.find(sep)) != std::string::npos;) all.replace(at, sep.size(), " ");
   std::istringstream names(all);
   int count = 0;
-  for (std::string name; names >> name; ++count) EXPECT_EQ(ToString(FrictionWindowFromString(name)), name);
+  for (std::string name; names >> name; ++count) EXPECT_EQ(ToString(FromString<FrictionWindow>(name)), name);
   EXPECT_EQ(count, 5);
 }
 

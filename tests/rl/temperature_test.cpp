@@ -138,8 +138,8 @@ TEST(FrictionEstimators, FullLagSumOfACentredSeriesIsHalfTheVariance) {
 TEST(FrictionEstimators, NamesRoundTripAndConstantSeriesHasNoFriction) {
   for (FrictionWindow w : {FrictionWindow::kSokal, FrictionWindow::kGeyerMonotone, FrictionWindow::kGeyerPositive,
                            FrictionWindow::kBatchMeans, FrictionWindow::kReferenceCode})
-    EXPECT_EQ(FrictionWindowFromString(ToString(w)), w);
-  EXPECT_THROW(FrictionWindowFromString("full"), Error);
+    EXPECT_EQ(FromString<FrictionWindow>(ToString(w)), w);
+  EXPECT_THROW(FromString<FrictionWindow>("full"), Error);
   const std::vector<double> flat(100, 3.0);
   const RewardFriction f = RewardFrictionEstimator().Estimate(flat.data(), 100);
   EXPECT_EQ(f.one_sided, 0.0);
@@ -158,7 +158,7 @@ TEST(MewStep, FourConventions) {
   EXPECT_THROW(MewStep(MewConvention::kText, beta, eta, 0.0, 0.0, s2), Error);
   for (auto c :
        {MewConvention::kText, MewConvention::kAlgorithm1, MewConvention::kReferenceCode, MewConvention::kBregman})
-    EXPECT_EQ(MewConventionFromString(ToString(c)), c);
+    EXPECT_EQ(FromString<MewConvention>(ToString(c)), c);
 }
 
 // No step from an unresolved estimate; no step beyond the cap.
@@ -213,7 +213,7 @@ TEST(TemperatureOptions, RejectsBadValuesByName) {
   std::string why;
   EXPECT_TRUE(o.IsValid(&why)) << why;
   try {
-    MewConventionFromString("sqrt");
+    FromString<MewConvention>("sqrt");
     ADD_FAILURE() << "sqrt accepted as a MEW convention";
   } catch (const Error& e) {
     why = e.what();
@@ -224,7 +224,7 @@ TEST(TemperatureOptions, RejectsBadValuesByName) {
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("alpha0"), std::string::npos);
   o = {};
-  o.mode = TemperatureScheduleFromString("exp");
+  o.mode = FromString<TemperatureSchedule>("exp");
   EXPECT_FALSE(o.IsValid(&why));  // total_steps missing
   EXPECT_NE(why.find("total_steps"), std::string::npos);
   EXPECT_THROW(MakeTemperatureScheduler(o), Error);
@@ -237,7 +237,7 @@ TEST(Baselines, ReachAlphaFinalInTotalSteps) {
   o.total_steps = 10;
   o.warmup = 3;
   for (const char* mode : {"linear-beta", "exp"}) {
-    o.mode = TemperatureScheduleFromString(mode);
+    o.mode = FromString<TemperatureSchedule>(mode);
     auto s = MakeTemperatureScheduler(o);
     SchedulerReport r;
     for (int k = 0; k < 3; ++k) EXPECT_FALSE(s->Update({}).updated);
@@ -252,13 +252,13 @@ TEST(Baselines, ReachAlphaFinalInTotalSteps) {
     for (int k = 0; k < 10; ++k) r = s->Update({});
     EXPECT_NEAR(r.alpha, 0.02, 1e-15) << mode;
   }
-  o.mode = TemperatureScheduleFromString("const");
+  o.mode = FromString<TemperatureSchedule>("const");
   EXPECT_DOUBLE_EQ(MakeTemperatureScheduler(o)->Update({}).alpha, 0.2);
 }
 
 TEST(EntropyTarget, AdamOnLogAlphaMovesTowardTheTarget) {
   TemperatureOptions o;
-  o.mode = TemperatureScheduleFromString("auto");
+  o.mode = FromString<TemperatureSchedule>("auto");
   o.target_entropy = -1.0;
   o.learning_rate = 0.01;
   auto s = MakeTemperatureScheduler(o);
@@ -307,18 +307,18 @@ TEST(Checkpoint, SaveLoadRoundTripIsExact) {
   o.eta = 1e-2;
   o.warmup = 5;
   for (const char* c : {"text", "algorithm1", "reference-code", "bregman"}) {
-    o.convention = MewConventionFromString(c);
+    o.convention = FromString<MewConvention>(c);
     CheckRoundTrip(o);
   }
-  o.estimator = FrictionEstimatorKindFromString("rolling");
+  o.estimator = FromString<FrictionEstimatorKind>("rolling");
   o.max_lag = 200;
-  o.window = FrictionWindowFromString("sokal");
+  o.window = FromString<FrictionWindow>("sokal");
   CheckRoundTrip(o);
   TemperatureOptions b;
-  b.mode = TemperatureScheduleFromString("auto");
+  b.mode = FromString<TemperatureSchedule>("auto");
   b.learning_rate = 1e-2;
   CheckRoundTrip(b);
-  b.mode = TemperatureScheduleFromString("exp");
+  b.mode = FromString<TemperatureSchedule>("exp");
   b.total_steps = 100;
   CheckRoundTrip(b);
   // A state from another scheduler is refused, naming both.
@@ -424,7 +424,7 @@ TEST(Geodesic, SchedulerDrivenByTheExactMetricReproducesTheClosedForm) {
     for (int i = 0; i < 2; ++i) {
       TemperatureOptions o;
       o.alpha0 = 1 / beta0;
-      o.convention = MewConventionFromString(c.convention);
+      o.convention = FromString<MewConvention>(c.convention);
       o.eps = 0;
       o.eta = length / double(steps[i]);
       MewScheduler s(o);

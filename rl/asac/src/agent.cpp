@@ -24,12 +24,10 @@
 
 namespace taskgeo::asac {
 
-std::string ToString(Variant v) { return v == Variant::kAverageReward ? "average" : "discounted"; }
-
-Variant VariantFromString(const std::string& text) {
-  if (text == "average") return Variant::kAverageReward;
-  if (text == "discounted") return Variant::kDiscounted;
-  throw Error("unknown variant '" + text + "' (expected average or discounted)");
+const SpellingTable<Variant>& Spellings(Variant) {
+  static const SpellingTable<Variant> table{
+      "variant", {{Variant::kAverageReward, "average"}, {Variant::kDiscounted, "discounted"}}};
+  return table;
 }
 
 bool AgentOptions::IsValid(std::string* why) const {

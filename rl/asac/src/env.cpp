@@ -16,32 +16,16 @@ namespace detail {
 const std::map<std::string, std::string>& BuiltinModels();  // generated models.cpp
 }  // namespace detail
 
-std::string ToString(TaskKind kind) {
-  switch (kind) {
-    case TaskKind::kHumanoid:
-      return "humanoid";
-    case TaskKind::kHumanoidV5:
-      return "humanoid-v5";
-    case TaskKind::kHopper:
-      return "hopper";
-    case TaskKind::kHalfCheetah:
-      return "half-cheetah";
-    case TaskKind::kPendulum:
-      return "pendulum";
-    case TaskKind::kCartPole:
-      return "cartpole";
-    case TaskKind::kFile:
-      return "file";
-  }
-  return "unknown";
-}
-
-TaskKind TaskKindFromString(const std::string& text) {
-  for (TaskKind k : {TaskKind::kHumanoid, TaskKind::kHumanoidV5, TaskKind::kHopper, TaskKind::kHalfCheetah,
-                     TaskKind::kPendulum, TaskKind::kCartPole, TaskKind::kFile})
-    if (ToString(k) == text) return k;
-  throw Error("unknown task '" + text +
-              "' (expected humanoid, humanoid-v5, hopper, half-cheetah, pendulum, cartpole or file)");
+const SpellingTable<TaskKind>& Spellings(TaskKind) {
+  static const SpellingTable<TaskKind> table{"task",
+                                             {{TaskKind::kHumanoid, "humanoid"},
+                                              {TaskKind::kHumanoidV5, "humanoid-v5"},
+                                              {TaskKind::kHopper, "hopper"},
+                                              {TaskKind::kHalfCheetah, "half-cheetah"},
+                                              {TaskKind::kPendulum, "pendulum"},
+                                              {TaskKind::kCartPole, "cartpole"},
+                                              {TaskKind::kFile, "file"}}};
+  return table;
 }
 
 bool EnvOptions::IsValid(std::string* why) const {

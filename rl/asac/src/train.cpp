@@ -283,63 +283,6 @@ void AppendProvenance(const std::string& dir, const char* event, int64_t step, c
   LogFile(Path(dir, "provenance.jsonl")).Write(line.dump() + "\n");
 }
 
-json EnvToJson(const EnvOptions& e) {
-  return {{"task", ToString(e.task)},
-          {"model_path", e.model_path},
-          {"frame_skip", e.frame_skip},
-          {"reset_noise", e.reset_noise},
-          {"max_episode_steps", e.max_episode_steps}};
-}
-
-json AgentToJson(const AgentOptions& a) {
-  return {{"variant", ToString(a.variant)},
-          {"gamma", a.gamma},
-          {"hidden", a.hidden},
-          {"learning_rate", a.learning_rate},
-          {"tau", a.tau},
-          {"rho_step", a.rho_step},
-          {"rho0", a.rho0},
-          {"log_std_min", a.log_std_min},
-          {"log_std_max", a.log_std_max},
-          {"threads", a.threads}};
-}
-
-json TemperatureToJson(const rl::TemperatureOptions& t) {
-  return {{"mode", rl::ToString(t.mode)},
-          {"convention", rl::ToString(t.convention)},
-          {"alpha0", t.alpha0},
-          {"eta", t.eta},
-          {"recency", t.recency},
-          {"eps", t.eps},
-          {"warmup", t.warmup},
-          {"alpha_min", t.alpha_min},
-          {"window", rl::ToString(t.window)},
-          {"hold_unresolved", t.hold_unresolved},
-          {"max_relative_stderr", t.max_relative_stderr},
-          {"max_relative_step", t.max_relative_step},
-          {"target_entropy", t.target_entropy},
-          {"learning_rate", t.learning_rate},
-          {"total_steps", t.total_steps},
-          {"alpha_final", t.alpha_final},
-          {"estimator", rl::ToString(t.estimator)},
-          {"max_lag", t.max_lag},
-          {"sokal_c", t.sokal_c},
-          {"adam_beta1", t.adam_beta1},
-          {"adam_beta2", t.adam_beta2},
-          {"adam_epsilon", t.adam_epsilon}};
-}
-
-template <typename T>
-void Get(const json& j, const char* key, T* out) {
-  if (j.contains(key)) *out = j.at(key).get<T>();
-}
-
-// A named choice (rl/types.h), read through its spelling table.
-template <typename T, typename FromString>
-void GetNamed(const json& j, const char* key, FromString from_string, T* out) {
-  if (j.contains(key)) *out = from_string(j.at(key).get<std::string>());
-}
-
 }  // namespace
 
 bool TrainOptions::IsValid(std::string* why) const {
@@ -371,89 +314,16 @@ bool TrainOptions::IsValid(std::string* why) const {
   return true;
 }
 
-std::string TrainOptions::ToJson() const {
-  const json j = {{"env", EnvToJson(env)},
-                  {"agent", AgentToJson(agent)},
-                  {"temperature", TemperatureToJson(temperature)},
-                  {"steps", steps},
-                  {"seed", seed},
-                  {"warmup", warmup},
-                  {"buffer", buffer},
-                  {"batch", batch},
-                  {"updates_per_step", updates_per_step},
-                  {"log_every", log_every},
-                  {"eval_every", eval_every},
-                  {"eval_episodes", eval_episodes},
-                  {"checkpoint_every", checkpoint_every},
-                  {"run_dir", run_dir}};
-  return j.dump(2) + "\n";
-}
+std::string TrainOptions::ToJson() const { return WriteJson(*this).dump(2) + "\n"; }
 
 TrainOptions TrainOptions::FromJson(const std::string& text) {
   TrainOptions o;
   try {
-    const json j = json::parse(text);
-    if (j.contains("env")) {
-      const json& e = j.at("env");
-      if (e.contains("task")) o.env.task = TaskKindFromString(e.at("task").get<std::string>());
-      Get(e, "model_path", &o.env.model_path);
-      Get(e, "frame_skip", &o.env.frame_skip);
-      Get(e, "reset_noise", &o.env.reset_noise);
-      Get(e, "max_episode_steps", &o.env.max_episode_steps);
-    }
-    if (j.contains("agent")) {
-      const json& a = j.at("agent");
-      if (a.contains("variant")) o.agent.variant = VariantFromString(a.at("variant").get<std::string>());
-      Get(a, "gamma", &o.agent.gamma);
-      Get(a, "hidden", &o.agent.hidden);
-      Get(a, "learning_rate", &o.agent.learning_rate);
-      Get(a, "tau", &o.agent.tau);
-      Get(a, "rho_step", &o.agent.rho_step);
-      Get(a, "rho0", &o.agent.rho0);
-      Get(a, "log_std_min", &o.agent.log_std_min);
-      Get(a, "log_std_max", &o.agent.log_std_max);
-      Get(a, "threads", &o.agent.threads);
-    }
-    if (j.contains("temperature")) {
-      const json& t = j.at("temperature");
-      GetNamed(t, "mode", rl::TemperatureScheduleFromString, &o.temperature.mode);
-      GetNamed(t, "convention", rl::MewConventionFromString, &o.temperature.convention);
-      Get(t, "alpha0", &o.temperature.alpha0);
-      Get(t, "eta", &o.temperature.eta);
-      Get(t, "recency", &o.temperature.recency);
-      Get(t, "eps", &o.temperature.eps);
-      Get(t, "warmup", &o.temperature.warmup);
-      Get(t, "alpha_min", &o.temperature.alpha_min);
-      // run.json files written before the rename call the full lag sum "full".
-      GetNamed(
-          t, "window",
-          [](const std::string& w) { return rl::FrictionWindowFromString(w == "full" ? "reference-code" : w); },
-          &o.temperature.window);
-      Get(t, "hold_unresolved", &o.temperature.hold_unresolved);
-      Get(t, "max_relative_stderr", &o.temperature.max_relative_stderr);
-      Get(t, "max_relative_step", &o.temperature.max_relative_step);
-      Get(t, "target_entropy", &o.temperature.target_entropy);
-      Get(t, "learning_rate", &o.temperature.learning_rate);
-      Get(t, "total_steps", &o.temperature.total_steps);
-      Get(t, "alpha_final", &o.temperature.alpha_final);
-      GetNamed(t, "estimator", rl::FrictionEstimatorKindFromString, &o.temperature.estimator);
-      Get(t, "max_lag", &o.temperature.max_lag);
-      Get(t, "sokal_c", &o.temperature.sokal_c);
-      Get(t, "adam_beta1", &o.temperature.adam_beta1);
-      Get(t, "adam_beta2", &o.temperature.adam_beta2);
-      Get(t, "adam_epsilon", &o.temperature.adam_epsilon);
-    }
-    Get(j, "steps", &o.steps);
-    Get(j, "seed", &o.seed);
-    Get(j, "warmup", &o.warmup);
-    Get(j, "buffer", &o.buffer);
-    Get(j, "batch", &o.batch);
-    Get(j, "updates_per_step", &o.updates_per_step);
-    Get(j, "log_every", &o.log_every);
-    Get(j, "eval_every", &o.eval_every);
-    Get(j, "eval_episodes", &o.eval_episodes);
-    Get(j, "checkpoint_every", &o.checkpoint_every);
-    Get(j, "run_dir", &o.run_dir);
+    json j = json::parse(text);
+    // run.json files written before the rename call the full lag sum "full".
+    if (j.contains("temperature") && j["temperature"].value("window", "") == "full")
+      j["temperature"]["window"] = ToString(rl::FrictionWindow::kReferenceCode);
+    ReadJson(j, &o);
   } catch (const json::exception& e) {
     throw Error(std::string("training options JSON: ") + e.what());
   }
@@ -463,7 +333,7 @@ TrainOptions TrainOptions::FromJson(const std::string& text) {
 void ParseTemperature(const std::string& text, rl::TemperatureOptions* out) {
   const size_t colon = text.find(':');
   try {
-    out->mode = rl::TemperatureScheduleFromString(text.substr(0, colon));
+    out->mode = FromString<rl::TemperatureSchedule>(text.substr(0, colon));
   } catch (const Error& e) {
     throw Error("temperature '" + text + "': " + e.what() + "; const:ALPHA sets alpha0");
   }
@@ -656,7 +526,7 @@ class Run {
                     {"episodes", s.episodes},
                     {"last_eval_return", std::isnan(s.last_eval_return) ? json() : json(s.last_eval_return)},
                     {"final_alpha", s.final_alpha},
-                    {"temperature", TemperatureToJson(o_.temperature)},
+                    {"temperature", WriteJson(o_.temperature)},
                     {"held_updates", last_.held_updates},
                     {"capped_updates", last_.capped_updates},
                     {"last_friction", last_.friction},

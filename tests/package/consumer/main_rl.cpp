@@ -3,6 +3,6 @@
 #include "taskgeo/asac/env.h"
 
 int main() {
-  std::printf("asac task %d\n", static_cast<int>(taskgeo::asac::TaskKindFromString("pendulum")));
+  std::printf("asac task %d\n", static_cast<int>(taskgeo::FromString<taskgeo::asac::TaskKind>("pendulum")));
   return 0;
 }

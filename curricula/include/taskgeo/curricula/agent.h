@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "taskgeo/core/spellings.h"
 #include "taskgeo/mdp/maxent.h"
 #include "taskgeo/mdp/mdp.h"
 
@@ -36,7 +37,9 @@ enum class AgentKind {
   kValueIteration,  // "vi:M": M soft value-iteration sweeps per stage on a kept bias h
   kQAveraging,      // "q:ETA": Q_agent <- (1 - eta) Q_agent + eta Q*(stage k)
 };
-std::string ToString(AgentKind kind);
+// Spellings: "lag", "vi", "q" (AgentModel adds the argument).
+const SpellingTable<AgentKind>& Spellings(AgentKind);
+using taskgeo::ToString;
 
 struct AgentModel {
   AgentKind kind = AgentKind::kLag;

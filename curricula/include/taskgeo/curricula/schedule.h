@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "taskgeo/core/spellings.h"
 #include "taskgeo/geometry/metric.h"
 #include "taskgeo/geometry/path.h"
 #include "taskgeo/solvers/registry.h"
@@ -20,8 +21,9 @@
 namespace taskgeo::curricula {
 
 enum class ScheduleKind { kLinear, kGeodesic, kLinearMetricSpeed, kOptimal, kFile };
-std::string ToString(ScheduleKind kind);  // "linear", "geodesic", "linear-metric-speed", "optimal", "file"
-ScheduleKind ScheduleKindFromString(const std::string& name);
+// Spellings: "linear", "geodesic", "linear-metric-speed", "optimal", "file".
+const SpellingTable<ScheduleKind>& Spellings(ScheduleKind);
+using taskgeo::ToString;
 
 struct Schedule {
   ScheduleKind kind = ScheduleKind::kLinear;

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "taskgeo/core/spellings.h"
+
 namespace taskgeo::geometry {
 
 // Which lags enter the sum.
@@ -19,8 +21,9 @@ enum class LagWindow {
   kFull,   // all n lags: the reference implementation; very noisy
   kSokal,  // Sokal's automatic window: the smallest M with M >= c tau_int(M)
 };
-std::string ToString(LagWindow window);
-LagWindow LagWindowFromString(const std::string& name);
+// Spellings: "full", "sokal".
+const SpellingTable<LagWindow>& Spellings(LagWindow);
+using taskgeo::ToString;
 
 struct LagSumOptions {
   LagWindow window = LagWindow::kSokal;

@@ -21,8 +21,8 @@
 namespace taskgeo::geometry {
 
 enum class FrictionMethod { kExact, kTruncated, kSampled };
-std::string ToString(FrictionMethod method);
-FrictionMethod FrictionMethodFromString(const std::string& name);
+// Spellings: "exact", "truncated", "sampled" (alias "fft").
+const SpellingTable<FrictionMethod>& Spellings(FrictionMethod);
 
 struct FrictionOptions {
   FrictionMethod method = FrictionMethod::kExact;

@@ -107,9 +107,6 @@ Eigen::MatrixXd Regularized(const Eigen::MatrixXd& g, double eps);
 std::vector<Eigen::MatrixXd> Christoffel(const Eigen::MatrixXd& g, const std::vector<Eigen::MatrixXd>& dg);
 std::vector<Eigen::MatrixXd> ChristoffelSymbols(const Metric& metric, const Eigen::VectorXd& lambda,
                                                 double regularization = 0);
-// The geodesic equation's acceleration, a^k = -Gamma^k_ij v^i v^j.
-Eigen::VectorXd GeodesicAcceleration(const Eigen::MatrixXd& g, const std::vector<Eigen::MatrixXd>& dg,
-                                     const Eigen::VectorXd& velocity);
 
 // Gaussian curvature of a 2-D metric, K = R_1212 / det g with
 // R^a_bcd = d_c Gamma^a_db - d_d Gamma^a_cb + Gamma^a_ce Gamma^e_db - Gamma^a_de Gamma^e_cb.

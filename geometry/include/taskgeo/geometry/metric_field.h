@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "taskgeo/core/shard.h"
+#include "taskgeo/core/spellings.h"
 #include "taskgeo/geometry/friction.h"
 #include "taskgeo/mdp/maxent.h"
 #include "taskgeo/mdp/mdp.h"
@@ -78,7 +79,9 @@ enum class PointStatus : int {
   kConvergedExtended = 4,        // extended precision
 };
 constexpr int kNumPointStatuses = 5;
-std::string ToString(PointStatus status);
+// Spellings: "failed", "converged", "converged-cold-start",
+// "converged-state-reduction", "converged-extended".
+const SpellingTable<PointStatus>& Spellings(PointStatus);
 
 // Everything the field holds per point, in flat C order.
 struct MetricField {

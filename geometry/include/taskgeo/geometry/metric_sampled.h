@@ -72,9 +72,8 @@
 namespace taskgeo::geometry {
 
 enum class SampledInterpolation { kMonotone, kSpline, kLimited };
-std::string ToString(SampledInterpolation interpolation);
-// "monotone", "spline" or "limited"; throws taskgeo::Error naming the known ones.
-SampledInterpolation SampledInterpolationFromString(const std::string& name);
+// Spellings: "limited", "monotone", "spline".
+const SpellingTable<SampledInterpolation>& Spellings(SampledInterpolation);
 
 struct SampledMetricOptions {
   SampledInterpolation interpolation = SampledInterpolation::kLimited;

@@ -21,13 +21,15 @@
 #include <Eigen/Dense>
 #include <string>
 
+#include "taskgeo/core/spellings.h"
 #include "taskgeo/geometry/metric.h"
 
 namespace taskgeo::geometry {
 
 enum class PathInterpolation { kLinear, kCubic };
-std::string ToString(PathInterpolation interpolation);
-PathInterpolation PathInterpolationFromString(const std::string& name);
+// Spellings: "linear", "cubic".
+const SpellingTable<PathInterpolation>& Spellings(PathInterpolation);
+using taskgeo::ToString;
 
 struct Path {
   Eigen::MatrixXd points;  // n x L: row k is lambda(t_k)

@@ -28,6 +28,7 @@
 #include <string>
 
 #include "taskgeo/core/error.h"
+#include "taskgeo/core/spellings.h"
 
 namespace taskgeo::mdp {
 
@@ -39,8 +40,10 @@ enum class ChainSolver {
   kExtended,        // sparse state reduction in MPFR, made by MaxEnt's extended-precision solve
                     // (MaxEntPrecision); not a choice for ChainOptions
 };
-std::string ToString(ChainSolver solver);
-ChainSolver ChainSolverFromString(const std::string& name);
+// Spellings: "auto", "state-reduction" (alias "gth"), "sparse-lu"; kExtended is
+// written "extended-precision" and not read.
+const SpellingTable<ChainSolver>& Spellings(ChainSolver);
+using taskgeo::ToString;
 
 struct ChainOptions {
   ChainSolver solver = ChainSolver::kAuto;

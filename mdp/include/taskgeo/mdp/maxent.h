@@ -23,8 +23,8 @@ enum class MaxEntMethod {
   kPerron,                  // deterministic dynamics only: e^{theta/alpha} is
                             // the Perron root of M(s,s') = sum_{a->s'} e^{r(s,a)/alpha}.
 };
-std::string ToString(MaxEntMethod method);
-MaxEntMethod MaxEntMethodFromString(const std::string& name);
+// Spellings: "policy-iteration" (aliases "pi", "newton"), "rvi" (alias "value-iteration"), "perron".
+const SpellingTable<MaxEntMethod>& Spellings(MaxEntMethod);
 
 // The arithmetic of the solve.
 enum class MaxEntPrecision {
@@ -37,8 +37,8 @@ enum class MaxEntPrecision {
   kDouble,    // double only: such points are errors
   kExtended,  // policy iteration in MPFR from the start (maxent_extended.h)
 };
-std::string ToString(MaxEntPrecision precision);
-MaxEntPrecision MaxEntPrecisionFromString(const std::string& name);
+// Spellings: "auto", "double", "extended" (alias "mpfr").
+const SpellingTable<MaxEntPrecision>& Spellings(MaxEntPrecision);
 
 struct MaxEntOptions {
   double alpha = 0.2;  // temperature, > 0

@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "taskgeo/core/schema.h"
 #include "taskgeo/rl/reward_friction.h"
 #include "taskgeo/rl/types.h"
 
@@ -92,6 +93,36 @@ struct TemperatureOptions {
 
   bool IsValid(std::string* why) const;
 };
+
+// run.json's "temperature" object and train's flags (core/schema.h); mode
+// and alpha0 also come together from train's --temperature, "mew" or "const:ALPHA".
+inline auto Schema(const TemperatureOptions*) {
+  using T = TemperatureOptions;
+  return std::make_tuple(
+      Field("mode", &T::mode, "the schedule", nullptr), Field("convention", &T::convention, "MEW: the update rule"),
+      Field("alpha0", &T::alpha0, "initial temperature (const:ALPHA overrides)"),
+      Field("eta", &T::eta, "MEW thermodynamic speed"),
+      Field("recency", &T::recency, "MEW: rewards in the friction window"),
+      Field("eps", &T::eps, "MEW: zeta + eps under the root", nullptr),
+      Field("warmup", &T::warmup, "updates before the first change", nullptr),
+      Field("alpha_min", &T::alpha_min, "floor of alpha (0: none)", nullptr),
+      Field("window", &T::window, "MEW friction estimator (reference-code is degenerate)"),
+      Field("hold_unresolved", &T::hold_unresolved, "MEW: step even on a non-positive or unresolved friction estimate",
+            "!--no-hold"),
+      Field("max_relative_stderr", &T::max_relative_stderr,
+            "MEW: hold beta when the friction's standard error exceeds this fraction of it"),
+      Field("max_relative_step", &T::max_relative_step, "MEW: cap on |d beta| / beta per update (0: none)"),
+      Field("target_entropy", &T::target_entropy, "auto: the entropy target (0: -dim(A))", nullptr),
+      Field("learning_rate", &T::learning_rate, "auto: Adam step on log alpha", nullptr),
+      Field("total_steps", &T::total_steps, "linear-beta / exp: steps from alpha0 to alpha_final", nullptr),
+      Field("alpha_final", &T::alpha_final, "linear-beta / exp: the last temperature", nullptr),
+      Field("estimator", &T::estimator, "MEW autocovariance"),
+      Field("max_lag", &T::max_lag, "MEW, rolling: last lag held", nullptr),
+      Field("sokal_c", &T::sokal_c, "MEW, sokal: window constant c (M >= c tau_int(M))"),
+      Field("adam_beta1", &T::adam_beta1, "auto: Adam's beta1", nullptr),
+      Field("adam_beta2", &T::adam_beta2, "auto: Adam's beta2", nullptr),
+      Field("adam_epsilon", &T::adam_epsilon, "auto: Adam's epsilon", nullptr));
+}
 
 std::unique_ptr<TemperatureScheduler> MakeTemperatureScheduler(const TemperatureOptions& options);
 

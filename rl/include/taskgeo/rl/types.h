@@ -1,9 +1,12 @@
 #pragma once
 // The rl layer's named choices. Each is an enum whose spellings (the CLI's,
-// the Python bindings' and run.json's) are one table in rl/src/types.cpp:
-// ToString gives the canonical spelling, the FromString functions also take
-// the aliases and throw taskgeo::Error naming the text and what was expected.
+// the Python bindings' and run.json's) are one table in rl/src/types.cpp
+// (core/spellings.h): ToString gives the canonical spelling, FromString<E>
+// also takes the aliases and throws taskgeo::Error naming the text and what
+// was expected, Names<E> lists the spellings for help texts.
 #include <string>
+
+#include "taskgeo/core/spellings.h"
 
 namespace taskgeo::rl {
 
@@ -70,26 +73,13 @@ enum class FrictionSource {
 bool AnnealRuns(TemperatureSchedule schedule);
 bool OnlineRuns(TemperatureSchedule schedule);
 
-std::string ToString(TemperatureSchedule schedule);
-std::string ToString(MewConvention convention);
-std::string ToString(FrictionWindow window);
-std::string ToString(FrictionEstimatorKind kind);
-std::string ToString(FrictionSource source);
-TemperatureSchedule TemperatureScheduleFromString(const std::string& name);
-MewConvention MewConventionFromString(const std::string& name);
-FrictionWindow FrictionWindowFromString(const std::string& name);
-FrictionEstimatorKind FrictionEstimatorKindFromString(const std::string& name);
-FrictionSource FrictionSourceFromString(const std::string& name);
-
-// "a, b or c": the canonical spellings of E's values in their table's order,
-// for help texts and errors; only the values `keep` accepts when it is given
-// (Names<TemperatureSchedule>(AnnealRuns)). Defined for the five enums above.
-template <class E>
-std::string Names(bool (*keep)(E) = nullptr);
-extern template std::string Names<TemperatureSchedule>(bool (*)(TemperatureSchedule));
-extern template std::string Names<MewConvention>(bool (*)(MewConvention));
-extern template std::string Names<FrictionWindow>(bool (*)(FrictionWindow));
-extern template std::string Names<FrictionEstimatorKind>(bool (*)(FrictionEstimatorKind));
-extern template std::string Names<FrictionSource>(bool (*)(FrictionSource));
+const SpellingTable<TemperatureSchedule>& Spellings(TemperatureSchedule);
+const SpellingTable<MewConvention>& Spellings(MewConvention);
+const SpellingTable<FrictionWindow>& Spellings(FrictionWindow);
+const SpellingTable<FrictionEstimatorKind>& Spellings(FrictionEstimatorKind);
+const SpellingTable<FrictionSource>& Spellings(FrictionSource);
+// rl::ToString(schedule), rl::Names<TemperatureSchedule>(AnnealRuns): "mew, auto, ...".
+using taskgeo::Names;
+using taskgeo::ToString;
 
 }  // namespace taskgeo::rl

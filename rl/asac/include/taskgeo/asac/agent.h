@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "taskgeo/asac/replay.h"
+#include "taskgeo/core/schema.h"
+#include "taskgeo/core/spellings.h"
 
 namespace taskgeo::asac {
 
@@ -17,8 +19,9 @@ enum class Variant {
   kAverageReward,  // ASAC: gamma = 1, the reward rate rho subtracted, no terminal states
   kDiscounted,     // SAC: gamma < 1, falls are terminal
 };
-std::string ToString(Variant v);
-Variant VariantFromString(const std::string& text);  // "average" | "discounted"
+// Spellings: "average", "discounted".
+const SpellingTable<Variant>& Spellings(Variant);
+using taskgeo::ToString;
 
 struct AgentOptions {
   Variant variant = Variant::kAverageReward;
@@ -33,6 +36,23 @@ struct AgentOptions {
 
   bool IsValid(std::string* why) const;
 };
+
+// run.json's "agent" object and train's flags (core/schema.h); hidden comes
+// from train's --hidden "256,256".
+inline auto Schema(const AgentOptions*) {
+  using A = AgentOptions;
+  return std::make_tuple(
+      Field("variant", &A::variant, "average (ASAC, gamma = 1) or discounted (SAC)"),
+      Field("gamma", &A::gamma, "discount of the discounted variant"),
+      Field("hidden", &A::hidden, "hidden layer widths", nullptr),
+      Field("learning_rate", &A::learning_rate, "Adam step of actor and critics", "--lr"),
+      Field("tau", &A::tau, "Polyak factor"), Field("rho_step", &A::rho_step, "ASAC: SGD step of the reward rate"),
+      Field("rho0", &A::rho0, "ASAC: initial reward-rate estimate", nullptr),
+      Field("log_std_min", &A::log_std_min, "clamp of the policy's log std, below", nullptr),
+      Field("log_std_max", &A::log_std_max, "clamp of the policy's log std, above", nullptr),
+      Field("threads", &A::threads,
+            "OpenBLAS threads for the matrix products; libtorch's own ops stay on 1 (1: reproducible)"));
+}
 
 // What one gradient step did.
 struct UpdateReport {

@@ -23,11 +23,15 @@
 #include <string>
 #include <vector>
 
+#include "taskgeo/core/schema.h"
+#include "taskgeo/core/spellings.h"
+
 namespace taskgeo::asac {
 
 enum class TaskKind { kHumanoid, kHumanoidV5, kHopper, kHalfCheetah, kPendulum, kCartPole, kFile };
-std::string ToString(TaskKind kind);
-TaskKind TaskKindFromString(const std::string& text);  // throws Error naming the text
+// Spellings: "humanoid", "humanoid-v5", "hopper", "half-cheetah", "pendulum", "cartpole", "file".
+const SpellingTable<TaskKind>& Spellings(TaskKind);
+using taskgeo::ToString;
 
 struct EnvOptions {
   TaskKind task = TaskKind::kHumanoid;
@@ -52,6 +56,18 @@ struct EnvOptions {
 
   bool IsValid(std::string* why) const;
 };
+
+// run.json's "env" object and train's flags (core/schema.h); the task comes
+// from train's --env, a task name or an MJCF file.
+inline auto Schema(const EnvOptions*) {
+  using E = EnvOptions;
+  return std::make_tuple(
+      Field("task", &E::task, "the task", nullptr),
+      Field("model_path", &E::model_path, "humanoid MJCF to use instead of MuJoCo's humanoid.xml", "--model"),
+      Field("frame_skip", &E::frame_skip, "physics steps per action (0: the task's default)"),
+      Field("reset_noise", &E::reset_noise, "reset noise half-width (negative: the task's default)"),
+      Field("max_episode_steps", &E::max_episode_steps, "episode limit (0: the task's default)"));
+}
 
 inline constexpr const char* kHumanoidModelPath = "/usr/share/mujoco/model/humanoid/humanoid.xml";
 

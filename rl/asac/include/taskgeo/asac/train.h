@@ -58,6 +58,24 @@ struct TrainOptions {
   static TrainOptions FromJson(const std::string& text);  // throws Error naming a bad field
 };
 
+// run.json (TrainOptions::ToJson) and train's flags (core/schema.h); progress
+// is the terminal's, not the run's.
+inline auto Schema(const TrainOptions*) {
+  using O = TrainOptions;
+  return std::make_tuple(Field("env", &O::env, "", nullptr), Field("agent", &O::agent, "", nullptr),
+                         Field("temperature", &O::temperature, "", nullptr),
+                         Field("steps", &O::steps, "environment steps"),
+                         Field("seed", &O::seed, "seed of everything random"),
+                         Field("warmup", &O::warmup, "random-action steps before learning"),
+                         Field("buffer", &O::buffer, "replay capacity"), Field("batch", &O::batch, "minibatch size"),
+                         Field("updates_per_step", &O::updates_per_step, "gradient steps per environment step"),
+                         Field("log_every", &O::log_every, "steps per log row"),
+                         Field("eval_every", &O::eval_every, "steps between deterministic evaluations"),
+                         Field("eval_episodes", &O::eval_episodes, "episodes per evaluation"),
+                         Field("checkpoint_every", &O::checkpoint_every, "C: steps between atomic checkpoints"),
+                         Field("run_dir", &O::run_dir, "run directory (log.csv, checkpoint.bin, run.json)"));
+}
+
 // Parses --temperature: "mew", "auto", "const:0.2" (and the scheduler's
 // other modes, optionally with ":alpha0"). Throws Error naming the text.
 void ParseTemperature(const std::string& text, rl::TemperatureOptions* out);
