@@ -102,7 +102,8 @@ const SpellingTable<PointStatus>& Spellings(PointStatus) {
                                                  {PointStatus::kConverged, "converged"},
                                                  {PointStatus::kConvergedColdStart, "converged-cold-start"},
                                                  {PointStatus::kConvergedStateReduction, "converged-state-reduction"},
-                                                 {PointStatus::kConvergedExtended, "converged-extended"}}};
+                                                 {PointStatus::kConvergedExtended, "converged-extended"},
+                                                 {PointStatus::kConvergedPerron, "converged-perron"}}};
   return table;
 }
 
@@ -185,6 +186,8 @@ std::string WayName(PointStatus way) {
       return "cold start";
     case PointStatus::kConvergedStateReduction:
       return "dense state reduction";
+    case PointStatus::kConvergedPerron:
+      return "Perron iteration";
     default:
       return "extended precision";
   }
@@ -427,8 +430,9 @@ void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& o, int64_t chun
     // failure's message is kept for the point's reason.
     std::string reasons;
     PointStatus status = PointStatus::kFailed;
-    for (const PointStatus way : {PointStatus::kConverged, PointStatus::kConvergedColdStart,
-                                  PointStatus::kConvergedStateReduction, PointStatus::kConvergedExtended}) {
+    for (const PointStatus way :
+         {PointStatus::kConverged, PointStatus::kConvergedColdStart, PointStatus::kConvergedStateReduction,
+          PointStatus::kConvergedExtended, PointStatus::kConvergedPerron}) {
       mdp::MaxEntOptions attempt = maxent;
       if (way != PointStatus::kConverged) attempt.initial_bias.resize(0);
       // Each rung is skipped where the configured solve was that one already.
@@ -442,6 +446,14 @@ void ComputeChunk(const mdp::Mdp& mdp, const MetricFieldOptions& o, int64_t chun
         if (o.maxent.precision != mdp::MaxEntPrecision::kAuto || o.maxent.method != mdp::MaxEntMethod::kPolicyIteration)
           continue;
         attempt.precision = mdp::MaxEntPrecision::kExtended;
+      }
+      if (way == PointStatus::kConvergedPerron) {
+        // Like extended precision, a rescue of precision auto's.
+        if (o.maxent.precision != mdp::MaxEntPrecision::kAuto || o.maxent.method == mdp::MaxEntMethod::kPerron ||
+            !mdp.IsDeterministic())
+          continue;
+        attempt.method = mdp::MaxEntMethod::kPerron;
+        attempt.precision = mdp::MaxEntPrecision::kDouble;
       }
       // The warm start is the configured solve itself when there is none.
       if (way == PointStatus::kConvergedColdStart && maxent.initial_bias.size() == 0) continue;

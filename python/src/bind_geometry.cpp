@@ -211,7 +211,7 @@ void BindGeometry(py::module_& m) {
     return out;
           },
           "points of each status: failed, converged, converged-cold-start, converged-state-reduction, "
-          "converged-extended")
+          "converged-extended, converged-perron")
       .def("__str__", &geometry::MetricFieldSummary::BriefReport);
 
   py::class_<Field>(m, "MetricField",

@@ -136,4 +136,35 @@ TEST(Ridge, AFieldWithFailedPointsCompletesAndMarksThem) {
   EXPECT_THROW(geometry::SampledMetric::FromField(back, spline), Error);
 }
 
+TEST(Ridge, ThePerronRungRescuesARidgeThatDefeatsExtendedPolicyIteration) {
+  // 3-feature 5 x 5 grid world, alpha 0.3: at lambda (0.8, 0.8, 0.6) and
+  // (1, 1, 0.8) (on lambda_1 = lambda_2) policy iteration stalls in double
+  // and does not converge at 40-320 digits; the Perron iteration converges.
+  const mdp::Mdp m = mdp::GridWorld({5, 0.0, 3});
+  geometry::MetricFieldOptions o;
+  o.maxent.alpha = 0.3;
+  o.threads = 1;
+  o.progress = false;
+  const geometry::GridAxes grid{{{0.8, 1.0}, {0.8, 1.0}, {0.6, 0.8}}};
+  geometry::MetricFieldSummary summary;
+  const geometry::MetricField f = geometry::SampleMetricField(m, grid, o, &summary);
+  EXPECT_EQ(f.NumFailed(), 0);
+  mdp::MaxEntOptions perron = o.maxent;
+  perron.method = mdp::MaxEntMethod::kPerron;
+  perron.precision = mdp::MaxEntPrecision::kDouble;
+  for (const Eigen::Vector3d lambda : {Eigen::Vector3d(0.8, 0.8, 0.6), Eigen::Vector3d(1.0, 1.0, 0.8)}) {
+    int64_t i = 0;
+    while ((grid.Point(i) - lambda).norm() > 0) ++i;
+    EXPECT_EQ(f.status[static_cast<size_t>(i)], geometry::PointStatus::kConvergedPerron) << lambda.transpose();
+    // The field's numbers are those of a direct Perron solve and its friction.
+    const geometry::FrictionTensor z = geometry::ComputeFriction(m, mdp::SolveMaxEnt(m, lambda, perron), o.friction);
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) EXPECT_EQ(f.zeta(i, a * 3 + b), z.zeta(a, b));
+    // The ridge's symmetry (goals 1 and 2 swap): zeta_11 = zeta_22, up to the friction's accuracy.
+    EXPECT_LE(std::abs(f.zeta(i, 0) - f.zeta(i, 4)), 1e-9 * std::abs(f.zeta(i, 0))) << lambda.transpose();
+    EXPECT_GT(f.zeta(i, 0), 1e9);
+  }
+  EXPECT_EQ(summary.status_counts[static_cast<size_t>(geometry::PointStatus::kConvergedPerron)], 2);
+}
+
 }  // namespace

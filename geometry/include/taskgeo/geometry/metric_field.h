@@ -70,17 +70,22 @@ FieldMdp DescribeMdp(const mdp::Mdp& mdp, const std::string& parameters = "");
 // reduction (where its S^2 memory fits), then policy iteration in extended
 // precision (MPFR, mdp::MaxEntPrecision::kExtended, under precision auto
 // only; a solve as configured that escalated to it by itself counts as
-// that rung too). The code is what F.status.npy stores (docs/formats.md).
+// that rung too), then the Perron iteration (precision auto, deterministic
+// MDPs, where it was not the configured method: it finds the MaxEnt solution as the tilted
+// matrix's leading eigenvector, with no Poisson solve, and converges on a
+// metastable ridge where policy iteration's evaluations need more digits
+// than MPFR's 320). The code is what F.status.npy stores (docs/formats.md).
 enum class PointStatus : int {
   kFailed = 0,                   // every way failed: the point's numbers are NaN, its reason in failures
   kConverged = 1,                // the solve as configured
   kConvergedColdStart = 2,       // the retry without the neighbour's warm start
   kConvergedStateReduction = 3,  // the retry with the dense state reduction
   kConvergedExtended = 4,        // extended precision
+  kConvergedPerron = 5,          // the Perron iteration
 };
-constexpr int kNumPointStatuses = 5;
+constexpr int kNumPointStatuses = 6;
 // Spellings: "failed", "converged", "converged-cold-start",
-// "converged-state-reduction", "converged-extended".
+// "converged-state-reduction", "converged-extended", "converged-perron".
 const SpellingTable<PointStatus>& Spellings(PointStatus);
 
 // Everything the field holds per point, in flat C order.
