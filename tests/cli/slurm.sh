@@ -236,24 +236,32 @@ for i in 1 2; do
     | sed "s|--run-dir runs/|--run-dir ref/|" | xargs "$taskgeo" train > /dev/null 2>&1) &
   refs[$i]=$!
 done
-# wait_checkpoint I: run I has written a checkpoint and not finished.
-wait_checkpoint() {
-  local dir="$tmp/b/runs/${names[$1]}"
-  for _ in $(seq 1 1500); do
-    [ -f "$dir/checkpoint.bin" ] && break
-    sleep 0.05
+# Tasks 1 and 2 start together (4 CPUs): each is interrupted at its first
+# checkpoint, whichever comes first (one polling loop, so that neither can
+# finish while the test waits for the other): task 1 cancelled, task 2
+# requeued while it runs (pending again for the 10 s a requeued job waits,
+# then running). Task 1 is requeued once cancelled. The array never has
+# every task ended, and the merge waits for both (Slurm may release its
+# afterany dependency early; it then polls squeue).
+interrupted=()
+for _ in $(seq 1 1500); do
+  for i in 1 2; do
+    dir="$tmp/b/runs/${names[$i]}"
+    [ -z "${interrupted[$i]:-}" ] && [ -f "$dir/checkpoint.bin" ] || continue
+    if [ "$i" = 1 ]; then
+      scancel "${array}_1" || fail "(b) scancel ${array}_1"
+    else
+      scontrol requeue "${array}_2" || fail "(b) scontrol requeue ${array}_2 (running)"
+    fi
+    [ ! -f "$dir/summary.json" ] || fail "(b) run $i finished before it could be interrupted"
+    interrupted[$i]=1
   done
-  [ -f "$dir/checkpoint.bin" ] || fail "(b) run $1 wrote no checkpoint: $(cat "$tmp"/b/sweep-${array}_$1.out)"
-  [ ! -f "$dir/summary.json" ] || fail "(b) run $1 finished before it could be interrupted"
-}
-# Task 2 is requeued while it runs (pending again, for the 10 s a requeued
-# job waits, then running), task 1 cancelled and requeued meanwhile: the
-# array never has every task ended, and the merge waits for both (Slurm may
-# release its afterany dependency early; it then polls squeue).
-wait_checkpoint 2
-scontrol requeue "${array}_2" || fail "(b) scontrol requeue ${array}_2 (running)"
-wait_checkpoint 1
-scancel "${array}_1" || fail "(b) scancel ${array}_1"
+  [ -n "${interrupted[1]:-}" ] && [ -n "${interrupted[2]:-}" ] && break
+  sleep 0.05
+done
+for i in 1 2; do
+  [ -n "${interrupted[$i]:-}" ] || fail "(b) run $i wrote no checkpoint: $(cat "$tmp"/b/sweep-${array}_$i.out)"
+done
 for _ in $(seq 1 150); do
   [ "$(job_field "${array}_1" JobState)" = CANCELLED ] && break
   sleep 0.2
@@ -262,8 +270,8 @@ done
 [ ! -f "$tmp/b/runs/${names[1]}/summary.json" ] || fail "(b) the cancelled run finished anyway"
 rows=$(($(wc -l < "$tmp/b/runs/${names[1]}/log.csv") - 1))
 scontrol requeue "${array}_1" || fail "(b) scontrol requeue ${array}_1 (cancelled)"
-echo "ok: (b) task 2 requeued while running; task 1 cancelled mid-run (${names[1]}, $rows of 10 log rows) and" \
-  "requeued [${SECONDS} s]"
+echo "ok: (b) task 1 cancelled mid-run (${names[1]}, $rows of 10 log rows) and requeued; task 2 requeued while" \
+  "running [${SECONDS} s]"
 wait_queue_empty 240
 for i in 1 2; do wait "${refs[$i]}" || fail "(b) the reference run of ${names[$i]} failed"; done
 for i in 0 1 2 3 4; do
